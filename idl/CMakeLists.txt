@@ -1,0 +1,16 @@
+# Wire types. idlc_generate makes an INTERFACE library whose sources are the
+# generated .c files (every consumer would compile them again), so they are
+# compiled exactly once here, as C (they use C99 compound literals).
+idlc_generate(TARGET armada_idl_gen FILES armada.idl)
+
+get_target_property(_armada_idl_sources armada_idl_gen INTERFACE_SOURCES)
+get_target_property(_armada_idl_include armada_idl_gen INTERFACE_INCLUDE_DIRECTORIES)
+
+add_library(armada_idl STATIC ${_armada_idl_sources})
+add_dependencies(armada_idl armada_idl_gen)
+set_target_properties(armada_idl PROPERTIES
+  LINKER_LANGUAGE C
+  C_STANDARD 99
+  C_STANDARD_REQUIRED ON)
+target_include_directories(armada_idl PUBLIC ${_armada_idl_include})
+target_link_libraries(armada_idl PUBLIC CycloneDDS::ddsc)

@@ -1,0 +1,6 @@
+add_subdirectory(core)
+add_subdirectory(scenario)
+add_subdirectory(output)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds/CMakeLists.txt)
+  add_subdirectory(dds)
+endif()

@@ -1,0 +1,14 @@
+# armada_core: the paper's mathematics and the in-process simulator. Eigen only: no DDS,
+# no Asio, no I/O.
+add_library(armada_core STATIC
+  src/planar_arm.cpp
+  src/graph.cpp
+  src/leader.cpp
+  src/subtask.cpp
+  src/controller.cpp
+  src/plant.cpp
+  src/simulator.cpp
+  src/statistics.cpp)
+target_include_directories(armada_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(armada_core PUBLIC Eigen3::Eigen PRIVATE armada_warnings)
+set_target_properties(armada_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,93 @@
+#pragma once
+/// In-process reference simulator (no transport). Every exchange step k (period `step`):
+///   1. each plant's (q, qd) at t_k gives its end-effector state (x, xdot);
+///   2. each controller reads its own joint state, its neighbours' end-effector states
+///      and the leader sample at t_k, and computes tau_k;
+///   3. each plant integrates [t_k, t_k+1) with tau_k held (RK4, `substep`), and each
+///      controller integrates its adaptive law with explicit Euler over `step`.
+/// The services run the same objects over DDS; only the transport differs.
+#include <Eigen/Core>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "armada/controller.hpp"
+#include "armada/graph.hpp"
+#include "armada/leader.hpp"
+#include "armada/planar_arm.hpp"
+#include "armada/plant.hpp"
+#include "armada/sim_time.hpp"
+
+namespace armada {
+
+struct follower_setup {
+  int id = 1;  ///< 1-based follower id (the leader is 0)
+  arm_params arm;
+  controller_config controller;
+  Eigen::VectorXd q0, qd0, theta_hat0;
+};
+
+struct simulation_config {
+  sim_duration step = sim_duration::from_ns(1'000'000);   ///< exchange period
+  sim_duration substep = sim_duration::from_ns(100'000);  ///< RK4 sub-step
+  sim_duration duration = sim_duration::from_ns(60'000'000'000);
+  Eigen::Vector2d gravity{0.0, 9.8};
+  leader_config leader;
+  Eigen::MatrixXd adjacency;      ///< N x N, a_ij
+  Eigen::VectorXd leader_weights; ///< N, b_i
+  std::vector<follower_setup> followers;
+};
+
+/// x = f(q), xdot = J(q) qd. The one function every transport uses for the end-effector
+/// state, so that in-process and distributed runs agree bit for bit.
+void end_effector_state(arm_workspace& ws, Eigen::Ref<Eigen::MatrixXd> J_scratch, const Eigen::Ref<const Eigen::VectorXd>& q,
+                        const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Vector2d& x, Eigen::Vector2d& xdot);
+
+/// What an observer sees of one follower at step k, before integration.
+struct follower_view {
+  int id;
+  const planar_arm* model;
+  const Eigen::VectorXd* q;
+  const Eigen::VectorXd* qd;
+  const controller_output* out;   ///< tau_k and diagnostics at t_k
+  const Eigen::VectorXd* theta_hat;
+  std::optional<sim_time> diverged;  ///< set once the follower diverged (state then frozen)
+};
+
+class step_observer {
+public:
+  virtual ~step_observer() = default;
+  virtual void on_step(std::int64_t k, sim_time t, const leader_sample& leader, std::span<const follower_view> followers) = 0;
+};
+
+class simulator {
+public:
+  /// Validates the configuration. Throws input_error naming what is wrong.
+  explicit simulator(const simulation_config& cfg);
+  ~simulator();
+
+  /// Number of exchange steps; observers see k = 0..steps() inclusive.
+  std::int64_t steps() const { return steps_; }
+  /// Runs the remaining steps.
+  void run(step_observer* obs);
+  /// Runs one exchange step; returns false once k = steps() has been observed.
+  bool advance(step_observer* obs);
+  const network_graph& graph() const { return graph_; }
+
+private:
+  struct follower;
+  simulation_config cfg_;
+  network_graph graph_;
+  std::unique_ptr<leader_trajectory> leader_;
+  std::vector<std::unique_ptr<follower>> f_;
+  std::vector<follower_view> views_;
+  std::int64_t k_ = 0;
+  std::int64_t steps_ = 0;
+};
+
+/// Checks step/substep/duration: positive, step a multiple of substep, duration a
+/// multiple of step. Throws input_error.
+void validate_timing(sim_duration step, sim_duration substep, sim_duration duration);
+
+}  // namespace armada

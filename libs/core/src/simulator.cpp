@@ -1,0 +1,101 @@
+#include "armada/simulator.hpp"
+
+#include <cmath>
+
+#include "armada/error.hpp"
+
+namespace armada {
+
+void end_effector_state(arm_workspace& ws, Eigen::Ref<Eigen::MatrixXd> J, const Eigen::Ref<const Eigen::VectorXd>& q,
+                        const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Vector2d& x, Eigen::Vector2d& xdot) {
+  ws.set_angles(q);
+  forward_kinematics(ws, x);
+  jacobian(ws, J);
+  xdot.noalias() = J * qd;
+}
+
+void validate_timing(sim_duration step, sim_duration substep, sim_duration duration) {
+  if (step.ns() <= 0) throw input_error("time.step must be > 0");
+  if (substep.ns() <= 0) throw input_error("time.substep must be > 0");
+  if (step % substep != 0) throw input_error("time.step must be a whole multiple of time.substep");
+  if (duration.ns() <= 0) throw input_error("time.duration must be > 0");
+  if (duration % step != 0) throw input_error("time.duration must be a whole multiple of time.step");
+}
+
+struct simulator::follower {
+  follower(const follower_setup& s, const Eigen::Vector2d& gravity)
+      : id(s.id), model(link_lengths(s.arm), gravity), plant_(model, model.theta(s.arm), s.q0, s.qd0),
+        ctrl(model, s.controller, s.theta_hat0), ws(model), J(2, model.dof()) {}
+  static std::vector<double> link_lengths(const arm_params& a) {
+    std::vector<double> l;
+    for (const auto& k : a.links) l.push_back(k.length);
+    return l;
+  }
+  int id;
+  planar_arm model;
+  plant plant_;
+  adaptive_controller ctrl;
+  arm_workspace ws;
+  Eigen::MatrixXd J;
+  Eigen::Vector2d x = Eigen::Vector2d::Zero(), xdot = Eigen::Vector2d::Zero();
+  std::vector<neighbour> neighbours;
+  std::vector<neighbour_state> inbox;
+  std::optional<sim_time> diverged;
+};
+
+simulator::simulator(const simulation_config& cfg)
+    : cfg_(cfg), graph_(cfg.adjacency, cfg.leader_weights), leader_(make_leader(cfg.leader)) {
+  validate_timing(cfg.step, cfg.substep, cfg.duration);
+  if (static_cast<int>(cfg.followers.size()) != graph_.size())
+    throw input_error("the graph has " + std::to_string(graph_.size()) + " followers but " +
+                      std::to_string(cfg.followers.size()) + " are configured");
+  steps_ = cfg.duration / cfg.step;
+  for (std::size_t i = 0; i < cfg.followers.size(); ++i) {
+    auto f = std::make_unique<follower>(cfg.followers[i], cfg.gravity);
+    f->neighbours = graph_.neighbours(static_cast<int>(i));
+    f->inbox.resize(f->neighbours.size());
+    f_.push_back(std::move(f));
+  }
+  for (const auto& f : f_)
+    views_.push_back({f->id, &f->model, &f->plant_.q(), &f->plant_.qd(), &f->ctrl.last(), &f->ctrl.theta_hat(), {}});
+}
+
+simulator::~simulator() = default;
+
+bool simulator::advance(step_observer* obs) {
+  if (k_ > steps_) return false;
+  const sim_time t = sim_time::at_step(k_, cfg_.step);
+  const leader_sample L = leader_->at(t);
+  for (auto& f : f_) end_effector_state(f->ws, f->J, f->plant_.q(), f->plant_.qd(), f->x, f->xdot);
+  for (std::size_t i = 0; i < f_.size(); ++i) {
+    follower& f = *f_[i];
+    if (f.diverged) continue;
+    for (std::size_t m = 0; m < f.neighbours.size(); ++m) {
+      const follower& src = *f_[static_cast<std::size_t>(f.neighbours[m].index)];
+      f.inbox[m] = {f.neighbours[m].weight, src.x, src.xdot};
+    }
+    const controller_output& o =
+        f.ctrl.compute({f.plant_.q(), f.plant_.qd(), f.inbox, L, cfg_.leader_weights[static_cast<Eigen::Index>(i)]});
+    if (!o.tau.allFinite() || !o.theta_hat_dot.allFinite()) f.diverged = t;
+  }
+  for (std::size_t i = 0; i < f_.size(); ++i) views_[i].diverged = f_[i]->diverged;
+  if (obs) obs->on_step(k_, t, L, views_);
+  if (k_ == steps_) {
+    ++k_;
+    return false;
+  }
+  for (auto& f : f_) {
+    if (f->diverged) continue;
+    if (!f->plant_.step(f->ctrl.last().tau, cfg_.step, cfg_.substep)) f->diverged = t + cfg_.step;
+    f->ctrl.adapt(cfg_.step);
+  }
+  ++k_;
+  return true;
+}
+
+void simulator::run(step_observer* obs) {
+  while (advance(obs)) {
+  }
+}
+
+}  // namespace armada

@@ -1,0 +1,60 @@
+#pragma once
+/// Cyclone DDS configuration for isolated runs on one host, and the domain handle
+/// that applies it.
+#include "armada/dds/entity.hpp"
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace armada::dds {
+
+/// Options of `loopback_config_xml`.
+struct loopback_options {
+  /// Highest participant index; a host holds at most this + 1 participants per domain.
+  std::uint32_t max_auto_participant_index = 30;
+  /// Participant lease (Discovery/LeaseDuration): how soon a killed peer process is
+  /// noticed. Unset: Cyclone's default (10 s).
+  std::optional<std::chrono::milliseconds> lease_duration;
+};
+
+/// A Cyclone XML configuration for local runs: interface 127.0.0.1, no multicast,
+/// automatic participant index, unicast discovery to peer 127.0.0.1. It applies to
+/// any domain id (`<Domain id="any">`).
+[[nodiscard]] std::string loopback_config_xml(const loopback_options& options = {});
+
+/// Sets CYCLONEDDS_URI to `config` (XML or file URIs) for participants created
+/// later on domains without an explicit `domain` object, in this process and its
+/// children. Call it before the first participant; it mutates the environment and
+/// is not thread-safe. Prefer `domain`, which needs no environment change.
+/// Throws `armada::dds::error` when setenv fails.
+void set_config_env(const std::string& config);
+
+/// A DDS domain created with an explicit configuration (`dds_create_domain`), so
+/// no participant on it falls back to Cyclone's defaults (multicast on the external
+/// interface). Create it before any participant of that id; participants created
+/// on the id afterwards use it. Deleting it deletes those participants as well.
+class domain : public entity {
+public:
+  /// `id` in 0..232. `config` is XML (see `loopback_config_xml`) or file URIs.
+  /// Throws `armada::dds::error` (PRECONDITION_NOT_MET if the domain exists already,
+  /// e.g. implicitly from an earlier participant; BAD_PARAMETER for a bad id).
+  domain(dds_domainid_t id, const std::string& config);
+  domain(domain&& other) noexcept;
+  domain& operator=(domain&& other) noexcept;
+  ~domain();
+
+  [[nodiscard]] dds_domainid_t id() const noexcept { return id_; }
+
+  /// True while a `domain` object for `id` exists in this process.
+  [[nodiscard]] static bool configured(dds_domainid_t id) noexcept;
+
+private:
+  void unregister() noexcept;
+  dds_domainid_t id_ = DDS_DOMAIN_DEFAULT;
+};
+
+}  // namespace armada::dds

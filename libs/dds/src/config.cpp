@@ -1,0 +1,92 @@
+#include "armada/dds/config.hpp"
+
+#include "armada/dds/error.hpp"
+
+#include <cerrno>
+#include <cstdlib>
+#include <mutex>
+#include <set>
+#include <utility>
+
+namespace armada::dds {
+namespace {
+
+// Domain ids with a live `domain` object; read by `participant` to refuse
+// creating a participant that would run on Cyclone's default configuration.
+struct domain_registry {
+  std::mutex mutex;
+  std::set<dds_domainid_t> ids;
+};
+
+domain_registry& registry() {
+  static domain_registry r;
+  return r;
+}
+
+}  // namespace
+
+std::string loopback_config_xml(const loopback_options& options) {
+  std::string xml =
+      "<CycloneDDS><Domain id=\"any\">"
+      "<General>"
+      "<Interfaces><NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
+      "<AllowMulticast>false</AllowMulticast>"
+      "</General>"
+      "<Discovery>"
+      "<ParticipantIndex>auto</ParticipantIndex>"
+      "<MaxAutoParticipantIndex>";
+  xml += std::to_string(options.max_auto_participant_index);
+  xml += "</MaxAutoParticipantIndex>"
+         "<Peers><Peer address=\"127.0.0.1\"/></Peers>";
+  if (options.lease_duration) {
+    xml += "<LeaseDuration>";
+    xml += std::to_string(options.lease_duration->count());
+    xml += "ms</LeaseDuration>";
+  }
+  xml += "</Discovery></Domain></CycloneDDS>";
+  return xml;
+}
+
+void set_config_env(const std::string& config) {
+  if (::setenv("CYCLONEDDS_URI", config.c_str(), 1) != 0)
+    throw_error(errno == ENOMEM ? DDS_RETCODE_OUT_OF_RESOURCES : DDS_RETCODE_BAD_PARAMETER,
+                "setenv CYCLONEDDS_URI");
+}
+
+domain::domain(dds_domainid_t id, const std::string& config)
+    : entity(dds_create_domain(id, config.c_str()), "dds_create_domain"), id_(id) {
+  auto& r = registry();
+  std::lock_guard lock(r.mutex);
+  r.ids.insert(id_);
+}
+
+domain::domain(domain&& other) noexcept
+    : entity(std::move(other)), id_(std::exchange(other.id_, DDS_DOMAIN_DEFAULT)) {}
+
+domain& domain::operator=(domain&& other) noexcept {
+  if (this != &other) {
+    unregister();
+    entity::operator=(std::move(other));
+    id_ = std::exchange(other.id_, DDS_DOMAIN_DEFAULT);
+  }
+  return *this;
+}
+
+domain::~domain() { unregister(); }
+
+void domain::unregister() noexcept {
+  if (!*this)
+    return;
+  reset();
+  auto& r = registry();
+  std::lock_guard lock(r.mutex);
+  r.ids.erase(id_);
+}
+
+bool domain::configured(dds_domainid_t id) noexcept {
+  auto& r = registry();
+  std::lock_guard lock(r.mutex);
+  return r.ids.contains(id);
+}
+
+}  // namespace armada::dds
