@@ -1,6 +1,7 @@
 add_subdirectory(core)
 add_subdirectory(scenario)
 add_subdirectory(output)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds/CMakeLists.txt)
+add_subdirectory(app)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds/CMakeLists.txt AND NOT ARMADA_SKIP_DDS)
   add_subdirectory(dds)
 endif()

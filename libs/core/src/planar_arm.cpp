@@ -4,6 +4,7 @@
 #include <string>
 
 #include "armada/error.hpp"
+#include "armada/fast_trig.hpp"
 
 namespace armada {
 
@@ -46,15 +47,9 @@ planar_arm::planar_arm(std::vector<double> lengths, Eigen::Vector2d gravity)
   np_ = 3 * n_ + npairs_;
   const double gn = g_.norm();
   ghat_ = gn > 0.0 ? Eigen::Vector2d(g_ / gn) : Eigen::Vector2d::Zero();
-  pair_index_.assign(static_cast<std::size_t>(n_ * n_), -1);
-  int idx = 1;  // Z_1 occupies index 0
+  int idx = 1;  // Z_1 occupies index 0; pair_index must enumerate 1..npairs in order
   for (int d = 1; d < n_; ++d)
-    for (int a = 0; a + d < n_; ++a) {
-      pair_index_[static_cast<std::size_t>(a * n_ + a + d)] = idx;
-      pair_index_[static_cast<std::size_t>((a + d) * n_ + a)] = idx;
-      ++idx;
-    }
-  ARMADA_INVARIANT(idx == npairs_ + 1);
+    for (int a = 0; a + d < n_; ++a) ARMADA_INVARIANT(pair_index(n_, a, a + d) == idx++);
 }
 
 Eigen::VectorXd planar_arm::theta(const arm_params& p) const {
@@ -97,18 +92,14 @@ Eigen::VectorXd planar_arm::theta(const arm_params& p) const {
 
 arm_workspace::arm_workspace(const planar_arm& m)
     : model(&m), phi(m.dof()), sphi(m.dof()), cphi(m.dof()), omega(m.dof()), rho(m.dof()), rhod(m.dof()),
-      h(m.dof()), M(m.dof(), m.dof()), llt(m.dof()), rhs(m.dof()) {
+      h(m.dof()), M(m.dof(), m.dof()), rhs(m.dof()) {
   set_angles(Eigen::VectorXd::Zero(m.dof()));
   M.setIdentity();
-  llt.compute(M);
 }
 
 void arm_workspace::set_angles(const Eigen::Ref<const Eigen::VectorXd>& q) {
   cumsum(q, phi);
-  for (Eigen::Index a = 0; a < phi.size(); ++a) {
-    sphi[a] = std::sin(phi[a]);
-    cphi[a] = std::cos(phi[a]);
-  }
+  for (Eigen::Index a = 0; a < phi.size(); ++a) fast_sincos(phi[a], sphi[a], cphi[a]);
 }
 
 void forward_kinematics(const arm_workspace& ws, Eigen::Ref<Eigen::Vector2d> x) {
@@ -244,17 +235,92 @@ void regressor(arm_workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& qd, c
   for (int i = 0; i < n; ++i) Y(i, m.index_friction(i)) = p[i];
 }
 
+namespace {
+
+/// forward_dynamics for N links (N = 0: any n). With N fixed the loops unroll and the
+/// parameter indices fold to constants; the plant calls this 4 times per RK4 sub-step.
+/// The algebra is that of mass_matrix and generalised_force (p = qd, pd = 0).
+template <int N>
+bool forward_dynamics_n(arm_workspace& ws, const double* __restrict qd, const double* __restrict tau,
+                        const double* __restrict th, double* __restrict qdd) {
+  const planar_arm& m = *ws.model;
+  const int n = N > 0 ? N : m.dof();
+  const int np = n * (n - 1) / 2;
+  const Eigen::Vector2d& ghat = arm_access::ghat(m);
+  const double gx = ghat[0], gy = ghat[1];
+  const double* __restrict sp = ws.sphi.data();
+  const double* __restrict cp = ws.cphi.data();
+  // With N fixed, scratch lives in local arrays the compiler can keep in registers.
+  constexpr int S = N > 0 ? N : 1;
+  double wl[S], hl[S], Ml[S * S];
+  double* __restrict w = N > 0 ? wl : ws.omega.data();
+  double* __restrict h = N > 0 ? hl : ws.h.data();
+  double* __restrict M = N > 0 ? Ml : ws.M.data();  // column-major: M(i,j) = M[i + j n]
+  double acc = 0.0;
+  for (int a = 0; a < n; ++a) w[a] = (acc += qd[a]);
+  for (int a = 0; a < n; ++a) {
+    h[a] = th[n + np + a] * (gx * cp[a] + gy * sp[a]);
+    const int za = a == 0 ? 0 : np + a;
+    M[a + a * n] = a + 1 < n ? th[za] - th[np + a + 1] : th[za];
+  }
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b) {
+      const double cab = th[planar_arm::pair_index(n, a, b)];
+      const double sd = sp[a] * cp[b] - cp[a] * sp[b];  // sin(phi_a - phi_b)
+      M[a + b * n] = M[b + a * n] = cab * (cp[a] * cp[b] + sp[a] * sp[b]);
+      h[a] += cab * sd * w[b] * w[b];
+      h[b] -= cab * sd * w[a] * w[a];
+    }
+  // phi space -> joint space: M = T^T D T, bias = T^T h + F qd.
+  for (int i = n - 2; i >= 0; --i) {
+    h[i] += h[i + 1];
+    for (int b = 0; b < n; ++b) M[i + b * n] += M[(i + 1) + b * n];
+  }
+  for (int j = n - 2; j >= 0; --j)
+    for (int i = 0; i < n; ++i) M[i + j * n] += M[i + (j + 1) * n];
+  double* x = qdd;
+  for (int i = 0; i < n; ++i) x[i] = tau[i] - h[i] - th[2 * n + np + i] * qd[i];
+  // Cholesky M = L L^T in the lower triangle, then L y = x, L^T qdd = y.
+  for (int j = 0; j < n; ++j) {
+    double d = M[j + j * n];
+    for (int k = 0; k < j; ++k) d -= M[j + k * n] * M[j + k * n];
+    if (!(d > 0.0)) return false;
+    const double ljj = std::sqrt(d);
+    M[j + j * n] = ljj;
+    for (int i = j + 1; i < n; ++i) {
+      double v = M[i + j * n];
+      for (int k = 0; k < j; ++k) v -= M[i + k * n] * M[j + k * n];
+      M[i + j * n] = v / ljj;
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    double v = x[i];
+    for (int k = 0; k < i; ++k) v -= M[i + k * n] * x[k];
+    x[i] = v / M[i + i * n];
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    double v = x[i];
+    for (int k = i + 1; k < n; ++k) v -= M[k + i * n] * x[k];
+    x[i] = v / M[i + i * n];
+  }
+  return true;
+}
+
+}  // namespace
+
 bool forward_dynamics(arm_workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& qd,
                       const Eigen::Ref<const Eigen::VectorXd>& tau, const Eigen::Ref<const Eigen::VectorXd>& th,
                       Eigen::Ref<Eigen::VectorXd> qdd) {
-  generalised_force(ws, qd, qd, nullptr, th, ws.rhs);  // C qd + G + F qd
-  ws.rhs = tau - ws.rhs;
-  mass_matrix(ws, th, ws.M);
-  ws.llt.compute(ws.M);
-  if (ws.llt.info() != Eigen::Success) return false;
-  qdd = ws.rhs;
-  ws.llt.solveInPlace(qdd);
-  return true;
+  double* out = ws.rhs.data();  // qdd is written only on success
+  bool ok = false;
+  switch (ws.model->dof()) {
+    case 2: ok = forward_dynamics_n<2>(ws, qd.data(), tau.data(), th.data(), out); break;
+    case 3: ok = forward_dynamics_n<3>(ws, qd.data(), tau.data(), th.data(), out); break;
+    case 4: ok = forward_dynamics_n<4>(ws, qd.data(), tau.data(), th.data(), out); break;
+    default: ok = forward_dynamics_n<0>(ws, qd.data(), tau.data(), th.data(), out); break;
+  }
+  if (ok) qdd = ws.rhs;
+  return ok;
 }
 
 }  // namespace armada

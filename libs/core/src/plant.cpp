@@ -1,5 +1,7 @@
 #include "armada/plant.hpp"
 
+#include <cmath>
+
 #include "armada/error.hpp"
 
 namespace armada {
@@ -31,28 +33,44 @@ bool plant::derivative(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, cons
 bool plant::step(const Eigen::Ref<const Eigen::VectorXd>& tau, sim_duration dt, sim_duration substep) {
   ARMADA_INVARIANT(substep.ns() > 0 && dt % substep == 0);
   const std::int64_t count = dt / substep;
-  const double h = substep.seconds();
+  const double h = substep.seconds(), h2 = 0.5 * h, h6 = h / 6.0;
+  const Eigen::Index n = q_.size();
   // Classic RK4 on y = (q, v), y' = (v, a(q, v)); vsum collects the stage velocities.
+  // Plain loops: for n of 2..6 Eigen's dynamic-size expressions cost more than the math.
+  double *q = q_.data(), *v = qd_.data(), *qs = qs_.data(), *vs = vs_.data(), *vsum = vsum_.data();
+  const double *a1 = a1_.data(), *a2 = a2_.data(), *a3 = a3_.data(), *a4 = a4_.data();
   for (std::int64_t k = 0; k < count; ++k) {
     bool ok = derivative(q_, qd_, tau, a1_);
-    vs_ = qd_ + (0.5 * h) * a1_;
-    qs_ = q_ + (0.5 * h) * qd_;
-    vsum_ = qd_ + 2.0 * vs_;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      qs[i] = q[i] + h2 * v[i];
+      vs[i] = v[i] + h2 * a1[i];
+      vsum[i] = v[i] + 2.0 * vs[i];
+    }
     ok = ok && derivative(qs_, vs_, tau, a2_);
-    qs_ = q_ + (0.5 * h) * vs_;
-    vs_ = qd_ + (0.5 * h) * a2_;
-    vsum_ += 2.0 * vs_;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      qs[i] = q[i] + h2 * vs[i];
+      vs[i] = v[i] + h2 * a2[i];
+      vsum[i] += 2.0 * vs[i];
+    }
     ok = ok && derivative(qs_, vs_, tau, a3_);
-    qs_ = q_ + h * vs_;
-    vs_ = qd_ + h * a3_;
-    vsum_ += vs_;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      qs[i] = q[i] + h * vs[i];
+      vs[i] = v[i] + h * a3[i];
+      vsum[i] += vs[i];
+    }
     ok = ok && derivative(qs_, vs_, tau, a4_);
     if (!ok) return false;
-    qs_ = q_ + (h / 6.0) * vsum_;
-    vs_ = qd_ + (h / 6.0) * (a1_ + 2.0 * a2_ + 2.0 * a3_ + a4_);
-    if (!qs_.allFinite() || !vs_.allFinite() || vs_.lpNorm<Eigen::Infinity>() > max_speed) return false;
-    q_.swap(qs_);
-    qd_.swap(vs_);
+    bool finite = true;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      qs[i] = q[i] + h6 * vsum[i];
+      vs[i] = v[i] + h6 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
+      finite = finite && std::isfinite(qs[i]) && std::abs(vs[i]) <= max_speed;  // NaN fails too
+    }
+    if (!finite) return false;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      q[i] = qs[i];
+      v[i] = vs[i];
+    }
   }
   return true;
 }

@@ -18,7 +18,6 @@
 ///
 /// Per-step functions take a `arm_workspace` prepared by `arm_workspace::set_angles`, write
 /// into caller-provided storage and do not allocate.
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <vector>
 
@@ -57,7 +56,12 @@ public:
 
   // Parameter layout (0-based link indices).
   int index_Z(int k) const { return k == 0 ? 0 : npairs_ + k; }
-  int index_pair(int a, int b) const { return pair_index_[static_cast<std::size_t>(a * n_ + b)]; }  ///< a != b
+  int index_pair(int a, int b) const { return pair_index(n_, a, b); }  ///< a != b
+  /// Index of c_(a,b) for n links, a != b: pairs ordered by (|b-a|, min(a,b)), after Z_1.
+  static constexpr int pair_index(int n, int a, int b) {
+    const int lo = a < b ? a : b, d = a < b ? b - a : a - b;
+    return 1 + (d - 1) * n - (d - 1) * d / 2 + lo;
+  }
   int index_gravity(int a) const { return n_ + npairs_ + a; }
   int index_friction(int a) const { return 2 * n_ + npairs_ + a; }
 
@@ -73,7 +77,6 @@ private:
   std::vector<double> l_;
   Eigen::Vector2d g_;
   Eigen::Vector2d ghat_;
-  std::vector<int> pair_index_;  // n x n, symmetric, -1 on the diagonal
   friend struct arm_workspace;
   friend struct arm_access;
 };
@@ -89,8 +92,7 @@ struct arm_workspace {
   Eigen::VectorXd phi, sphi, cphi;   // absolute angles and their sin/cos
   Eigen::VectorXd omega, rho, rhod;  // cumulative sums of qd, p, pd (phi-space)
   Eigen::VectorXd h;                 // phi-space generalised force
-  Eigen::MatrixXd M;                 // mass matrix storage for forward dynamics
-  Eigen::LLT<Eigen::MatrixXd> llt;
+  Eigen::MatrixXd M;                 // mass matrix / Cholesky factor for forward dynamics
   Eigen::VectorXd rhs;
 };
 

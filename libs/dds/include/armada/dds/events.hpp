@@ -15,6 +15,10 @@
 
 namespace armada::dds {
 
+namespace detail {
+struct listener_state;
+}  // namespace detail
+
 /// The communication statuses `status_listener` reports.
 enum class status_kind {
   requested_deadline_missed,  ///< reader: an instance got no sample within the deadline
@@ -92,13 +96,13 @@ public:
   status_listener& operator=(status_listener&& other) noexcept;
   ~status_listener();
 
-  struct state;  // shared with the handlers queued on the executor
-
 private:
   void detach() noexcept;
 
   dds_entity_t target_ = 0;
-  std::shared_ptr<state> state_;
+  // Shared with the handlers queued on the executor (they hold weak references),
+  // because those may run after this object is gone.
+  std::shared_ptr<detail::listener_state> state_;
 };
 
 }  // namespace armada::dds

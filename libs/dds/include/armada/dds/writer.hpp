@@ -16,7 +16,10 @@ namespace armada::dds {
 /// Type-independent part of `writer<T>`.
 class writer_base : public entity {
 public:
-  /// Renews MANUAL_BY_TOPIC liveliness without writing. Throws `armada::dds::error`.
+  /// Renews MANUAL_BY_TOPIC liveliness without writing, postponing LIVELINESS_LOST
+  /// by one lease. Once liveliness is lost, Cyclone 0.10.2 makes the writer alive
+  /// again only on the next write, not on this call (measured). Throws
+  /// `armada::dds::error`.
   void assert_liveliness();
   /// Number of currently matched readers. Throws `armada::dds::error`.
   [[nodiscard]] std::size_t matched_count() const;

@@ -1,0 +1,4 @@
+# armada_app: the commands of the `armada` tool.
+add_library(armada_app STATIC src/commands.cpp)
+target_include_directories(armada_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(armada_app PUBLIC armada_output PRIVATE armada_warnings)

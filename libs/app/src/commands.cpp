@@ -1,0 +1,83 @@
+#include "armada/commands.hpp"
+
+#include <chrono>
+#include <filesystem>
+#include <iomanip>
+#include <ostream>
+
+#include "armada/graph.hpp"
+#include "armada/recorder.hpp"
+#include "armada/scenario.hpp"
+#include "armada/simulator.hpp"
+
+namespace armada {
+
+namespace {
+
+void print_matrix(std::ostream& out, const Eigen::MatrixXd& m, const char* indent) {
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    out << indent << '[';
+    for (Eigen::Index j = 0; j < m.cols(); ++j) out << (j ? ", " : "") << std::setw(6) << m(i, j);
+    out << "]\n";
+  }
+}
+
+}  // namespace
+
+int validate_command(const std::string& path, std::ostream& out) {
+  const scenario sc = load_scenario(path);
+  const network_graph g(sc.sim.adjacency, sc.sim.leader_weights);
+  out << "scenario " << sc.name << " (" << path << ")\n";
+  out << "  time: step " << sc.sim.step.seconds() << " s, RK4 sub-step " << sc.sim.substep.seconds() << " s, duration "
+      << sc.sim.duration.seconds() << " s, mode " << to_string(sc.mode) << "\n";
+  out << "  followers: " << g.size() << "\n";
+  for (const auto& f : sc.sim.followers)
+    out << "    " << f.id << ": " << f.arm.links.size() << " links, controller " << to_string(f.controller.term)
+        << (f.controller.adapt ? ", adaptive" : ", adaptation off") << "\n";
+  out << "graph (receiver <- sender: weight)\n";
+  for (int i = 0; i < g.size(); ++i) {
+    if (g.leader_weights()[i] > 0) out << "  " << i + 1 << " <- leader: " << g.leader_weights()[i] << "\n";
+    for (const auto& nb : g.neighbours(i)) out << "  " << i + 1 << " <- " << nb.index + 1 << ": " << nb.weight << "\n";
+  }
+  out << "H = L + B\n";
+  print_matrix(out, g.H(), "  ");
+  out << "P (" << (sc.P_given ? "given" : "computed: diag(eta_i / xi_i), xi = H^-1 1, eta = H^-T 1") << ")\n";
+  print_matrix(out, sc.P, "  ");
+  const Eigen::VectorXd ev = g.lyapunov_eigenvalues(sc.P);
+  out << "eigenvalues of P H + H^T P:";
+  for (Eigen::Index k = 0; k < ev.size(); ++k) out << ' ' << std::setprecision(6) << ev[k];
+  out << (ev.minCoeff() > 0 ? "  (positive definite)\n" : "  (NOT positive definite)\n");
+  out << "spanning tree rooted at the leader: yes (every follower is reachable)\n";
+  return ev.minCoeff() > 0 ? 0 : 1;
+}
+
+int simulate_command(const simulate_options& o, std::ostream& out) {
+  scenario sc = load_scenario(o.scenario_path);
+  if (o.duration > 0) {
+    sc.sim.duration = sim_duration::from_seconds(o.duration);
+    validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration);
+  }
+  std::filesystem::create_directories(o.out_dir);
+  const auto dir = std::filesystem::path(o.out_dir);
+  simulator sim(sc.sim);
+  run_recorder rec(sc, (dir / "trajectory.csv").string());
+  const auto t0 = std::chrono::steady_clock::now();
+  sim.run(&rec);
+  rec.finish();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_summary((dir / "summary.json").string(), sc, rec.statistics(), {sim.steps(), wall, "in-process"});
+  out << "simulated " << sc.sim.duration.seconds() << " s in " << std::setprecision(3) << wall << " s wall ("
+      << sc.sim.duration.seconds() / wall << "x real time)\n";
+  for (std::size_t i = 0; i < rec.statistics().size(); ++i) {
+    const auto& s = rec.statistics()[i];
+    out << "  follower " << sc.sim.followers[i].id << ": final |e| " << std::setprecision(4) << s.last_e_norm()
+        << " m, RMS |e| last 10 s " << s.rms_tail() << " m";
+    if (auto tb = s.t_below(2)) out << ", |e| < 1e-3 from t = " << *tb << " s";
+    if (s.diverged()) out << ", DIVERGED at t = " << s.diverged()->seconds() << " s";
+    out << "\n";
+  }
+  out << "wrote " << (dir / "summary.json").string() << " and " << (dir / "trajectory.csv").string() << "\n";
+  return 0;
+}
+
+}  // namespace armada

@@ -1,0 +1,69 @@
+#pragma once
+/// Run outputs shared by `armada simulate` and the distributed run: trajectory.csv
+/// (tidy, one row per follower per sample) and summary.json.
+#include <Eigen/Core>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "armada/scenario.hpp"
+#include "armada/simulator.hpp"
+#include "armada/statistics.hpp"
+
+namespace armada {
+
+/// Shortest decimal text that reads back to the same double (std::to_chars).
+void append_number(std::string& out, double v);
+
+/// trajectory.csv: t,follower,x_1,x_2,xd_1,xd_2,e_norm,q_1..q_n,qd_1..qd_n,tau_1..tau_n
+/// where xd is the leader's position x_d and qd the joint velocity. With arms of
+/// different n, the columns go to the largest n and shorter rows leave cells empty.
+class trajectory_csv {
+public:
+  /// Throws std::runtime_error naming the path if it cannot be opened.
+  trajectory_csv(const std::string& path, int max_dof);
+  ~trajectory_csv();
+  trajectory_csv(const trajectory_csv&) = delete;
+  trajectory_csv& operator=(const trajectory_csv&) = delete;
+
+  void row(sim_time t, int follower, const Eigen::Vector2d& x, const Eigen::Vector2d& xd, double e_norm,
+           const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& tau);
+  /// Writes buffered rows; throws std::runtime_error on a write error.
+  void flush();
+
+private:
+  std::string path_;
+  std::FILE* f_ = nullptr;
+  int max_dof_;
+  std::string buf_;
+};
+
+/// What a run measured, besides the per-follower statistics.
+struct run_info {
+  std::int64_t steps = 0;
+  double wall_seconds = 0.0;
+  std::string mode = "in-process";
+};
+
+/// Feeds statistics every step and writes trajectory rows every sample period.
+class run_recorder final : public step_observer {
+public:
+  /// `csv_path` empty: no trajectory file.
+  run_recorder(const scenario& sc, const std::string& csv_path);
+  void on_step(std::int64_t k, sim_time t, const leader_sample& leader, std::span<const follower_view> followers) override;
+  void finish();
+  const std::vector<tracking_statistics>& statistics() const { return stats_; }
+
+private:
+  std::int64_t sample_every_;
+  std::vector<tracking_statistics> stats_;
+  std::unique_ptr<trajectory_csv> csv_;
+};
+
+/// Writes summary.json: followers (id, t_below, rms_e_last10, max_abs_tau, min_sigma_J,
+/// diverged, ...), initial (q, qd, theta_hat per follower), scenario, run.
+void write_summary(const std::string& path, const scenario& sc, const std::vector<tracking_statistics>& stats,
+                   const run_info& run);
+
+}  // namespace armada

@@ -1,0 +1,136 @@
+#include "armada/recorder.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <charconv>
+#include <fstream>
+#include <stdexcept>
+
+namespace armada {
+
+void append_number(std::string& out, double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+
+namespace {
+void append_int(std::string& out, std::int64_t v) {
+  char buf[24];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+void append_time(std::string& out, sim_time t) { append_number(out, t.seconds()); }
+}  // namespace
+
+trajectory_csv::trajectory_csv(const std::string& path, int max_dof) : path_(path), max_dof_(max_dof) {
+  f_ = std::fopen(path.c_str(), "wb");
+  if (!f_) throw std::runtime_error(path + ": cannot open for writing");
+  std::string h = "t,follower,x_1,x_2,xd_1,xd_2,e_norm";
+  for (const char* name : {"q", "qd", "tau"})
+    for (int k = 1; k <= max_dof; ++k) h += std::string(",") + name + "_" + std::to_string(k);
+  h += '\n';
+  buf_ = std::move(h);
+  buf_.reserve(1 << 20);
+}
+
+trajectory_csv::~trajectory_csv() {
+  if (f_) {
+    std::fwrite(buf_.data(), 1, buf_.size(), f_);
+    std::fclose(f_);
+  }
+}
+
+void trajectory_csv::row(sim_time t, int follower, const Eigen::Vector2d& x, const Eigen::Vector2d& xd, double e_norm,
+                         const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& tau) {
+  append_time(buf_, t);
+  buf_ += ',';
+  append_int(buf_, follower);
+  for (double v : {x[0], x[1], xd[0], xd[1], e_norm}) {
+    buf_ += ',';
+    append_number(buf_, v);
+  }
+  for (const Eigen::VectorXd* vec : {&q, &qd, &tau})
+    for (int k = 0; k < max_dof_; ++k) {
+      buf_ += ',';
+      if (k < vec->size()) append_number(buf_, (*vec)[k]);
+    }
+  buf_ += '\n';
+  if (buf_.size() > (1u << 20)) flush();
+}
+
+void trajectory_csv::flush() {
+  if (!buf_.empty() && std::fwrite(buf_.data(), 1, buf_.size(), f_) != buf_.size())
+    throw std::runtime_error(path_ + ": write failed");
+  buf_.clear();
+  if (std::fflush(f_) != 0) throw std::runtime_error(path_ + ": write failed");
+}
+
+run_recorder::run_recorder(const scenario& sc, const std::string& csv_path)
+    : sample_every_(sc.output.sample_period / sc.sim.step) {
+  const sim_time end = sim_time::from_ns(sc.sim.duration.ns());
+  int max_dof = 0;
+  for (const auto& f : sc.sim.followers) {
+    stats_.emplace_back(end, sc.sim.step, sim_duration::from_seconds(10.0));
+    max_dof = std::max(max_dof, static_cast<int>(f.arm.links.size()));
+  }
+  if (!csv_path.empty()) csv_ = std::make_unique<trajectory_csv>(csv_path, max_dof);
+}
+
+void run_recorder::on_step(std::int64_t k, sim_time t, const leader_sample& leader, std::span<const follower_view> followers) {
+  for (std::size_t i = 0; i < followers.size(); ++i) {
+    const follower_view& f = followers[i];
+    tracking_statistics& st = stats_[i];
+    if (f.diverged) {
+      st.mark_diverged(*f.diverged);
+    } else {
+      const double e = f.out->e.norm();
+      st.add(t, e, f.out->tau.lpNorm<Eigen::Infinity>(), f.out->sigma_min, f.out->singular);
+    }
+    if (csv_ && k % sample_every_ == 0) csv_->row(t, f.id, f.out->x, leader.x, f.out->e.norm(), *f.q, *f.qd, f.out->tau);
+  }
+}
+
+void run_recorder::finish() {
+  if (csv_) csv_->flush();
+}
+
+namespace {
+nlohmann::json vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+nlohmann::json opt(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+}  // namespace
+
+void write_summary(const std::string& path, const scenario& sc, const std::vector<tracking_statistics>& stats,
+                   const run_info& run) {
+  using nlohmann::json;
+  json followers = json::array(), initial = json::array();
+  for (std::size_t i = 0; i < stats.size(); ++i) {
+    const auto& s = stats[i];
+    const auto& f = sc.sim.followers[i];
+    json tb = json::object();
+    const char* names[] = {"0.1", "0.01", "0.001"};
+    for (std::size_t b = 0; b < tracking_statistics::bounds.size(); ++b) tb[names[b]] = opt(s.t_below(b));
+    followers.push_back({{"id", f.id},
+                         {"t_below", tb},
+                         {"rms_e_last10", s.rms_tail()},
+                         {"final_e_norm", s.last_e_norm()},
+                         {"max_abs_tau", s.max_abs_tau()},
+                         {"min_sigma_J", s.min_sigma()},
+                         {"singular_steps", s.singular_steps()},
+                         {"diverged", s.diverged() ? json(s.diverged()->seconds()) : json(false)}});
+    initial.push_back({{"id", f.id}, {"q", vec(f.q0)}, {"qd", vec(f.qd0)}, {"theta_hat", vec(f.theta_hat0)}});
+  }
+  const double sim_s = sc.sim.duration.seconds();
+  json doc = {{"scenario", {{"name", sc.name}, {"file", sc.file}, {"seed", sc.seed}, {"duration", sim_s},
+                            {"step", sc.sim.step.seconds()}, {"substep", sc.sim.substep.seconds()}}},
+              {"followers", followers},
+              {"initial", initial},
+              {"run", {{"mode", run.mode}, {"steps", run.steps}, {"wall_seconds", run.wall_seconds},
+                       {"real_time_factor", run.wall_seconds > 0 ? json(sim_s / run.wall_seconds) : json(nullptr)}}}};
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot open for writing");
+  out << doc.dump(2) << '\n';
+  if (!out) throw std::runtime_error(path + ": write failed");
+}
+
+}  // namespace armada

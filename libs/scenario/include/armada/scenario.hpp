@@ -1,0 +1,48 @@
+#pragma once
+/// Scenario files (YAML): one plain struct, parsed and validated in one place.
+/// Every error names the file, the line, the field path and the offending value; unknown
+/// keys are errors. The schema is documented in README.md ("Scenario files").
+#include <Eigen/Core>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include "armada/simulator.hpp"
+
+namespace armada {
+
+/// A scenario file that cannot be used. what() reads "FILE:LINE:COL: PATH: problem".
+class scenario_error : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class time_mode { lockstep, realtime };
+
+struct output_config {
+  sim_duration sample_period = sim_duration::from_ns(10'000'000);  ///< trajectory.csv period
+};
+
+struct scenario {
+  std::string file;        ///< where it was read from
+  std::string text;        ///< the file's text, verbatim (for recordings)
+  std::string name;
+  std::string description;
+  std::uint64_t seed = 1;  ///< seeds every random draw
+  time_mode mode = time_mode::lockstep;
+  double realtime_factor = 1.0;
+  simulation_config sim;   ///< with every initial value resolved (random draws done)
+  Eigen::MatrixXd P;       ///< Lyapunov weight: given in graph.P or computed
+  bool P_given = false;
+  output_config output;
+};
+
+/// Reads and validates a scenario file. Throws scenario_error.
+scenario load_scenario(const std::string& path);
+/// Parses scenario text; `file` names it in errors. Throws scenario_error.
+scenario parse_scenario(const std::string& text, const std::string& file);
+
+const char* to_string(time_mode m);
+const char* to_string(torque_term t);
+
+}  // namespace armada
