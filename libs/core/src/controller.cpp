@@ -88,7 +88,7 @@ const controller_output& adaptive_controller::compute(const controller_input& in
   forward_kinematics(ws_, o.x);
   jacobian(ws_, J_);
   jacobian_dot(ws_, in.qd, Jd_);
-  o.xdot.noalias() = J_ * in.qd;
+  o.xdot = J_.lazyProduct(in.qd);  // small products: coefficient-based, not gemv
 
   // Neighbourhood error and its rate (eq. 6).
   const leader_sample& L = in.leader;
@@ -113,8 +113,8 @@ const controller_output& adaptive_controller::compute(const controller_input& in
   subtask_->evaluate(in.q, in.qd, phi_, phid_);
   N_.setIdentity();
   N_.noalias() -= Jp_ * J_;
-  o.p.noalias() = Jp_ * v;
-  o.p.noalias() += N_ * phi_;
+  o.p = Jp_.lazyProduct(v);
+  o.p += N_.lazyProduct(phi_);
   Eigen::Vector2d Jphi, Jdphi, Jphid;
   Jphi.noalias() = J_ * phi_;
   Jdphi.noalias() = Jd_ * phi_;
@@ -129,10 +129,10 @@ const controller_output& adaptive_controller::compute(const controller_input& in
 
   // Torque (eq. 9) and adaptive law (eq. 10).
   regressor(ws_, in.qd, o.p, o.pd, Y_);
-  o.tau.noalias() = Y_ * theta_hat_;
+  o.tau = Y_.lazyProduct(theta_hat_);
   switch (cfg_.term) {
-    case torque_term::paper: o.tau.noalias() -= cfg_.kp * (J_.transpose() * o.e); break;
-    case torque_term::local: o.tau.noalias() -= cfg_.kp * (J_.transpose() * o.eps); break;
+    case torque_term::paper: o.tau -= cfg_.kp * J_.transpose().lazyProduct(o.e); break;
+    case torque_term::local: o.tau -= cfg_.kp * J_.transpose().lazyProduct(o.eps); break;
     case torque_term::none: break;
   }
   if (cfg_.ks != 0.0) o.tau -= cfg_.ks * o.s;
@@ -143,13 +143,13 @@ const controller_output& adaptive_controller::compute(const controller_input& in
     o.tau[k] = c;
   }
   if (cfg_.adapt) {
-    o.theta_hat_dot.noalias() = Y_.transpose() * o.s;
+    o.theta_hat_dot = Y_.transpose().lazyProduct(o.s);
     o.theta_hat_dot = -(gamma_inv_.array() * o.theta_hat_dot.array()).matrix();
   } else {
     o.theta_hat_dot.setZero();
   }
   tmp_n_ = in.qd - phi_;
-  o.subtask_error = (N_ * tmp_n_).norm();
+  o.subtask_error = N_.lazyProduct(tmp_n_).norm();
   return o;
 }
 

@@ -98,8 +98,14 @@ arm_workspace::arm_workspace(const planar_arm& m)
 }
 
 void arm_workspace::set_angles(const Eigen::Ref<const Eigen::VectorXd>& q) {
-  cumsum(q, phi);
-  for (Eigen::Index a = 0; a < phi.size(); ++a) fast_sincos(phi[a], sphi[a], cphi[a]);
+  const Eigen::Index n = phi.size();
+  const double* qa = q.data();
+  double *p = phi.data(), *s = sphi.data(), *c = cphi.data();
+  double acc = 0.0;
+  for (Eigen::Index a = 0; a < n; ++a) {
+    p[a] = (acc += qa[a]);
+    fast_sincos(acc, s[a], c[a]);
+  }
 }
 
 void forward_kinematics(const arm_workspace& ws, Eigen::Ref<Eigen::Vector2d> x) {
@@ -307,6 +313,31 @@ bool forward_dynamics_n(arm_workspace& ws, const double* __restrict qd, const do
 }
 
 }  // namespace
+
+namespace {
+template <int N>
+bool forward_dynamics_at_n(arm_workspace& ws, const double* q, const double* qd, const double* tau, const double* th,
+                           double* qdd) {
+  const int n = N > 0 ? N : ws.model->dof();
+  double *p = ws.phi.data(), *sp = ws.sphi.data(), *cp = ws.cphi.data();
+  double acc = 0.0;
+  for (int a = 0; a < n; ++a) {
+    p[a] = (acc += q[a]);
+    fast_sincos(acc, sp[a], cp[a]);
+  }
+  return forward_dynamics_n<N>(ws, qd, tau, th, qdd);
+}
+}  // namespace
+
+bool forward_dynamics_at(arm_workspace& ws, const double* q, const double* qd, const double* tau, const double* th,
+                         double* qdd) {
+  switch (ws.model->dof()) {
+    case 2: return forward_dynamics_at_n<2>(ws, q, qd, tau, th, qdd);
+    case 3: return forward_dynamics_at_n<3>(ws, q, qd, tau, th, qdd);
+    case 4: return forward_dynamics_at_n<4>(ws, q, qd, tau, th, qdd);
+    default: return forward_dynamics_at_n<0>(ws, q, qd, tau, th, qdd);
+  }
+}
 
 bool forward_dynamics(arm_workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& qd,
                       const Eigen::Ref<const Eigen::VectorXd>& tau, const Eigen::Ref<const Eigen::VectorXd>& th,

@@ -24,12 +24,6 @@ void plant::reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<c
   qd_ = qd;
 }
 
-bool plant::derivative(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::Ref<const Eigen::VectorXd>& tau,
-                       Eigen::VectorXd& qdd) {
-  ws_.set_angles(q);
-  return forward_dynamics(ws_, qd, tau, theta_, qdd);
-}
-
 bool plant::step(const Eigen::Ref<const Eigen::VectorXd>& tau, sim_duration dt, sim_duration substep) {
   ARMADA_INVARIANT(substep.ns() > 0 && dt % substep == 0);
   const std::int64_t count = dt / substep;
@@ -39,26 +33,28 @@ bool plant::step(const Eigen::Ref<const Eigen::VectorXd>& tau, sim_duration dt, 
   // Plain loops: for n of 2..6 Eigen's dynamic-size expressions cost more than the math.
   double *q = q_.data(), *v = qd_.data(), *qs = qs_.data(), *vs = vs_.data(), *vsum = vsum_.data();
   const double *a1 = a1_.data(), *a2 = a2_.data(), *a3 = a3_.data(), *a4 = a4_.data();
+  const double *tq = tau.data(), *th = theta_.data();
+  double *b1 = a1_.data(), *b2 = a2_.data(), *b3 = a3_.data(), *b4 = a4_.data();
   for (std::int64_t k = 0; k < count; ++k) {
-    bool ok = derivative(q_, qd_, tau, a1_);
+    bool ok = forward_dynamics_at(ws_, q, v, tq, th, b1);
     for (Eigen::Index i = 0; i < n; ++i) {
       qs[i] = q[i] + h2 * v[i];
       vs[i] = v[i] + h2 * a1[i];
       vsum[i] = v[i] + 2.0 * vs[i];
     }
-    ok = ok && derivative(qs_, vs_, tau, a2_);
+    ok = ok && forward_dynamics_at(ws_, qs, vs, tq, th, b2);
     for (Eigen::Index i = 0; i < n; ++i) {
       qs[i] = q[i] + h2 * vs[i];
       vs[i] = v[i] + h2 * a2[i];
       vsum[i] += 2.0 * vs[i];
     }
-    ok = ok && derivative(qs_, vs_, tau, a3_);
+    ok = ok && forward_dynamics_at(ws_, qs, vs, tq, th, b3);
     for (Eigen::Index i = 0; i < n; ++i) {
       qs[i] = q[i] + h * vs[i];
       vs[i] = v[i] + h * a3[i];
       vsum[i] += vs[i];
     }
-    ok = ok && derivative(qs_, vs_, tau, a4_);
+    ok = ok && forward_dynamics_at(ws_, qs, vs, tq, th, b4);
     if (!ok) return false;
     bool finite = true;
     for (Eigen::Index i = 0; i < n; ++i) {

@@ -11,7 +11,7 @@ void end_effector_state(arm_workspace& ws, Eigen::Ref<Eigen::MatrixXd> J, const 
   ws.set_angles(q);
   forward_kinematics(ws, x);
   jacobian(ws, J);
-  xdot.noalias() = J * qd;
+  xdot = J.lazyProduct(qd);
 }
 
 void validate_timing(sim_duration step, sim_duration substep, sim_duration duration) {

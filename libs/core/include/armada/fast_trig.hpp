@@ -16,7 +16,9 @@ inline void fast_sincos(double x, double& s, double& c) {
   constexpr double two_over_pi = 6.36619772367581382433e-01;
   constexpr double pio2_1 = 1.57079632673412561417e+00;   // first 33 bits of pi/2
   constexpr double pio2_1t = 6.07710050650619224932e-11;  // pi/2 - pio2_1
-  const double k = std::nearbyint(x * two_over_pi);
+  // Round to nearest without a libm call (nearbyint is not inlined without SSE4.1).
+  constexpr double round_magic = 6755399441055744.0;  // 1.5 * 2^52
+  const double k = (x * two_over_pi + round_magic) - round_magic;
   const double r0 = x - k * pio2_1;  // exact: k has few bits, pio2_1 has 33
   const double w0 = k * pio2_1t;
   const double r = r0 - w0;

@@ -128,4 +128,9 @@ bool forward_dynamics(arm_workspace& ws, const Eigen::Ref<const Eigen::VectorXd>
                       const Eigen::Ref<const Eigen::VectorXd>& tau,
                       const Eigen::Ref<const Eigen::VectorXd>& theta, Eigen::Ref<Eigen::VectorXd> qdd);
 
+/// set_angles(q) and forward_dynamics on raw arrays of n entries: the plant's hot path.
+/// qdd may be written even when it returns false.
+bool forward_dynamics_at(arm_workspace& ws, const double* q, const double* qd, const double* tau, const double* theta,
+                         double* qdd);
+
 }  // namespace armada

@@ -29,8 +29,6 @@ public:
   static constexpr double max_speed = 1e4;
 
 private:
-  bool derivative(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::Ref<const Eigen::VectorXd>& tau,
-                  Eigen::VectorXd& qdd);
   const planar_arm* model_;
   Eigen::VectorXd theta_, q_, qd_;
   arm_workspace ws_;

@@ -55,7 +55,11 @@ public:
   sample_buffer(const sample_buffer&) = delete;
   sample_buffer& operator=(const sample_buffer&) = delete;
   // Moving the vectors keeps their heap blocks, so `ptrs_` stays valid.
-  sample_buffer(sample_buffer&&) noexcept = default;
+  sample_buffer(sample_buffer&& other) noexcept
+      : samples_(std::move(other.samples_)),
+        infos_(std::move(other.infos_)),
+        ptrs_(std::move(other.ptrs_)),
+        size_(std::exchange(other.size_, 0)) {}
   sample_buffer& operator=(sample_buffer&& other) noexcept {
     if (this != &other) {
       free_contents();
