@@ -1,6 +1,9 @@
 add_executable(armada_unit_tests
   test_planar_arm.cpp
   test_graph.cpp
-  test_fast_trig.cpp)
-target_link_libraries(armada_unit_tests PRIVATE armada_core GTest::gtest_main armada_warnings)
+  test_fast_trig.cpp
+  test_scenario.cpp
+  test_simulator.cpp)
+target_link_libraries(armada_unit_tests PRIVATE armada_scenario GTest::gtest_main armada_warnings)
+target_compile_definitions(armada_unit_tests PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(armada_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

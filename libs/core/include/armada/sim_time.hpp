@@ -24,7 +24,7 @@ public:
     return sim_duration{static_cast<std::int64_t>(std::llround(s * 1e9))};
   }
   constexpr std::int64_t ns() const { return ns_; }
-  constexpr double seconds() const { return static_cast<double>(ns_) * 1e-9; }
+  constexpr double seconds() const { return static_cast<double>(ns_) / 1e9; }
   constexpr auto operator<=>(const sim_duration&) const = default;
   constexpr sim_duration operator+(sim_duration o) const { return sim_duration{ns_ + o.ns_}; }
   constexpr sim_duration operator-(sim_duration o) const { return sim_duration{ns_ - o.ns_}; }
@@ -46,7 +46,7 @@ public:
   /// The time of exchange step `k` with period `step`: exact in integer nanoseconds.
   static constexpr sim_time at_step(std::int64_t k, sim_duration step) { return sim_time{k * step.ns()}; }
   constexpr std::int64_t ns() const { return ns_; }
-  constexpr double seconds() const { return static_cast<double>(ns_) * 1e-9; }
+  constexpr double seconds() const { return static_cast<double>(ns_) / 1e9; }
   constexpr auto operator<=>(const sim_time&) const = default;
   constexpr sim_time operator+(sim_duration d) const { return sim_time{ns_ + d.ns()}; }
   constexpr sim_duration operator-(sim_time o) const { return sim_duration::from_ns(ns_ - o.ns_); }

@@ -1,0 +1,161 @@
+// Scenario files: the shipped presets parse to the paper's values; every malformed file in
+// tests/scenarios/bad fails with the error fragment its first line announces.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include "armada/scenario.hpp"
+
+#ifndef ARMADA_SOURCE_DIR
+#error "ARMADA_SOURCE_DIR must be defined"
+#endif
+
+namespace armada {
+namespace {
+
+namespace fs = std::filesystem;
+const fs::path kSource = ARMADA_SOURCE_DIR;
+
+TEST(Scenario, PaperExampleHasThePrintedValues) {
+  const scenario sc = load_scenario((kSource / "deploy/scenarios/paper-example-4.1.yaml").string());
+  EXPECT_EQ(sc.name, "paper-example-4.1");
+  EXPECT_EQ(sc.sim.step.ns(), 1'000'000);
+  EXPECT_EQ(sc.sim.substep.ns(), 100'000);
+  EXPECT_EQ(sc.sim.duration.seconds(), 60.0);
+  EXPECT_EQ(sc.sim.gravity, Eigen::Vector2d(0, 9.8));
+  EXPECT_EQ(sc.sim.leader.type, leader_config::kind::paper_eq21);
+  Eigen::MatrixXd H(4, 4);
+  H << 1, 0, 0, 0, 0, 2, 0, -1, 0, -1, 1, 0, -1, 0, -1, 2;
+  EXPECT_EQ(network_graph(sc.sim.adjacency, sc.sim.leader_weights).H(), H);
+  EXPECT_TRUE(sc.P_given);
+  EXPECT_EQ(sc.P, 9.5 * Eigen::MatrixXd::Identity(4, 4));
+  ASSERT_EQ(sc.sim.followers.size(), 4u);
+  for (int i = 1; i <= 4; ++i) {
+    const follower_setup& f = sc.sim.followers[static_cast<std::size_t>(i - 1)];
+    EXPECT_EQ(f.id, i);
+    const double m[3] = {0.52 + 0.1 * i, 0.61 + 0.06 * i, 0.54 + 0.08 * i};
+    const double l[3] = {3.2 + 0.08 * i, 2.3 + 0.04 * i, 3.38 + 0.06 * i};
+    const double F[3] = {5.81 + 0.02 * i, 5.81 + 0.021 * i, 5.81 + 0.023 * i};
+    for (std::size_t a = 0; a < 3; ++a) {
+      EXPECT_NEAR(f.arm.links[a].mass, m[a], 1e-12);
+      EXPECT_NEAR(f.arm.links[a].length, l[a], 1e-12);
+      EXPECT_NEAR(f.arm.links[a].com, l[a] / 2, 1e-12);
+      const double lc = l[a] / 2;
+      EXPECT_NEAR(f.arm.links[a].inertia, m[a] * lc * lc / 3, 1e-12);
+      EXPECT_NEAR(f.arm.friction[a], F[a], 1e-12);
+    }
+    EXPECT_EQ(f.controller.term, torque_term::paper);
+    EXPECT_EQ(f.controller.kp, 9.5);
+    EXPECT_TRUE(f.controller.adapt);
+    ASSERT_EQ(f.controller.adaptation_gain.size(), 12);
+    EXPECT_TRUE((f.controller.adaptation_gain.array() == 1.0 / 8.5).all());
+    EXPECT_EQ(f.controller.subtask.type, subtask_config::kind::paper_eq22);
+    for (const Eigen::VectorXd* v : {&f.q0, &f.qd0, &f.theta_hat0}) {
+      EXPECT_TRUE((v->array() > -std::numbers::pi).all() && (v->array() < std::numbers::pi).all());
+    }
+    EXPECT_EQ(f.theta_hat0.size(), 12);
+  }
+  // Draws are independent per follower and per field.
+  EXPECT_NE(sc.sim.followers[0].q0, sc.sim.followers[1].q0);
+  EXPECT_NE(sc.sim.followers[0].q0, sc.sim.followers[0].qd0);
+}
+
+TEST(Scenario, DrawsAreReproducibleAndFollowTheSeed) {
+  const std::string path = (kSource / "deploy/scenarios/paper-example-4.1.yaml").string();
+  const scenario a = load_scenario(path), b = load_scenario(path);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(a.sim.followers[i].q0, b.sim.followers[i].q0);
+    EXPECT_EQ(a.sim.followers[i].theta_hat0, b.sim.followers[i].theta_hat0);
+  }
+  std::ifstream in(path);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  text.replace(text.find("seed: 41"), 8, "seed: 42");
+  const scenario c = parse_scenario(text, "seed42.yaml");
+  EXPECT_NE(a.sim.followers[0].q0, c.sim.followers[0].q0);
+}
+
+TEST(Scenario, KnownParametersPresetStartsFromTrueTheta) {
+  const scenario sc = load_scenario((kSource / "deploy/scenarios/paper-example-4.1-known-parameters.yaml").string());
+  const scenario paper = load_scenario((kSource / "deploy/scenarios/paper-example-4.1.yaml").string());
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& f = sc.sim.followers[i];
+    std::vector<double> l;
+    for (const auto& k : f.arm.links) l.push_back(k.length);
+    EXPECT_EQ(f.theta_hat0, planar_arm(l, sc.sim.gravity).theta(f.arm));
+    EXPECT_FALSE(f.controller.adapt);
+    EXPECT_EQ(f.q0, paper.sim.followers[i].q0);  // same seed, same initial state
+  }
+}
+
+TEST(Scenario, MinimalScenarioWithDefaultsAndComputedP) {
+  const scenario sc = load_scenario((kSource / "tests/scenarios/good-minimal.yaml").string());
+  EXPECT_FALSE(sc.P_given);
+  EXPECT_GT(network_graph(sc.sim.adjacency, sc.sim.leader_weights).lyapunov_eigenvalues(sc.P).minCoeff(), 0.0);
+  EXPECT_EQ(sc.sim.followers[1].controller.term, torque_term::local);  // from follower_defaults
+  EXPECT_NEAR(sc.sim.followers[0].arm.links[0].com, 0.75, 1e-15);     // default: half the length
+  EXPECT_NEAR(sc.sim.followers[0].arm.links[1].com, 0.7, 1e-15);
+  EXPECT_EQ(sc.output.sample_period.ns(), 10'000'000);
+}
+
+TEST(Scenario, PiExpressions) {
+  std::string text;
+  {
+    std::ifstream in(kSource / "tests/scenarios/good-minimal.yaml");
+    text.assign((std::istreambuf_iterator<char>(in)), {});
+  }
+  text.replace(text.find("q: [0.3, 0.2]"), 13, "q: [-pi/4, 0.5*pi]");
+  const scenario sc = parse_scenario(text, "pi.yaml");
+  EXPECT_DOUBLE_EQ(sc.sim.followers[0].q0[0], -std::numbers::pi / 4);
+  EXPECT_DOUBLE_EQ(sc.sim.followers[0].q0[1], std::numbers::pi / 2);
+}
+
+TEST(Scenario, MissingFileIsNamed) {
+  try {
+    load_scenario("/nonexistent/dir/x.yaml");
+    FAIL();
+  } catch (const scenario_error& e) {
+    EXPECT_STREQ(e.what(), "/nonexistent/dir/x.yaml: cannot open scenario file");
+  }
+}
+
+std::vector<fs::path> bad_files() {
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(kSource / "tests/scenarios/bad"))
+    if (e.path().extension() == ".yaml") out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+class BadScenario : public ::testing::TestWithParam<fs::path> {};
+
+TEST_P(BadScenario, FailsWithTheAnnouncedError) {
+  const fs::path& p = GetParam();
+  std::ifstream in(p);
+  std::string first;
+  std::getline(in, first);
+  const std::string tag = "# expect: ";
+  ASSERT_EQ(first.rfind(tag, 0), 0u) << p << " must start with '" << tag << "'";
+  const std::string expected = first.substr(tag.size());
+  try {
+    load_scenario(p.string());
+    FAIL() << p << " was accepted";
+  } catch (const scenario_error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(expected), std::string::npos) << "message: " << msg << "\nexpected fragment: " << expected;
+    EXPECT_EQ(msg.rfind(p.string() + ":", 0), 0u) << "message must start with the file name: " << msg;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Files, BadScenario, ::testing::ValuesIn(bad_files()),
+                         [](const ::testing::TestParamInfo<fs::path>& param_info) {
+                           std::string n = param_info.param.stem().string();
+                           for (char& c : n) if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return n;
+                         });
+
+TEST(Scenario, ThereAreAtLeastTwentyMalformedFiles) { EXPECT_GE(bad_files().size(), 20u); }
+
+}  // namespace
+}  // namespace armada
