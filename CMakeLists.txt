@@ -36,9 +36,7 @@ add_library(armada_asio INTERFACE)
 target_link_libraries(armada_asio INTERFACE Boost::headers Threads::Threads)
 target_compile_definitions(armada_asio INTERFACE BOOST_ASIO_DISABLE_CO_AWAIT BOOST_ASIO_NO_DEPRECATED)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/idl/CMakeLists.txt)
-  add_subdirectory(idl)
-endif()
+add_subdirectory(idl)
 add_subdirectory(libs)
 add_subdirectory(services)
 

@@ -1,1 +1,5 @@
-
+# Benchmarks: their own target, never part of the tests. Run: build/bin/armada_bench
+find_package(benchmark REQUIRED)
+add_executable(armada_bench bench_core.cpp)
+target_link_libraries(armada_bench PRIVATE armada_scenario benchmark::benchmark armada_warnings)
+target_compile_definitions(armada_bench PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

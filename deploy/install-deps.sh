@@ -9,7 +9,7 @@ pkgs=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   cyclonedds-dev cyclonedds-tools
   libzstd-dev liblz4-dev
-  iproute2 nftables openssl procps
+  iproute2 nftables openssl procps python3
 )
 missing=()
 for p in "${pkgs[@]}"; do

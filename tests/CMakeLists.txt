@@ -1,6 +1,5 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 add_subdirectory(unit)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds/CMakeLists.txt AND NOT ARMADA_SKIP_DDS)
-  add_subdirectory(dds)
-endif()
+add_subdirectory(dds)
+add_subdirectory(e2e)

@@ -6,7 +6,7 @@
 # values actually used are written to summary.json ("initial").
 name: paper-example-4.1-known-parameters
 description: Example 4.1 with Theta_hat(0) = true Theta and adaptation off.
-seed: 41
+seed: 3
 time:
   step: 0.001       # exchange period [s]
   substep: 0.0001   # RK4 sub-step [s]

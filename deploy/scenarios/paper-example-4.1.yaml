@@ -5,7 +5,7 @@
 # values actually used are written to summary.json ("initial").
 name: paper-example-4.1
 description: Example 4.1 with the printed gains; initial values drawn in (-pi, pi).
-seed: 41
+seed: 3
 time:
   step: 0.001       # exchange period [s]
   substep: 0.0001   # RK4 sub-step [s]

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "armada/commands.hpp"
+#include "armada/error.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"armada: co-simulation of networked adaptive manipulators"};
@@ -19,11 +20,29 @@ int main(int argc, char** argv) {
   simulate->add_option("scenario", sim.scenario_path, "Scenario file (YAML)")->required();
   simulate->add_option("--out", sim.out_dir, "Output folder for summary.json and trajectory.csv")->required();
   simulate->add_option("--duration", sim.duration, "Override time.duration [s]")->check(CLI::PositiveNumber);
+  std::uint64_t seed = 0;
+  auto* seed_opt = simulate->add_option("--seed", seed, "Override the scenario's seed (changes the random initial values)");
+
+  armada::compare_options cmp;
+  std::string seeds = "1-20";
+  auto* compare = app.add_subcommand("compare", "Run scenarios over many seeds and print a Markdown table");
+  compare->add_option("scenarios", cmp.scenario_paths, "Scenario files (YAML)")->required();
+  compare->add_option("--seeds", seeds, "Seed range A-B")->capture_default_str();
 
   CLI11_PARSE(app, argc, argv);
   try {
     if (*validate) return armada::validate_command(validate_path, std::cout);
-    if (*simulate) return armada::simulate_command(sim, std::cout);
+    if (*simulate) {
+      if (*seed_opt) sim.seed = seed;
+      return armada::simulate_command(sim, std::cout);
+    }
+    if (*compare) {
+      const auto dash = seeds.find('-');
+      if (dash == std::string::npos) throw armada::input_error("--seeds must look like A-B, got '" + seeds + "'");
+      cmp.first_seed = std::stoull(seeds.substr(0, dash));
+      cmp.last_seed = std::stoull(seeds.substr(dash + 1));
+      return armada::compare_command(cmp, std::cout);
+    }
   } catch (const std::exception& e) {
     std::cerr << "armada: error: " << e.what() << "\n";
     return 2;

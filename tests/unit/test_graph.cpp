@@ -53,27 +53,12 @@ TEST(Graph, LaplacianRowsSumToZero) {
   }
 }
 
-/// A random graph with a spanning tree: a random tree (each node i > 0 hears from an
-/// earlier node in a random order) plus extra random edges; only the root hears the leader.
-network_graph random_tree_graph(rng& r, int n, double extra) {
-  std::vector<int> order(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
-  for (int i = n - 1; i > 0; --i) std::swap(order[static_cast<std::size_t>(i)], order[r.next() % static_cast<std::uint64_t>(i + 1)]);
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
-  for (int k = 1; k < n; ++k) A(order[static_cast<std::size_t>(k)], order[r.next() % static_cast<std::uint64_t>(k)]) = r.uniform(0.2, 2);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      if (i != j && r.uniform01() < extra) A(i, j) = r.uniform(0.2, 2);
-  Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
-  b[order[0]] = r.uniform(0.5, 2);
-  return network_graph(A, b);
-}
-
 TEST(Graph, StabilisingPMakesLyapunovMatrixPositive) {
   rng r(17);
   for (int trial = 0; trial < 200; ++trial) {
     const int n = 1 + static_cast<int>(r.next() % 30);
-    const auto g = random_tree_graph(r, n, trial % 2 ? 0.1 : 0.0);
+    const auto g = random_spanning_graph(r, n, trial % 2 ? 0.1 : 0.0);
+    EXPECT_TRUE(network_graph::unreachable(g.adjacency(), g.leader_weights()).empty());
     const Eigen::MatrixXd P = g.stabilising_P();
     EXPECT_TRUE((P.diagonal().array() > 0).all());
     EXPECT_GT(g.lyapunov_eigenvalues(P).minCoeff(), 0.0) << "trial " << trial << " n " << n;

@@ -71,7 +71,7 @@ TEST(Scenario, DrawsAreReproducibleAndFollowTheSeed) {
   }
   std::ifstream in(path);
   std::string text((std::istreambuf_iterator<char>(in)), {});
-  text.replace(text.find("seed: 41"), 8, "seed: 42");
+  text.replace(text.find("seed: 3\n"), 7, "seed: 42");
   const scenario c = parse_scenario(text, "seed42.yaml");
   EXPECT_NE(a.sim.followers[0].q0, c.sim.followers[0].q0);
 }

@@ -2,9 +2,12 @@
 
 #include <chrono>
 #include <filesystem>
+#include <algorithm>
 #include <iomanip>
+#include <sstream>
 #include <ostream>
 
+#include "armada/error.hpp"
 #include "armada/graph.hpp"
 #include "armada/recorder.hpp"
 #include "armada/scenario.hpp"
@@ -52,7 +55,7 @@ int validate_command(const std::string& path, std::ostream& out) {
 }
 
 int simulate_command(const simulate_options& o, std::ostream& out) {
-  scenario sc = load_scenario(o.scenario_path);
+  scenario sc = load_scenario(o.scenario_path, o.seed);
   if (o.duration > 0) {
     sc.sim.duration = sim_duration::from_seconds(o.duration);
     validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration);
@@ -77,6 +80,49 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
     out << "\n";
   }
   out << "wrote " << (dir / "summary.json").string() << " and " << (dir / "trajectory.csv").string() << "\n";
+  return 0;
+}
+
+int compare_command(const compare_options& o, std::ostream& out) {
+  if (o.first_seed > o.last_seed) throw input_error("--seeds: the first seed must not exceed the last");
+  const std::uint64_t runs = o.last_seed - o.first_seed + 1;
+  out << "| scenario | follower | median RMS \\|e\\| last 10 s [m] | worst [m] | diverged runs |\n";
+  out << "|---|---|---|---|---|\n";
+  for (const std::string& path : o.scenario_paths) {
+    std::vector<std::vector<double>> rms;
+    std::vector<int> diverged;
+    std::string name;
+    for (std::uint64_t seed = o.first_seed; seed <= o.last_seed; ++seed) {
+      const scenario sc = load_scenario(path, seed);
+      name = sc.name;
+      simulator sim(sc.sim);
+      run_recorder rec(sc, "");
+      sim.run(&rec);
+      rms.resize(rec.statistics().size());
+      diverged.resize(rec.statistics().size());
+      for (std::size_t i = 0; i < rec.statistics().size(); ++i) {
+        const auto& st = rec.statistics()[i];
+        if (st.diverged()) ++diverged[i];
+        else rms[i].push_back(st.rms_tail());
+      }
+    }
+    for (std::size_t i = 0; i < rms.size(); ++i) {
+      auto& v = rms[i];
+      std::sort(v.begin(), v.end());
+      std::ostringstream med, worst;
+      med << std::setprecision(3);
+      worst << std::setprecision(3);
+      if (v.empty()) { med << "-"; worst << "-"; }
+      else {
+        const std::size_t h = v.size() / 2;
+        med << (v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]));
+        worst << v.back();
+      }
+      out << "| " << name << " | " << i + 1 << " | " << med.str() << " | " << worst.str() << " | " << diverged[i] << "/" << runs
+          << " |\n";
+    }
+  }
+  out << "\nseeds " << o.first_seed << "-" << o.last_seed << "; median and worst over the runs that did not diverge\n";
   return 0;
 }
 

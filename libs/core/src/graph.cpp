@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "armada/error.hpp"
+#include "armada/rng.hpp"
 
 namespace armada {
 
@@ -125,6 +126,21 @@ Eigen::VectorXd network_graph::lyapunov_eigenvalues(const Eigen::MatrixXd& P) co
   const Eigen::MatrixXd h = H();
   const Eigen::MatrixXd Q = P * h + h.transpose() * P;
   return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (Q + Q.transpose()), Eigen::EigenvaluesOnly).eigenvalues();
+}
+
+network_graph random_spanning_graph(rng& r, int n, double extra) {
+  const auto N = static_cast<std::size_t>(n);
+  std::vector<int> order(N);
+  for (int i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
+  for (std::size_t i = N - 1; i > 0; --i) std::swap(order[i], order[r.next() % (i + 1)]);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  for (std::size_t k = 1; k < N; ++k) A(order[k], order[r.next() % k]) = r.uniform(0.2, 2);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      if (i != j && r.uniform01() < extra) A(i, j) = r.uniform(0.2, 2);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
+  b[order[0]] = r.uniform(0.5, 2);
+  return network_graph(A, b);
 }
 
 }  // namespace armada

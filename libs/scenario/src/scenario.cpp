@@ -378,7 +378,7 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
 
 }  // namespace
 
-scenario parse_scenario(const std::string& text, const std::string& file) {
+scenario parse_scenario(const std::string& text, const std::string& file, std::optional<std::uint64_t> seed) {
   scenario sc;
   sc.file = file;
   sc.text = text;
@@ -400,6 +400,7 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
     if (v < 0) s->fail_value("must be >= 0");
     sc.seed = static_cast<std::uint64_t>(v);
   }
+  if (seed) sc.seed = *seed;
 
   const field t = top["time"];
   t.allow_keys({"step", "substep", "duration", "mode", "realtime_factor"});
@@ -466,12 +467,12 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
   return sc;
 }
 
-scenario load_scenario(const std::string& path) {
+scenario load_scenario(const std::string& path, std::optional<std::uint64_t> seed) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw scenario_error(path + ": cannot open scenario file");
   std::ostringstream ss;
   ss << in.rdbuf();
-  return parse_scenario(ss.str(), path);
+  return parse_scenario(ss.str(), path, seed);
 }
 
 }  // namespace armada

@@ -1,6 +1,9 @@
 #pragma once
 /// The `armada` command-line tool's commands, as plain functions (main only parses).
+#include <cstdint>
 #include <iosfwd>
+#include <optional>
+#include <vector>
 #include <string>
 
 namespace armada {
@@ -13,10 +16,22 @@ struct simulate_options {
   std::string scenario_path;
   std::string out_dir;
   double duration = 0.0;  ///< > 0 overrides time.duration [s]
+  std::optional<std::uint64_t> seed;  ///< overrides the scenario's seed (random draws change)
 };
 
 /// `armada simulate SCENARIO --out DIR`: runs in-process and writes DIR/summary.json and
 /// DIR/trajectory.csv. Returns the process exit code.
 int simulate_command(const simulate_options& o, std::ostream& out);
+
+struct compare_options {
+  std::vector<std::string> scenario_paths;
+  std::uint64_t first_seed = 1;
+  std::uint64_t last_seed = 20;
+};
+
+/// `armada compare SCENARIO... --seeds A-B`: runs every scenario in-process once per seed
+/// and prints a Markdown table: per follower the median and worst RMS of |e| over the
+/// last 10 s among runs that did not diverge, and how many runs diverged.
+int compare_command(const compare_options& o, std::ostream& out);
 
 }  // namespace armada

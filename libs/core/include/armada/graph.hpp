@@ -49,6 +49,13 @@ private:
   Eigen::VectorXd b_;
 };
 
+class rng;
+/// A random graph of n followers with a directed spanning tree rooted at the leader: a
+/// random tree (each follower, in a random order, hears one earlier follower; only the
+/// first hears the leader), plus each other directed edge with probability `extra`.
+/// Weights are uniform in [0.2, 2].
+network_graph random_spanning_graph(rng& r, int n, double extra);
+
 /// "1, 3 and 4"-style listing of 1-based ids for error messages.
 std::string format_ids(const std::vector<int>& zero_based);
 

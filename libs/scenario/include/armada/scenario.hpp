@@ -4,6 +4,7 @@
 /// keys are errors. The schema is documented in README.md ("Scenario files").
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -37,10 +38,11 @@ struct scenario {
   output_config output;
 };
 
-/// Reads and validates a scenario file. Throws scenario_error.
-scenario load_scenario(const std::string& path);
+/// Reads and validates a scenario file; `seed`, if given, replaces the file's seed before
+/// any value is drawn. Throws scenario_error.
+scenario load_scenario(const std::string& path, std::optional<std::uint64_t> seed = std::nullopt);
 /// Parses scenario text; `file` names it in errors. Throws scenario_error.
-scenario parse_scenario(const std::string& text, const std::string& file);
+scenario parse_scenario(const std::string& text, const std::string& file, std::optional<std::uint64_t> seed = std::nullopt);
 
 const char* to_string(time_mode m);
 const char* to_string(torque_term t);

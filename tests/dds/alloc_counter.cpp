@@ -1,0 +1,50 @@
+// Interposes malloc/calloc/realloc for the whole test process (an executable's
+// definitions take precedence over libc's, also for calls from libddsc and
+// libstdc++) and forwards to glibc's implementations. No libc header is included:
+// glibc declares these functions with an exception specification of its own.
+#include "alloc_counter.hpp"
+
+#include <cstddef>
+
+extern "C" {
+void* __libc_malloc(std::size_t n);
+void* __libc_calloc(std::size_t count, std::size_t n);
+void* __libc_realloc(void* p, std::size_t n);
+}
+
+namespace {
+// Plain thread_local PODs: no constructor, so no allocation on first access.
+thread_local bool t_counting = false;
+thread_local std::uint64_t t_count = 0;
+}  // namespace
+
+extern "C" {
+void* malloc(std::size_t n) {
+  if (t_counting)
+    ++t_count;
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t count, std::size_t n) {
+  if (t_counting)
+    ++t_count;
+  return __libc_calloc(count, n);
+}
+void* realloc(void* p, std::size_t n) {
+  if (t_counting)
+    ++t_count;
+  return __libc_realloc(p, n);
+}
+}
+
+namespace armada::dds::test {
+
+allocation_counter::allocation_counter() noexcept {
+  t_count = 0;
+  t_counting = true;
+}
+
+allocation_counter::~allocation_counter() { t_counting = false; }
+
+std::uint64_t allocation_counter::count() const noexcept { return t_count; }
+
+}  // namespace armada::dds::test
