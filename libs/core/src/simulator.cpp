@@ -57,7 +57,7 @@ simulator::simulator(const simulation_config& cfg)
     f_.push_back(std::move(f));
   }
   for (const auto& f : f_)
-    views_.push_back({f->id, &f->model, &f->plant_.q(), &f->plant_.qd(), &f->ctrl.last(), &f->ctrl.theta_hat(), {}});
+    views_.push_back({f->id, &f->model, &f->plant_.q(), &f->plant_.qd(), &f->x, &f->xdot, &f->ctrl.last(), &f->ctrl.theta_hat(), {}});
 }
 
 simulator::~simulator() = default;

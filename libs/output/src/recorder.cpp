@@ -42,7 +42,8 @@ trajectory_csv::~trajectory_csv() {
 }
 
 void trajectory_csv::row(sim_time t, int follower, const Eigen::Vector2d& x, const Eigen::Vector2d& xd, double e_norm,
-                         const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& tau) {
+                         const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                         const Eigen::Ref<const Eigen::VectorXd>& tau) {
   append_time(buf_, t);
   buf_ += ',';
   append_int(buf_, follower);
@@ -50,7 +51,7 @@ void trajectory_csv::row(sim_time t, int follower, const Eigen::Vector2d& x, con
     buf_ += ',';
     append_number(buf_, v);
   }
-  for (const Eigen::VectorXd* vec : {&q, &qd, &tau})
+  for (const Eigen::Ref<const Eigen::VectorXd>* vec : {&q, &qd, &tau})
     for (int k = 0; k < max_dof_; ++k) {
       buf_ += ',';
       if (k < vec->size()) append_number(buf_, (*vec)[k]);
@@ -78,16 +79,32 @@ run_recorder::run_recorder(const scenario& sc, const std::string& csv_path)
 }
 
 void run_recorder::on_step(std::int64_t k, sim_time t, const leader_sample& leader, std::span<const follower_view> followers) {
+  scratch_.resize(followers.size());
   for (std::size_t i = 0; i < followers.size(); ++i) {
     const follower_view& f = followers[i];
+    step_record& r = scratch_[i];
+    r.id = f.id;
+    r.x = *f.x;
+    r.n = static_cast<int>(f.q->size());
+    r.q = f.q->data();
+    r.qd = f.qd->data();
+    r.tau = f.out->tau.data();
+    r.sigma_min = f.out->sigma_min;
+    r.singular = f.out->singular;
+    r.diverged = f.diverged;
+  }
+  add(k, t, leader.x, scratch_);
+}
+
+void run_recorder::add(std::int64_t k, sim_time t, const Eigen::Vector2d& x_d, std::span<const step_record> followers) {
+  for (std::size_t i = 0; i < followers.size(); ++i) {
+    const step_record& f = followers[i];
     tracking_statistics& st = stats_[i];
-    if (f.diverged) {
-      st.mark_diverged(*f.diverged);
-    } else {
-      const double e = f.out->e.norm();
-      st.add(t, e, f.out->tau.lpNorm<Eigen::Infinity>(), f.out->sigma_min, f.out->singular);
-    }
-    if (csv_ && k % sample_every_ == 0) csv_->row(t, f.id, f.out->x, leader.x, f.out->e.norm(), *f.q, *f.qd, f.out->tau);
+    const Eigen::Map<const Eigen::VectorXd> q(f.q, f.n), qd(f.qd, f.n), tau(f.tau, f.n);
+    const double e = (f.x - x_d).norm();
+    if (f.diverged) st.mark_diverged(*f.diverged);
+    else st.add(t, e, tau.lpNorm<Eigen::Infinity>(), f.sigma_min, f.singular);
+    if (csv_ && k % sample_every_ == 0) csv_->row(t, f.id, f.x, x_d, e, q, qd, tau);
   }
 }
 

@@ -50,7 +50,9 @@ struct follower_view {
   const planar_arm* model;
   const Eigen::VectorXd* q;
   const Eigen::VectorXd* qd;
-  const controller_output* out;   ///< tau_k and diagnostics at t_k
+  const Eigen::Vector2d* x;       ///< end-effector position at t_k (from the plant state)
+  const Eigen::Vector2d* xdot;    ///< end-effector velocity at t_k
+  const controller_output* out;   ///< tau_k and diagnostics at t_k (stale once diverged)
   const Eigen::VectorXd* theta_hat;
   std::optional<sim_time> diverged;  ///< set once the follower diverged (state then frozen)
 };

@@ -28,7 +28,8 @@ public:
   trajectory_csv& operator=(const trajectory_csv&) = delete;
 
   void row(sim_time t, int follower, const Eigen::Vector2d& x, const Eigen::Vector2d& xd, double e_norm,
-           const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& tau);
+           const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+           const Eigen::Ref<const Eigen::VectorXd>& tau);
   /// Writes buffered rows; throws std::runtime_error on a write error.
   void flush();
 
@@ -46,12 +47,28 @@ struct run_info {
   std::string mode = "in-process";
 };
 
-/// Feeds statistics every step and writes trajectory rows every sample period.
+/// One follower at one exchange step, as any transport delivers it.
+struct step_record {
+  int id = 0;
+  Eigen::Vector2d x = Eigen::Vector2d::Zero();  ///< end-effector position at t_k
+  int n = 0;                     ///< joints
+  const double* q = nullptr;     ///< n joint positions
+  const double* qd = nullptr;    ///< n joint velocities
+  const double* tau = nullptr;   ///< n torques applied over [t_k, t_k+1)
+  double sigma_min = 0.0;
+  bool singular = false;
+  std::optional<sim_time> diverged;
+};
+
+/// Feeds statistics every step and writes trajectory rows every sample period. The
+/// in-process simulator and the DDS logger both go through add(), so their outputs agree.
 class run_recorder final : public step_observer {
 public:
   /// `csv_path` empty: no trajectory file.
   run_recorder(const scenario& sc, const std::string& csv_path);
   void on_step(std::int64_t k, sim_time t, const leader_sample& leader, std::span<const follower_view> followers) override;
+  /// Step k at time t with the leader at x_d.
+  void add(std::int64_t k, sim_time t, const Eigen::Vector2d& x_d, std::span<const step_record> followers);
   void finish();
   const std::vector<tracking_statistics>& statistics() const { return stats_; }
 
@@ -59,6 +76,7 @@ private:
   std::int64_t sample_every_;
   std::vector<tracking_statistics> stats_;
   std::unique_ptr<trajectory_csv> csv_;
+  std::vector<step_record> scratch_;
 };
 
 /// Writes summary.json: followers (id, t_below, rms_e_last10, max_abs_tau, min_sigma_J,

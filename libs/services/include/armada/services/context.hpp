@@ -1,0 +1,116 @@
+#pragma once
+/// What every armada service shares: its options, the scenario, and the DDS entities of
+/// one run (domain with an explicit configuration, participant, partitioned
+/// publisher/subscriber, topics, QoS). Services adapt core objects to DDS; nothing here
+/// is used by the math libraries.
+#include <atomic>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/signal_set.hpp>
+
+#include "armada/dds/dds.hpp"
+#include "armada/scenario.hpp"
+
+namespace armada::svc {
+
+/// Command-line options common to the services.
+struct service_options {
+  std::string scenario_path;
+  std::uint64_t run_id = 1;          ///< every sample carries it; others are rejected
+  int domain = 1;                    ///< DDS domain id (0..232)
+  std::string partition;             ///< empty: "armada-<run_id>"
+  std::optional<time_mode> mode;     ///< overrides time.mode
+  std::optional<double> rtf;         ///< overrides time.realtime_factor
+  std::optional<std::uint64_t> seed; ///< overrides the scenario's seed
+  std::optional<double> duration;    ///< overrides time.duration [s]
+  int id = 0;                        ///< follower/plant id (1..N)
+  std::string out_dir;               ///< logger: where outputs go
+  std::string dds_config;            ///< Cyclone XML or file URI; empty: isolated loopback
+  double lease = 2.0;                ///< participant lease [s] (how soon a dead peer is noticed)
+};
+
+/// Sender ids in sample headers.
+inline constexpr std::uint32_t leader_sender = 0;
+inline constexpr std::uint32_t topology_sender = 1000;
+inline constexpr std::uint32_t logger_sender = 1001;
+inline constexpr std::uint32_t orchestrator_sender = 1002;
+
+/// The scenario after command-line overrides (validated).
+scenario load_for_service(const service_options& o);
+
+/// The DDS side of one run, for one service.
+class run_context {
+  // Declared first: members are built in this order, and the topics need pp_.
+  service_options opt_;
+  scenario sc_;
+  std::uint32_t sender_;
+  dds::domain domain_;
+  dds::participant pp_;
+  dds::publisher pub_;
+  dds::subscriber sub_;
+
+public:
+  /// Creates the domain (explicit configuration), participant and topics. Throws
+  /// armada::dds::error or scenario_error.
+  run_context(const service_options& o, std::uint32_t sender_id);
+  ~run_context();
+  run_context(const run_context&) = delete;
+  run_context& operator=(const run_context&) = delete;
+
+  const scenario& sc() const { return sc_; }
+  const service_options& options() const { return opt_; }
+  std::uint32_t sender() const { return sender_; }
+  std::uint64_t run_id() const { return opt_.run_id; }
+  std::int64_t steps() const { return sc_.sim.duration / sc_.sim.step; }
+  bool lockstep() const { return sc_.mode == time_mode::lockstep; }
+
+  /// QoS of the per-step state topics: reliable; KEEP_ALL in lockstep (nothing may be
+  /// lost), KEEP_LAST 1 in realtime; deadline (wall time) and automatic liveliness.
+  dds::qos state_qos() const;
+  /// QoS of the neighbour lists: reliable, TRANSIENT_LOCAL, KEEP_LAST 16 per follower.
+  dds::qos durable_qos() const;
+  /// Deadline on state readers and writers [wall time].
+  std::chrono::nanoseconds deadline() const;
+
+  dds::participant& participant() { return pp_; }
+  dds::publisher& pub() { return pub_; }
+  dds::subscriber& sub() { return sub_; }
+  dds::topic<armada_LeaderState> leader_topic;
+  dds::topic<armada_EndEffectorState> ee_topic;
+  dds::topic<armada_JointState> joint_topic;
+  dds::topic<armada_TorqueCommand> torque_topic;
+  dds::topic<armada_NeighbourList> neighbours_topic;
+  dds::topic<armada_ControllerDiagnostics> diagnostics_topic;
+  dds::topic<armada_ServiceEvent> events_topic;
+
+  /// Set by SIGINT/SIGTERM (handled on the context's Asio thread).
+  bool stopping() const { return stop_.load(std::memory_order_relaxed); }
+  void request_stop() { stop_.store(true); }
+  /// The Asio loop that status listeners post to; runs on its own thread.
+  boost::asio::io_context& io() { return io_; }
+
+  /// Publishes a ServiceEvent and logs it.
+  void event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related = 0, double value = 0.0,
+             std::uint64_t step = 0);
+
+  /// Fills a sample header for step k.
+  armada_SampleHeader header(std::int64_t k) const;
+
+private:
+  std::atomic<bool> stop_{false};
+  boost::asio::io_context io_;
+  boost::asio::signal_set signals_;
+  std::thread io_thread_;
+  std::optional<dds::writer<armada_ServiceEvent>> events_;
+};
+
+/// Partition name of a run.
+std::string partition_of(const service_options& o);
+/// The Cyclone configuration a service uses (options.dds_config or the loopback one).
+std::string dds_config_of(const service_options& o);
+
+}  // namespace armada::svc

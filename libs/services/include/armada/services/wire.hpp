@@ -1,0 +1,165 @@
+#pragma once
+/// Between DDS samples and core types: vectors, step-indexed queues, and the checks that
+/// keep bad data off the controller (wrong run, unknown sender, wrong dimension, NaN or
+/// Inf, a step that goes backwards). Rejected samples are counted per reason.
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+
+#include <spdlog/spdlog.h>
+
+#include "armada/dds/dds.hpp"
+#include "armada/services/context.hpp"
+
+namespace armada::svc {
+
+/// A joint- or task-space vector without heap storage (services handle n <= 16).
+using small_vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 16, 1>;
+
+inline void borrow(armada_Vector& seq, const double* data, Eigen::Index n) {
+  dds::borrow(seq, std::span<const double>(data, static_cast<std::size_t>(n)));
+}
+template <class V>
+void borrow(armada_Vector& seq, const V& v) { borrow(seq, v.data(), v.size()); }
+inline void borrow(armada_ParamVector& seq, const Eigen::VectorXd& v) {
+  dds::borrow(seq, std::span<const double>(v.data(), static_cast<std::size_t>(v.size())));
+}
+inline Eigen::Map<const Eigen::VectorXd> as_eigen(const armada_Vector& s) {
+  return {s._buffer, static_cast<Eigen::Index>(s._length)};
+}
+inline bool all_finite(const armada_Vector& s) {
+  for (std::uint32_t i = 0; i < s._length; ++i)
+    if (!std::isfinite(s._buffer[i])) return false;
+  return true;
+}
+
+enum class reject { other_run, unknown_sender, wrong_dimension, not_finite, step_backwards, duplicate_step };
+inline constexpr std::array<const char*, 6> reject_names{"other_run", "unknown_sender", "wrong_dimension",
+                                                         "not_finite", "step_backwards", "duplicate_step"};
+
+struct reject_counts {
+  std::array<std::uint64_t, 6> n{};
+  std::uint64_t total() const {
+    std::uint64_t t = 0;
+    for (auto v : n) t += v;
+    return t;
+  }
+};
+
+/// A reader of one topic with header checks. `drain(handler)` takes every sample; the
+/// header is checked (run id, step order per sender), then `handler(sample)` checks the
+/// payload and stores it, returning a reason to reject or nothing.
+template <dds::topic_type T>
+class inbox {
+public:
+  inbox(run_context& ctx, dds::topic<T>& tp, const dds::qos& q, std::string name, std::size_t capacity = 64)
+      : ctx_(&ctx), name_(std::move(name)), reader_(ctx.sub(), tp, q), buf_(capacity) {}
+
+  template <class Handler>
+  std::size_t drain(Handler&& handler) {
+    std::size_t accepted = 0;
+    while (true) {
+      const std::size_t got = reader_.take(buf_);
+      for (std::size_t i = 0; i < got; ++i) {
+        if (!buf_.valid(i)) continue;
+        const T& s = buf_[i];
+        ++received_;
+        std::optional<reject> why;
+        if (s.header.run_id != ctx_->run_id()) why = reject::other_run;
+        else if (auto it = last_.find(s.header.sender_id); it != last_.end() && s.header.step <= it->second)
+          why = s.header.step < it->second ? reject::step_backwards : reject::duplicate_step;
+        if (!why) why = handler(s);
+        if (why) {
+          note(*why, s.header);
+        } else {
+          last_[s.header.sender_id] = s.header.step;
+          ++accepted;
+        }
+      }
+      if (got < buf_.capacity()) break;
+    }
+    return accepted;
+  }
+
+  dds::reader<T>& reader() { return reader_; }
+  const reject_counts& rejected() const { return rejected_; }
+  std::uint64_t received() const { return received_; }
+  const std::string& name() const { return name_; }
+
+private:
+  void note(reject why, const armada_SampleHeader& h) {
+    auto& c = rejected_.n[static_cast<std::size_t>(why)];
+    if (c++ < 3 || (c & (c - 1)) == 0)  // the first three, then at powers of two
+      ctx_->event(armada_EVENT_WARNING,
+                  fmt::format("rejected {} sample from sender {} (step {}, run {}): {} (count {})", name_, h.sender_id, h.step,
+                              h.run_id, reject_names[static_cast<std::size_t>(why)], c),
+                  h.sender_id, static_cast<double>(c), h.step);
+  }
+
+  run_context* ctx_;
+  std::string name_;
+  dds::reader<T> reader_;
+  dds::sample_buffer<T> buf_;
+  std::map<std::uint32_t, std::uint64_t> last_;
+  reject_counts rejected_;
+  std::uint64_t received_ = 0;
+};
+
+/// Samples of one sender by step, oldest first.
+template <class P>
+class step_queue {
+public:
+  void push(std::uint64_t step, P p) { q_.emplace_back(step, std::move(p)); }
+  /// The sample of step k, dropping older ones; null if it has not arrived.
+  const P* at(std::uint64_t k) {
+    while (!q_.empty() && q_.front().first < k) q_.pop_front();
+    return !q_.empty() && q_.front().first == k ? &q_.front().second : nullptr;
+  }
+  /// The newest sample, dropping the others; null if none.
+  const P* latest() {
+    while (q_.size() > 1) q_.pop_front();
+    return q_.empty() ? nullptr : &q_.front().second;
+  }
+  std::optional<std::uint64_t> newest_step() const {
+    return q_.empty() ? std::nullopt : std::optional<std::uint64_t>(q_.back().first);
+  }
+  bool empty() const { return q_.empty(); }
+
+private:
+  std::deque<std::pair<std::uint64_t, P>> q_;
+};
+
+struct joint_payload {
+  small_vector q, qd;
+  bool diverged = false;
+};
+struct ee_payload {
+  Eigen::Vector2d x, xd;
+};
+struct torque_payload {
+  small_vector tau;
+  bool diverged = false;
+};
+struct diag_payload {
+  double sigma_min = 0;
+  bool singular = false;
+};
+
+/// Payload checks shared by the services. They return the reason to reject, if any.
+std::optional<reject> check_joint(const armada_JointState& s, int n);
+std::optional<reject> check_ee(const armada_EndEffectorState& s);
+std::optional<reject> check_leader(const armada_LeaderState& s);
+std::optional<reject> check_torque(const armada_TorqueCommand& s, int n);
+
+leader_sample to_leader(const armada_LeaderState& s);
+joint_payload to_joint(const armada_JointState& s);
+ee_payload to_ee(const armada_EndEffectorState& s);
+torque_payload to_torque(const armada_TorqueCommand& s);
+
+}  // namespace armada::svc

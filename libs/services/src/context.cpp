@@ -1,0 +1,114 @@
+#include "armada/services/context.hpp"
+
+#include <spdlog/spdlog.h>
+
+namespace armada::svc {
+
+scenario load_for_service(const service_options& o) {
+  scenario sc = load_scenario(o.scenario_path, o.seed);
+  if (o.mode) sc.mode = *o.mode;
+  if (o.rtf) {
+    if (!(*o.rtf > 0)) throw input_error("--rtf must be > 0");
+    sc.realtime_factor = *o.rtf;
+  }
+  if (o.duration) {
+    sc.sim.duration = sim_duration::from_seconds(*o.duration);
+    validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration);
+  }
+  return sc;
+}
+
+std::string partition_of(const service_options& o) {
+  return o.partition.empty() ? "armada-" + std::to_string(o.run_id) : o.partition;
+}
+
+std::string dds_config_of(const service_options& o) {
+  if (!o.dds_config.empty()) return o.dds_config;
+  dds::loopback_options lo;
+  lo.max_auto_participant_index = 60;  // several runs of 12 participants on one host
+  lo.lease_duration = std::chrono::milliseconds(static_cast<std::int64_t>(o.lease * 1000));
+  return dds::loopback_config_xml(lo);
+}
+
+run_context::run_context(const service_options& o, std::uint32_t sender_id)
+    : opt_(o),
+      sc_(load_for_service(o)),
+      sender_(sender_id),
+      domain_(o.domain, dds_config_of(o)),
+      pp_(domain_),
+      pub_(pp_, partition_of(o)),
+      sub_(pp_, partition_of(o)),
+      leader_topic(pp_),
+      ee_topic(pp_),
+      joint_topic(pp_),
+      torque_topic(pp_),
+      neighbours_topic(pp_),
+      diagnostics_topic(pp_),
+      events_topic(pp_),
+      signals_(io_, SIGINT, SIGTERM) {
+  signals_.async_wait([this](const boost::system::error_code& ec, int sig) {
+    if (!ec) {
+      spdlog::info("signal {}: stopping", sig);
+      request_stop();
+    }
+  });
+  io_thread_ = std::thread([this] { io_.run(); });
+  events_.emplace(pub_, events_topic, dds::qos().reliable().keep_last(256).transient_local());
+}
+
+run_context::~run_context() {
+  io_.stop();
+  if (io_thread_.joinable()) io_thread_.join();
+}
+
+std::chrono::nanoseconds run_context::deadline() const {
+  if (lockstep()) return std::chrono::seconds(2);  // a stalled lockstep run
+  const double period = sc_.sim.step.seconds() / sc_.realtime_factor;
+  return std::chrono::nanoseconds(static_cast<std::int64_t>(5 * period * 1e9));
+}
+
+dds::qos run_context::state_qos() const {
+  dds::qos q;
+  q.reliable(std::chrono::seconds(1)).deadline(deadline()).liveliness_automatic(std::chrono::milliseconds(
+      static_cast<std::int64_t>(opt_.lease * 1000)));
+  if (lockstep()) q.keep_all();
+  else q.keep_last(1);
+  return q;
+}
+
+dds::qos run_context::durable_qos() const {
+  dds::qos q;
+  q.reliable().transient_local().keep_last(16);
+  return q;
+}
+
+armada_SampleHeader run_context::header(std::int64_t k) const {
+  armada_SampleHeader h{};
+  h.run_id = opt_.run_id;
+  h.sender_id = sender_;
+  h.step = static_cast<std::uint64_t>(k);
+  h.t_ns = sim_time::at_step(k, sc_.sim.step).ns();
+  return h;
+}
+
+void run_context::event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related, double value,
+                        std::uint64_t step) {
+  if (kind == armada_EVENT_ERROR) spdlog::error("{}", text);
+  else if (kind == armada_EVENT_WARNING || kind == armada_EVENT_DEADLINE_MISSED || kind == armada_EVENT_LIVELINESS_CHANGED)
+    spdlog::warn("{}", text);
+  else spdlog::info("{}", text);
+  armada_ServiceEvent ev{};
+  ev.header = header(static_cast<std::int64_t>(step));
+  ev.id = sender_;
+  ev.kind = kind;
+  std::snprintf(ev.text, sizeof ev.text, "%s", text.c_str());
+  ev.related_id = related;
+  ev.value = value;
+  try {
+    events_->write(ev);
+  } catch (const std::exception& e) {
+    spdlog::warn("could not publish event: {}", e.what());
+  }
+}
+
+}  // namespace armada::svc
