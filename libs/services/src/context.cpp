@@ -39,13 +39,16 @@ run_context::run_context(const service_options& o, std::uint32_t sender_id)
       pub_(pp_, partition_of(o)),
       sub_(pp_, partition_of(o)),
       leader_topic(pp_),
-      ee_topic(pp_),
-      joint_topic(pp_),
-      torque_topic(pp_),
       neighbours_topic(pp_),
-      diagnostics_topic(pp_),
       events_topic(pp_),
       signals_(io_, SIGINT, SIGTERM) {
+  for (std::size_t i = 1; i <= sc_.sim.followers.size(); ++i) {
+    const std::string suffix = "_" + std::to_string(i);
+    ee_topics_.emplace_back(pp_, "EndEffectorState" + suffix);
+    joint_topics_.emplace_back(pp_, "JointState" + suffix);
+    torque_topics_.emplace_back(pp_, "TorqueCommand" + suffix);
+    diagnostics_topics_.emplace_back(pp_, "ControllerDiagnostics" + suffix);
+  }
   signals_.async_wait([this](const boost::system::error_code& ec, int sig) {
     if (!ec) {
       spdlog::info("signal {}: stopping", sig);
@@ -69,7 +72,9 @@ std::chrono::nanoseconds run_context::deadline() const {
 
 dds::qos run_context::state_qos() const {
   dds::qos q;
-  q.reliable(std::chrono::seconds(1)).deadline(deadline()).liveliness_automatic(std::chrono::milliseconds(
+  q.reliable(std::chrono::seconds(1));
+  if (!lockstep()) q.deadline(deadline());
+  q.liveliness_automatic(std::chrono::milliseconds(
       static_cast<std::int64_t>(opt_.lease * 1000)));
   if (lockstep()) q.keep_all();
   else q.keep_last(1);

@@ -8,11 +8,13 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/signal_set.hpp>
 
 #include "armada/dds/dds.hpp"
+#include "armada/error.hpp"
 #include "armada/scenario.hpp"
 
 namespace armada::svc {
@@ -79,13 +81,18 @@ public:
   dds::participant& participant() { return pp_; }
   dds::publisher& pub() { return pub_; }
   dds::subscriber& sub() { return sub_; }
+  // Per-robot streams have one topic per robot ("JointState_3"), so a sample travels only
+  // to the services that need it, not to every reader of the type: on a loaded 2-core host
+  // every delivery costs, and a follower needs one plant and a few neighbours of N.
   dds::topic<armada_LeaderState> leader_topic;
-  dds::topic<armada_EndEffectorState> ee_topic;
-  dds::topic<armada_JointState> joint_topic;
-  dds::topic<armada_TorqueCommand> torque_topic;
   dds::topic<armada_NeighbourList> neighbours_topic;
-  dds::topic<armada_ControllerDiagnostics> diagnostics_topic;
   dds::topic<armada_ServiceEvent> events_topic;
+  dds::topic<armada_EndEffectorState>& ee_topic(int id) { return ee_topics_.at(static_cast<std::size_t>(id - 1)); }
+  dds::topic<armada_JointState>& joint_topic(int id) { return joint_topics_.at(static_cast<std::size_t>(id - 1)); }
+  dds::topic<armada_TorqueCommand>& torque_topic(int id) { return torque_topics_.at(static_cast<std::size_t>(id - 1)); }
+  dds::topic<armada_ControllerDiagnostics>& diagnostics_topic(int id) {
+    return diagnostics_topics_.at(static_cast<std::size_t>(id - 1));
+  }
 
   /// Set by SIGINT/SIGTERM (handled on the context's Asio thread).
   bool stopping() const { return stop_.load(std::memory_order_relaxed); }
@@ -101,6 +108,10 @@ public:
   armada_SampleHeader header(std::int64_t k) const;
 
 private:
+  std::vector<dds::topic<armada_EndEffectorState>> ee_topics_;
+  std::vector<dds::topic<armada_JointState>> joint_topics_;
+  std::vector<dds::topic<armada_TorqueCommand>> torque_topics_;
+  std::vector<dds::topic<armada_ControllerDiagnostics>> diagnostics_topics_;
   std::atomic<bool> stop_{false};
   boost::asio::io_context io_;
   boost::asio::signal_set signals_;

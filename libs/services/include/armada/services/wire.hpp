@@ -58,8 +58,11 @@ struct reject_counts {
 template <dds::topic_type T>
 class inbox {
 public:
-  inbox(run_context& ctx, dds::topic<T>& tp, const dds::qos& q, std::string name, std::size_t capacity = 64)
-      : ctx_(&ctx), name_(std::move(name)), reader_(ctx.sub(), tp, q), buf_(capacity) {}
+  /// `ordered`: samples of one instance (sender, key) must come with increasing steps
+  /// (not so for events, whose step is only informative).
+  inbox(run_context& ctx, dds::topic<T>& tp, const dds::qos& q, std::string name, std::size_t capacity = 64,
+        bool ordered = true)
+      : ctx_(&ctx), name_(std::move(name)), reader_(ctx.sub(), tp, q), buf_(capacity), ordered_(ordered) {}
 
   template <class Handler>
   std::size_t drain(Handler&& handler) {
@@ -71,14 +74,15 @@ public:
         const T& s = buf_[i];
         ++received_;
         std::optional<reject> why;
+        const std::uint64_t instance = (std::uint64_t{s.header.sender_id} << 32) | key_of(s);
         if (s.header.run_id != ctx_->run_id()) why = reject::other_run;
-        else if (auto it = last_.find(s.header.sender_id); it != last_.end() && s.header.step <= it->second)
+        else if (auto it = last_.find(instance); ordered_ && it != last_.end() && s.header.step <= it->second)
           why = s.header.step < it->second ? reject::step_backwards : reject::duplicate_step;
         if (!why) why = handler(s);
         if (why) {
           note(*why, s.header);
         } else {
-          last_[s.header.sender_id] = s.header.step;
+          last_[instance] = s.header.step;
           ++accepted;
         }
       }
@@ -93,9 +97,15 @@ public:
   const std::string& name() const { return name_; }
 
 private:
+  static std::uint32_t key_of(const T& s) {
+    if constexpr (requires { s.id; }) return s.id;
+    else return 0;
+  }
   void note(reject why, const armada_SampleHeader& h) {
     auto& c = rejected_.n[static_cast<std::size_t>(why)];
-    if (c++ < 3 || (c & (c - 1)) == 0)  // the first three, then at powers of two
+    ++c;
+    if (!ordered_) return;  // never report on the events topic itself (it would feed back)
+    if (c <= 3 || (c & (c - 1)) == 0)  // the first three, then at powers of two
       ctx_->event(armada_EVENT_WARNING,
                   fmt::format("rejected {} sample from sender {} (step {}, run {}): {} (count {})", name_, h.sender_id, h.step,
                               h.run_id, reject_names[static_cast<std::size_t>(why)], c),
@@ -106,7 +116,8 @@ private:
   std::string name_;
   dds::reader<T> reader_;
   dds::sample_buffer<T> buf_;
-  std::map<std::uint32_t, std::uint64_t> last_;
+  std::map<std::uint64_t, std::uint64_t> last_;  // (sender << 32 | key) -> last step
+  bool ordered_;
   reject_counts rejected_;
   std::uint64_t received_ = 0;
 };

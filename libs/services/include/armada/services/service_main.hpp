@@ -1,0 +1,59 @@
+#pragma once
+/// The shared `main` of the service executables: parse the common options, set up
+/// logging, run the service, map exceptions to exit codes.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <exception>
+#include <functional>
+#include <string>
+
+#include "armada/services/context.hpp"
+
+namespace armada::svc {
+
+enum class needs { id, out, nothing };
+
+inline void add_service_options(CLI::App& app, service_options& o, needs what) {
+  app.add_option("--scenario", o.scenario_path, "Scenario file (YAML)")->required();
+  app.add_option("--run-id", o.run_id, "Run id carried by every sample")->capture_default_str();
+  app.add_option("--domain", o.domain, "DDS domain id (0..232)")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--partition", o.partition, "DDS partition (default armada-RUNID)");
+  app.add_option("--seed", o.seed, "Override the scenario's seed");
+  app.add_option("--duration", o.duration, "Override time.duration [s]")->check(CLI::PositiveNumber);
+  app.add_option("--rtf", o.rtf, "Real-time factor (realtime mode)")->check(CLI::PositiveNumber);
+  app.add_option_function<std::string>(
+         "--mode", [&o](const std::string& m) { o.mode = m == "lockstep" ? time_mode::lockstep : time_mode::realtime; },
+         "lockstep | realtime (overrides time.mode)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}));
+  app.add_option("--dds-config", o.dds_config, "Cyclone DDS XML or file URI (default: isolated loopback)");
+  app.add_option("--lease", o.lease, "Participant lease [s]")->check(CLI::PositiveNumber)->capture_default_str();
+  if (what == needs::id) app.add_option("--id", o.id, "Follower/plant id (1..N)")->required();
+  if (what == needs::out) app.add_option("--out", o.out_dir, "Output folder")->required();
+}
+
+/// Runs `fn(options)` as the service `name`. Exit codes: fn's result; 2 for bad input;
+/// 4 for a DDS or other runtime error.
+inline int service_main(int argc, char** argv, const std::string& name, needs what,
+                        const std::function<int(const service_options&)>& fn) {
+  CLI::App app{"armada service: " + name};
+  service_options o;
+  add_service_options(app, o, what);
+  CLI11_PARSE(app, argc, argv);
+  const std::string who = what == needs::id ? name + "-" + std::to_string(o.id) : name;
+  spdlog::set_pattern("[%H:%M:%S.%e] [" + who + "] [%l] %v");
+  try {
+    return fn(o);
+  } catch (const input_error& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const scenario_error& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 4;
+  }
+}
+
+}  // namespace armada::svc

@@ -1,0 +1,610 @@
+#include "armada/services/services.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <boost/asio/steady_timer.hpp>
+#include <chrono>
+#include <deque>
+#include <filesystem>
+#include <thread>
+
+#include "armada/recorder.hpp"
+#include "armada/services/wire.hpp"
+#include "armada/simulator.hpp"
+
+namespace armada::svc {
+
+namespace {
+
+using namespace std::chrono_literals;
+using clock_type = std::chrono::steady_clock;
+
+/// Waits for data on any of a set of readers (a waitset over their read conditions).
+class waiter {
+public:
+  explicit waiter(run_context& ctx) : ws_(ctx.participant()) {}
+  void add(const dds::reader_base& r) {
+    conds_.emplace_back(r);
+    ws_.attach(conds_.back(), static_cast<dds_attach_t>(conds_.size()));
+  }
+  void wait(std::chrono::nanoseconds timeout) { ws_.wait(timeout); }
+
+private:
+  dds::waitset ws_;
+  std::deque<dds::read_condition> conds_;
+};
+
+/// Blocks until `w` is matched with at least `n` readers (every service of the run that
+/// reads this topic). In lockstep nothing may be written before: a volatile sample
+/// written before a reader matched would never reach it.
+template <class W>
+bool wait_matched(run_context& ctx, W& w, std::size_t n, const char* what) {
+  auto last_report = clock_type::now();
+  while (!ctx.stopping()) {
+    if (w.wait_for_matched(n, 100ms)) return true;
+    if (clock_type::now() - last_report > 5s) {
+      spdlog::info("waiting for {} readers of {} (have {})", n, what, w.matched_count());
+      last_report = clock_type::now();
+    }
+  }
+  return false;
+}
+
+/// Idles until SIGINT/SIGTERM, running `poll` now and then (to drain readers).
+template <class F>
+void serve_until_stopped(run_context& ctx, F&& poll) {
+  while (!ctx.stopping()) {
+    poll();
+    std::this_thread::sleep_for(20ms);
+  }
+}
+
+/// Reports, at most every `period`, that step k is still waiting for something.
+class stall_reporter {
+public:
+  explicit stall_reporter(run_context& ctx) : ctx_(&ctx), since_(clock_type::now()) {}
+  void progressed() { since_ = clock_type::now(); }
+  template <class F>
+  void waiting(std::int64_t k, F&& describe) {
+    const auto now = clock_type::now();
+    if (now - since_ > ctx_->deadline() && now - last_ > ctx_->deadline()) {
+      ctx_->event(armada_EVENT_DEADLINE_MISSED, fmt::format("step {}: still waiting for {}", k, describe()), 0,
+                  std::chrono::duration<double>(now - since_).count(), static_cast<std::uint64_t>(k));
+      last_ = now;
+    }
+  }
+
+private:
+  run_context* ctx_;
+  clock_type::time_point since_, last_{};
+};
+
+/// Wall-clock pacing for realtime mode: tick k happens at start + k * step / rtf.
+class pacer {
+public:
+  explicit pacer(const run_context& ctx)
+      : period_(std::chrono::duration_cast<clock_type::duration>(
+            std::chrono::duration<double>(ctx.sc().sim.step.seconds() / ctx.sc().realtime_factor))),
+        start_(clock_type::now()),
+        timer_(io_) {}
+  /// Sleeps until tick k; returns how late the wake-up was.
+  clock_type::duration wait(std::int64_t k) {
+    const auto at = start_ + period_ * k;
+    timer_.expires_at(at);
+    timer_.wait();
+    return clock_type::now() - at;
+  }
+
+private:
+  clock_type::duration period_;
+  clock_type::time_point start_;
+  boost::asio::io_context io_;
+  boost::asio::steady_timer timer_;
+};
+
+const follower_setup& follower_of(const run_context& ctx, int id) {
+  const auto& fs = ctx.sc().sim.followers;
+  if (id < 1 || id > static_cast<int>(fs.size()))
+    throw input_error("--id must be a follower id 1.." + std::to_string(fs.size()) + ", got " + std::to_string(id));
+  return fs[static_cast<std::size_t>(id - 1)];
+}
+
+std::vector<double> lengths_of(const arm_params& a) {
+  std::vector<double> l;
+  for (const auto& k : a.links) l.push_back(k.length);
+  return l;
+}
+
+std::size_t follower_count(const run_context& ctx) { return ctx.sc().sim.followers.size(); }
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+int run_topology(const service_options& o) {
+  run_context ctx(o, topology_sender);
+  const network_graph g(ctx.sc().sim.adjacency, ctx.sc().sim.leader_weights);
+  dds::writer<armada_NeighbourList> w(ctx.pub(), ctx.neighbours_topic, ctx.durable_qos());
+  std::vector<armada_NeighbourWeight> nbs;
+  for (int i = 0; i < g.size(); ++i) {
+    nbs.clear();
+    for (const auto& nb : g.neighbours(i)) nbs.push_back({static_cast<std::uint32_t>(nb.index + 1), nb.weight});
+    armada_NeighbourList s{};
+    s.header = ctx.header(0);
+    s.id = static_cast<std::uint32_t>(i + 1);
+    s.neighbours._buffer = nbs.data();
+    s.neighbours._length = s.neighbours._maximum = static_cast<std::uint32_t>(nbs.size());
+    s.neighbours._release = false;
+    s.leader_weight = g.leader_weights()[i];
+    s.topology_version = 1;
+    s.from_step = 0;
+    w.write(s);
+  }
+  ctx.event(armada_EVENT_TOPOLOGY_CHANGED, fmt::format("published neighbour lists of {} followers (version 1)", g.size()), 0, 1);
+  serve_until_stopped(ctx, [] {});
+  return 0;
+}
+
+// ---------------------------------------------------------------------------------------
+int run_leader(const service_options& o) {
+  run_context ctx(o, leader_sender);
+  const auto traj = make_leader(ctx.sc().sim.leader);
+  const std::int64_t K = ctx.steps();
+  const std::size_t N = follower_count(ctx);
+  dds::writer<armada_LeaderState> w(ctx.pub(), ctx.leader_topic, ctx.state_qos());
+  std::vector<std::unique_ptr<inbox<armada_TorqueCommand>>> progress;
+  for (std::size_t i = 1; i <= N; ++i)
+    progress.push_back(std::make_unique<inbox<armada_TorqueCommand>>(ctx, ctx.torque_topic(static_cast<int>(i)),
+                                                                      ctx.state_qos(), "torque", 256));
+  std::vector<std::int64_t> done(N, -1);  // last torque step seen per follower
+  auto drain = [&] {
+    for (std::size_t i = 0; i < N; ++i)
+      progress[i]->drain([&](const armada_TorqueCommand& s) -> std::optional<reject> {
+        if (s.id != i + 1) return reject::unknown_sender;
+        done[i] = static_cast<std::int64_t>(s.header.step);
+        return std::nullopt;
+      });
+  };
+  auto publish = [&](std::int64_t k) {
+    const leader_sample L = traj->at(sim_time::at_step(k, ctx.sc().sim.step));
+    armada_LeaderState s{};
+    s.header = ctx.header(k);
+    borrow(s.x_d, L.x);
+    borrow(s.xd_dot, L.xd);
+    borrow(s.xd_ddot, L.xdd);
+    w.write(s);
+  };
+  if (!wait_matched(ctx, w, N + 1, "LeaderState")) return 0;
+  ctx.event(armada_EVENT_STARTED, fmt::format("leader started ({} steps, {})", K, to_string(ctx.sc().mode)));
+  if (ctx.lockstep()) {
+    // The leader needs no input, so it paces itself on the slowest follower: at most
+    // `window` steps ahead of the torques it has seen. It polls instead of waking on
+    // every torque: it is off the critical path, and wake-ups cost the others CPU.
+    constexpr std::int64_t window = 64;
+    for (std::int64_t k = 0; k <= K && !ctx.stopping(); ++k) {
+      while (!ctx.stopping() && k > *std::min_element(done.begin(), done.end()) + window) {
+        std::this_thread::sleep_for(1ms);
+        drain();
+      }
+      publish(k);
+    }
+  } else {
+    pacer p(ctx);
+    for (std::int64_t k = 0; k <= K && !ctx.stopping(); ++k) {
+      p.wait(k);
+      publish(k);
+      drain();
+    }
+  }
+  ctx.event(armada_EVENT_STOPPED, "leader finished its trajectory");
+  serve_until_stopped(ctx, drain);
+  return 0;
+}
+
+// ---------------------------------------------------------------------------------------
+int run_plant(const service_options& o) {
+  run_context ctx(o, static_cast<std::uint32_t>(o.id));
+  const follower_setup& f = follower_of(ctx, o.id);
+  const planar_arm model(lengths_of(f.arm), ctx.sc().sim.gravity);
+  plant p(model, model.theta(f.arm), f.q0, f.qd0);
+  const int n = model.dof();
+  const std::int64_t K = ctx.steps();
+  const auto id = static_cast<std::uint32_t>(o.id);
+  arm_workspace ws(model);
+  Eigen::MatrixXd J(2, n);
+  Eigen::Vector2d x, xdot;
+  dds::writer<armada_JointState> wj(ctx.pub(), ctx.joint_topic(o.id), ctx.state_qos());
+  dds::writer<armada_EndEffectorState> we(ctx.pub(), ctx.ee_topic(o.id), ctx.state_qos());
+  inbox<armada_TorqueCommand> torques(ctx, ctx.torque_topic(o.id), ctx.state_qos(), "torque");
+  // Readers of this plant's end effector: the followers that listen to it, and the logger.
+  std::size_t ee_readers = 1;
+  for (Eigen::Index j = 0; j < ctx.sc().sim.adjacency.rows(); ++j) ee_readers += ctx.sc().sim.adjacency(j, o.id - 1) > 0 ? 1 : 0;
+  step_queue<torque_payload> mine;
+  bool diverged = false;
+  auto drain = [&] {
+    torques.drain([&](const armada_TorqueCommand& s) -> std::optional<reject> {
+      if (s.id != id) return reject::unknown_sender;
+      if (auto r = check_torque(s, n)) return r;
+      mine.push(s.header.step, to_torque(s));
+      return std::nullopt;
+    });
+  };
+  auto publish = [&](std::int64_t k) {
+    end_effector_state(ws, J, p.q(), p.qd(), x, xdot);
+    armada_JointState js{};
+    js.header = ctx.header(k);
+    js.id = id;
+    borrow(js.q, p.q());
+    borrow(js.q_dot, p.qd());
+    js.diverged = diverged;
+    wj.write(js);
+    armada_EndEffectorState es{};
+    es.header = ctx.header(k);
+    es.id = id;
+    borrow(es.x, x);
+    borrow(es.x_dot, xdot);
+    we.write(es);
+  };
+  auto apply = [&](std::int64_t k, const torque_payload& tau) {
+    if (diverged) return;
+    if (tau.diverged) {
+      diverged = true;  // the controller diverged: the plant stops, as in-process
+      return;
+    }
+    if (!p.step(tau.tau, ctx.sc().sim.step, ctx.sc().sim.substep)) {
+      diverged = true;
+      ctx.event(armada_EVENT_ERROR, fmt::format("plant {} diverged at t = {} s", id, sim_time::at_step(k + 1, ctx.sc().sim.step).seconds()),
+                id, sim_time::at_step(k + 1, ctx.sc().sim.step).seconds(), static_cast<std::uint64_t>(k + 1));
+    }
+  };
+  if (!wait_matched(ctx, wj, 2, "JointState") || !wait_matched(ctx, we, ee_readers, "EndEffectorState")) return 0;
+  ctx.event(armada_EVENT_STARTED, fmt::format("plant {} started ({} joints)", id, n), id);
+  if (ctx.lockstep()) {
+    waiter wt(ctx);
+    wt.add(torques.reader());
+    stall_reporter stall(ctx);
+    publish(0);
+    for (std::int64_t k = 0; k < K && !ctx.stopping();) {
+      drain();
+      if (const torque_payload* tau = mine.at(static_cast<std::uint64_t>(k))) {
+        apply(k, *tau);
+        ++k;
+        publish(k);
+        stall.progressed();
+        continue;
+      }
+      stall.waiting(k, [&] { return fmt::format("the torque of follower {}", id); });
+      wt.wait(100ms);
+    }
+  } else {
+    pacer pc(ctx);
+    torque_payload hold{small_vector::Zero(n), false};
+    publish(0);
+    for (std::int64_t k = 0; k < K && !ctx.stopping(); ++k) {
+      pc.wait(k);
+      drain();
+      if (const torque_payload* tau = mine.latest()) hold = *tau;
+      apply(k, hold);
+      publish(k + 1);
+    }
+  }
+  ctx.event(armada_EVENT_STOPPED, fmt::format("plant {} finished", id), id);
+  serve_until_stopped(ctx, drain);
+  return 0;
+}
+
+// ---------------------------------------------------------------------------------------
+int run_follower(const service_options& o) {
+  run_context ctx(o, static_cast<std::uint32_t>(o.id));
+  const follower_setup& f = follower_of(ctx, o.id);
+  const planar_arm model(lengths_of(f.arm), ctx.sc().sim.gravity);
+  adaptive_controller ctrl(model, f.controller, f.theta_hat0);
+  const int n = model.dof();
+  const std::int64_t K = ctx.steps();
+  const std::size_t N = follower_count(ctx);
+  const auto id = static_cast<std::uint32_t>(o.id);
+
+  inbox<armada_JointState> joints(ctx, ctx.joint_topic(o.id), ctx.state_qos(), "joint");
+  inbox<armada_LeaderState> leaders(ctx, ctx.leader_topic, ctx.state_qos(), "leader", 256);
+  inbox<armada_NeighbourList> lists(ctx, ctx.neighbours_topic, ctx.durable_qos(), "neighbours", 16);
+  std::map<std::uint32_t, std::unique_ptr<inbox<armada_EndEffectorState>>> ees;  // one per neighbour, made on demand
+  dds::writer<armada_TorqueCommand> wt(ctx.pub(), ctx.torque_topic(o.id), ctx.state_qos());
+  dds::writer<armada_ControllerDiagnostics> wd(ctx.pub(), ctx.diagnostics_topic(o.id), ctx.state_qos());
+
+  struct list_version {
+    std::uint64_t from_step;
+    std::vector<neighbour> nbs;  // 0-based indices
+    double b;
+  };
+  std::map<std::uint32_t, list_version> versions;  // by topology version
+  step_queue<joint_payload> own;
+  std::vector<step_queue<ee_payload>> from(N);
+  step_queue<leader_sample> leader_q;
+
+  auto drain = [&] {
+    lists.drain([&](const armada_NeighbourList& s) -> std::optional<reject> {
+      if (s.header.sender_id != topology_sender) return reject::unknown_sender;
+      if (s.id != id) return std::nullopt;
+      list_version v{s.from_step, {}, s.leader_weight};
+      for (const auto& nb : dds::view(s.neighbours)) {
+        if (nb.id < 1 || nb.id > N || nb.id == id || !(nb.weight >= 0) || !std::isfinite(nb.weight)) return reject::unknown_sender;
+        v.nbs.push_back({static_cast<int>(nb.id) - 1, nb.weight});
+      }
+      if (!(s.leader_weight >= 0) || !std::isfinite(s.leader_weight)) return reject::not_finite;
+      for (const neighbour& nb : v.nbs) {
+        const auto j = static_cast<std::uint32_t>(nb.index + 1);
+        if (!ees.count(j))
+          ees.emplace(j, std::make_unique<inbox<armada_EndEffectorState>>(ctx, ctx.ee_topic(static_cast<int>(j)), ctx.state_qos(),
+                                                                           "end_effector", 256));
+      }
+      if (versions.emplace(s.topology_version, std::move(v)).second)
+        spdlog::info("neighbour list version {} (from step {})", s.topology_version, s.from_step);
+      return std::nullopt;
+    });
+    joints.drain([&](const armada_JointState& s) -> std::optional<reject> {
+      if (s.id != id) return reject::unknown_sender;
+      if (auto r = check_joint(s, n)) return r;
+      own.push(s.header.step, to_joint(s));
+      return std::nullopt;
+    });
+    for (auto& [j, in] : ees)
+      in->drain([&, j = j](const armada_EndEffectorState& s) -> std::optional<reject> {
+        if (s.id != j) return reject::unknown_sender;
+        if (auto r = check_ee(s)) return r;
+        from[j - 1].push(s.header.step, to_ee(s));
+        return std::nullopt;
+      });
+    leaders.drain([&](const armada_LeaderState& s) -> std::optional<reject> {
+      if (auto r = check_leader(s)) return r;
+      leader_q.push(s.header.step, to_leader(s));
+      return std::nullopt;
+    });
+  };
+  auto list_at = [&](std::uint64_t k) -> const list_version* {
+    const list_version* best = nullptr;
+    for (const auto& [ver, v] : versions)
+      if (v.from_step <= k) best = &v;
+    return best;
+  };
+
+  std::vector<neighbour_state> inbox_states;
+  bool diverged = false;
+  auto publish = [&](std::int64_t k, const controller_output& out) {
+    armada_TorqueCommand tc{};
+    tc.header = ctx.header(k);
+    tc.id = id;
+    borrow(tc.tau, out.tau);
+    tc.diverged = diverged;
+    wt.write(tc);
+    armada_ControllerDiagnostics d{};
+    d.header = ctx.header(k);
+    d.id = id;
+    borrow(d.theta_hat, ctrl.theta_hat());
+    d.s_norm = out.s.norm();
+    borrow(d.e, out.e);
+    d.sigma_min_J = out.sigma_min;
+    d.subtask_error_norm = out.subtask_error;
+    d.singular = out.singular;
+    wd.write(d);
+  };
+  // One exchange step with inputs for step k; returns false if an input is missing.
+  auto step = [&](std::int64_t k, bool exact) -> bool {
+    const auto uk = static_cast<std::uint64_t>(k);
+    const joint_payload* js = exact ? own.at(uk) : own.latest();
+    if (!js) return false;
+    if (diverged || js->diverged) {
+      diverged = true;
+      publish(k, ctrl.last());  // frozen: the last output, as in-process
+      return true;
+    }
+    const list_version* lv = list_at(uk);
+    const leader_sample* L = exact ? leader_q.at(uk) : leader_q.latest();
+    if (!lv || !L) return false;
+    inbox_states.clear();
+    for (const neighbour& nb : lv->nbs) {
+      auto& q = from[static_cast<std::size_t>(nb.index)];
+      const ee_payload* e = exact ? q.at(uk) : q.latest();
+      if (!e) return false;
+      inbox_states.push_back({nb.weight, e->x, e->xd});
+    }
+    const controller_output& out = ctrl.compute({js->q, js->qd, inbox_states, *L, lv->b});
+    if (!out.tau.allFinite() || !out.theta_hat_dot.allFinite()) {
+      diverged = true;
+      ctx.event(armada_EVENT_ERROR, fmt::format("follower {} diverged at t = {} s", id, sim_time::at_step(k, ctx.sc().sim.step).seconds()),
+                id, sim_time::at_step(k, ctx.sc().sim.step).seconds(), uk);
+      publish(k, out);
+      return true;
+    }
+    publish(k, out);
+    ctrl.adapt(ctx.sc().sim.step);
+    return true;
+  };
+
+  // The neighbour list comes from the topology service (durable), never from the scenario.
+  {
+    waiter wl(ctx);
+    wl.add(lists.reader());
+    auto since = clock_type::now();
+    while (!ctx.stopping() && !list_at(0)) {
+      drain();
+      if (list_at(0)) break;
+      if (clock_type::now() - since > 5s) {
+        spdlog::info("waiting for the neighbour list from the topology service");
+        since = clock_type::now();
+      }
+      wl.wait(100ms);
+    }
+  }
+  if (!wait_matched(ctx, wt, 3, "TorqueCommand") || !wait_matched(ctx, wd, 1, "ControllerDiagnostics")) return 0;
+  ctx.event(armada_EVENT_STARTED, fmt::format("follower {} started ({} neighbours, b = {})", id, list_at(0)->nbs.size(), list_at(0)->b), id);
+  if (ctx.lockstep()) {
+    waiter w(ctx);
+    w.add(joints.reader());
+    for (auto& [j, in] : ees) w.add(in->reader());
+    w.add(leaders.reader());
+    stall_reporter stall(ctx);
+    for (std::int64_t k = 0; k <= K && !ctx.stopping();) {
+      drain();
+      if (step(k, true)) {
+        ++k;
+        stall.progressed();
+        continue;
+      }
+      stall.waiting(k, [&] { return fmt::format("inputs of follower {}", id); });
+      w.wait(100ms);
+    }
+  } else {
+    pacer pc(ctx);
+    for (std::int64_t k = 0; k <= K && !ctx.stopping(); ++k) {
+      pc.wait(k);
+      drain();
+      step(k, false);
+    }
+  }
+  ctx.event(armada_EVENT_STOPPED, fmt::format("follower {} finished", id), id);
+  serve_until_stopped(ctx, drain);
+  return 0;
+}
+
+// ---------------------------------------------------------------------------------------
+int run_logger(const service_options& o) {
+  run_context ctx(o, logger_sender);
+  if (o.out_dir.empty()) throw input_error("the logger needs --out DIR");
+  std::filesystem::create_directories(o.out_dir);
+  const std::filesystem::path dir(o.out_dir);
+  const scenario& sc = ctx.sc();
+  const std::int64_t K = ctx.steps();
+  const std::size_t N = follower_count(ctx);
+  std::vector<int> dof;
+  for (const auto& f : sc.sim.followers) dof.push_back(static_cast<int>(f.arm.links.size()));
+
+  // Per robot: its four streams. Queues hold samples until their step is complete.
+  struct robot {
+    std::unique_ptr<inbox<armada_JointState>> joint;
+    std::unique_ptr<inbox<armada_EndEffectorState>> ee;
+    std::unique_ptr<inbox<armada_TorqueCommand>> torque;
+    std::unique_ptr<inbox<armada_ControllerDiagnostics>> diag;
+    step_queue<joint_payload> jq;
+    step_queue<ee_payload> eq;
+    step_queue<torque_payload> tq;
+    step_queue<diag_payload> dq;
+    std::optional<sim_time> diverged;
+  };
+  constexpr std::size_t batch = 512;
+  inbox<armada_LeaderState> leaders(ctx, ctx.leader_topic, ctx.state_qos(), "leader", batch);
+  inbox<armada_ServiceEvent> events(ctx, ctx.events_topic, dds::qos().reliable().keep_all().transient_local(), "events", 64,
+                                    false);
+  step_queue<leader_sample> lq;
+  std::vector<robot> robots(N);
+  for (std::size_t i = 0; i < N; ++i) {
+    const int id = static_cast<int>(i + 1);
+    robots[i].joint = std::make_unique<inbox<armada_JointState>>(ctx, ctx.joint_topic(id), ctx.state_qos(), "joint", batch);
+    robots[i].ee = std::make_unique<inbox<armada_EndEffectorState>>(ctx, ctx.ee_topic(id), ctx.state_qos(), "end_effector", batch);
+    robots[i].torque = std::make_unique<inbox<armada_TorqueCommand>>(ctx, ctx.torque_topic(id), ctx.state_qos(), "torque", batch);
+    robots[i].diag =
+        std::make_unique<inbox<armada_ControllerDiagnostics>>(ctx, ctx.diagnostics_topic(id), ctx.state_qos(), "diagnostics", batch);
+  }
+  auto drain = [&] {
+    leaders.drain([&](const armada_LeaderState& s) -> std::optional<reject> {
+      if (auto r = check_leader(s)) return r;
+      lq.push(s.header.step, to_leader(s));
+      return std::nullopt;
+    });
+    for (std::size_t i = 0; i < N; ++i) {
+      robot& r = robots[i];
+      const auto id = static_cast<std::uint32_t>(i + 1);
+      const int n = dof[i];
+      r.joint->drain([&](const armada_JointState& s) -> std::optional<reject> {
+        if (s.id != id) return reject::unknown_sender;
+        if (auto why = check_joint(s, n)) return why;
+        r.jq.push(s.header.step, to_joint(s));
+        return std::nullopt;
+      });
+      r.ee->drain([&](const armada_EndEffectorState& s) -> std::optional<reject> {
+        if (s.id != id) return reject::unknown_sender;
+        if (auto why = check_ee(s)) return why;
+        r.eq.push(s.header.step, to_ee(s));
+        return std::nullopt;
+      });
+      r.torque->drain([&](const armada_TorqueCommand& s) -> std::optional<reject> {
+        if (s.id != id) return reject::unknown_sender;
+        if (auto why = check_torque(s, n)) return why;
+        r.tq.push(s.header.step, to_torque(s));
+        return std::nullopt;
+      });
+      r.diag->drain([&](const armada_ControllerDiagnostics& s) -> std::optional<reject> {
+        if (s.id != id || s.header.sender_id != id) return reject::unknown_sender;
+        r.dq.push(s.header.step, {s.sigma_min_J, s.singular});
+        return std::nullopt;
+      });
+    }
+    events.drain([&](const armada_ServiceEvent& s) -> std::optional<reject> {
+      if (s.header.sender_id != logger_sender) spdlog::info("event from {}: {}", s.header.sender_id, s.text);
+      return std::nullopt;
+    });
+  };
+
+  run_recorder rec(sc, (dir / "trajectory.csv").string());
+  std::vector<step_record> records(N);
+  ctx.event(armada_EVENT_STARTED, fmt::format("logger started, writing to {}", dir.string()));
+  stall_reporter stall(ctx);
+  std::optional<clock_type::time_point> t0;
+  auto last_progress = clock_type::now();
+  std::int64_t k = 0;
+  // Records every step once all its samples are in, in step order. The logger is off
+  // the critical path, so it polls in batches rather than waking for every sample.
+  auto record_ready_steps = [&] {
+    bool any = false;
+    for (; k <= K; ++k) {
+      const auto uk = static_cast<std::uint64_t>(k);
+      const leader_sample* L = lq.at(uk);
+      if (!L) return any;
+      const sim_time tk = sim_time::at_step(k, sc.sim.step);
+      for (std::size_t i = 0; i < N; ++i) {
+        robot& r = robots[i];
+        const joint_payload* j = r.jq.at(uk);
+        const ee_payload* e = r.eq.at(uk);
+        const torque_payload* t = r.tq.at(uk);
+        const diag_payload* d = r.dq.at(uk);
+        if (!(j && e && t && d)) return any;
+        if (!r.diverged && (j->diverged || t->diverged)) r.diverged = tk;
+        step_record& rr = records[i];
+        rr.id = static_cast<int>(i + 1);
+        rr.x = e->x;
+        rr.n = dof[i];
+        rr.q = j->q.data();
+        rr.qd = j->qd.data();
+        rr.tau = t->tau.data();
+        rr.sigma_min = d->sigma_min;
+        rr.singular = d->singular;
+        rr.diverged = r.diverged;
+      }
+      if (!t0) t0 = clock_type::now();
+      rec.add(k, tk, L->x, records);
+      any = true;
+    }
+    return any;
+  };
+  while (k <= K && !ctx.stopping()) {
+    drain();
+    if (record_ready_steps()) {
+      stall.progressed();
+      if (clock_type::now() - last_progress > 500ms) {
+        last_progress = clock_type::now();
+        const double t = sim_time::at_step(k, sc.sim.step).seconds();
+        ctx.event(armada_EVENT_INFO, fmt::format("progress t = {:.3f} s", t), 0, t, static_cast<std::uint64_t>(k));
+      }
+      continue;
+    }
+    stall.waiting(k, [&] { return std::string("samples of every service"); });
+    std::this_thread::sleep_for(2ms);
+  }
+  if (k <= K) spdlog::warn("stopped at step {} of {}: outputs cover the steps recorded so far", k, K);
+  rec.finish();
+  const double wall = t0 ? std::chrono::duration<double>(clock_type::now() - *t0).count() : 0.0;
+  write_summary((dir / "summary.json").string(), sc, rec.statistics(),
+                {std::min<std::int64_t>(k, K + 1), wall, std::string("dds-") + to_string(sc.mode)});
+  ctx.event(armada_EVENT_STOPPED, fmt::format("logger wrote {} steps in {:.3f} s", k, wall), 0, wall, static_cast<std::uint64_t>(k));
+  return k > K ? 0 : 3;
+}
+
+}  // namespace armada::svc
