@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "armada/commands.hpp"
+#include "armada/services/orchestrator.hpp"
 #include "armada/error.hpp"
 
 int main(int argc, char** argv) {
@@ -29,6 +30,20 @@ int main(int argc, char** argv) {
   compare->add_option("scenarios", cmp.scenario_paths, "Scenario files (YAML)")->required();
   compare->add_option("--seeds", seeds, "Seed range A-B")->capture_default_str();
 
+  armada::svc::run_command_options run;
+  auto* runc = app.add_subcommand("run", "Run a scenario with every service as its own process on this host (over DDS)");
+  runc->add_option("scenario", run.scenario_path, "Scenario file (YAML)")->required();
+  runc->add_option("--out", run.out_dir, "Output folder (summary.json, trajectory.csv, logs/)")->required();
+  runc->add_option_function<std::string>(
+          "--mode", [&run](const std::string& m) { run.mode = m == "lockstep" ? armada::time_mode::lockstep : armada::time_mode::realtime; },
+          "lockstep | realtime (overrides time.mode)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}));
+  runc->add_option("--rtf", run.rtf, "Real-time factor for realtime mode")->check(CLI::PositiveNumber);
+  runc->add_option("--duration", run.duration, "Override time.duration [s]")->check(CLI::PositiveNumber);
+  runc->add_option("--seed", run.seed, "Override the scenario's seed");
+  runc->add_option("--lease", run.lease, "DDS participant lease [s]")->check(CLI::PositiveNumber);
+  runc->add_flag("!--no-progress", run.progress, "Do not print progress");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*validate) return armada::validate_command(validate_path, std::cout);
@@ -36,6 +51,7 @@ int main(int argc, char** argv) {
       if (*seed_opt) sim.seed = seed;
       return armada::simulate_command(sim, std::cout);
     }
+    if (*runc) return armada::svc::run_command(run, std::cout);
     if (*compare) {
       const auto dash = seeds.find('-');
       if (dash == std::string::npos) throw armada::input_error("--seeds must look like A-B, got '" + seeds + "'");

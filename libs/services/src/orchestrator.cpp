@@ -1,0 +1,219 @@
+#include "armada/services/orchestrator.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "armada/services/context.hpp"
+#include "armada/services/wire.hpp"
+
+namespace armada::svc {
+
+namespace {
+
+namespace fs = std::filesystem;
+using clock_type = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+std::atomic<int> g_signal{0};
+extern "C" void on_signal(int sig) { g_signal.store(sig); }
+
+struct child {
+  std::string name;
+  pid_t pid = -1;
+  std::optional<int> status;  // exit code, or 128 + signal
+};
+
+/// fork + exec with stdout/stderr into `log`; the child dies with its parent.
+pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(exe.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
+  if (pid == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) _exit(127);  // the parent died before prctl
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, 1);
+      dup2(fd, 2);
+      close(fd);
+    }
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    execv(exe.c_str(), argv.data());
+    std::fprintf(stderr, "exec %s failed: %s\n", exe.c_str(), std::strerror(errno));
+    _exit(127);
+  }
+  return pid;
+}
+
+void reap(std::vector<child>& kids) {
+  for (auto& c : kids) {
+    if (c.status || c.pid <= 0) continue;
+    int st = 0;
+    if (waitpid(c.pid, &st, WNOHANG) == c.pid) c.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  }
+}
+
+/// SIGTERM to every running child, then SIGKILL to those still running after `grace`.
+void stop_all(std::vector<child>& kids, std::chrono::milliseconds grace) {
+  for (auto& c : kids)
+    if (!c.status) kill(c.pid, SIGTERM);
+  const auto until = clock_type::now() + grace;
+  while (clock_type::now() < until) {
+    reap(kids);
+    bool all = true;
+    for (auto& c : kids) all = all && c.status.has_value();
+    if (all) return;
+    std::this_thread::sleep_for(20ms);
+  }
+  for (auto& c : kids)
+    if (!c.status) {
+      kill(c.pid, SIGKILL);
+      int st = 0;
+      waitpid(c.pid, &st, 0);
+      c.status = 128 + SIGKILL;
+    }
+}
+
+std::string self_dir() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string(".") : p.parent_path().string();
+}
+
+}  // namespace
+
+int run_command(const run_command_options& o, std::ostream& out) {
+  service_options so;
+  so.scenario_path = o.scenario_path;
+  so.mode = o.mode;
+  so.rtf = o.rtf;
+  so.duration = o.duration;
+  so.seed = o.seed;
+  so.lease = o.lease;
+  const scenario sc = load_for_service(so);  // bad input fails here, before any process starts
+
+  std::random_device rd;
+  std::uint64_t run_id = 0;
+  while (run_id == 0)
+    run_id = (std::uint64_t{rd()} << 32 | rd()) ^ static_cast<std::uint64_t>(clock_type::now().time_since_epoch().count());
+  so.run_id = run_id >> 1;  // fits an int64 on every command line
+  so.domain = static_cast<int>(1 + so.run_id % 99);  // 1..99; the DDS unit tests use 100..199
+  so.partition = partition_of(so);
+
+  const fs::path dir(o.out_dir);
+  fs::create_directories(dir / "logs");
+  const std::string bin = o.bin_dir.empty() ? self_dir() : o.bin_dir;
+  std::vector<std::string> common = {"--scenario", o.scenario_path, "--run-id", std::to_string(so.run_id), "--domain",
+                                     std::to_string(so.domain), "--partition", so.partition, "--mode", to_string(sc.mode),
+                                     "--lease", std::to_string(o.lease)};
+  if (o.rtf) common.insert(common.end(), {"--rtf", std::to_string(*o.rtf)});
+  if (o.duration) common.insert(common.end(), {"--duration", std::to_string(*o.duration)});
+  if (o.seed) common.insert(common.end(), {"--seed", std::to_string(*o.seed)});
+
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  // The orchestrator watches the run on the events topic (progress, errors).
+  run_context ctx(so, orchestrator_sender);
+  inbox<armada_ServiceEvent> events(ctx, ctx.events_topic, dds::qos().reliable().keep_all().transient_local(), "events",
+                                    64, false);
+
+  std::vector<child> kids;
+  auto start = [&](const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> args = common;
+    args.insert(args.end(), extra.begin(), extra.end());
+    kids.push_back({name, spawn(bin + "/armada-" + name.substr(0, name.find('-')), args, dir / "logs" / (name + ".log")), {}});
+  };
+  start("topology", {});
+  start("logger", {"--out", o.out_dir});
+  const std::size_t N = sc.sim.followers.size();
+  for (std::size_t i = 1; i <= N; ++i) {
+    start("plant-" + std::to_string(i), {"--id", std::to_string(i)});
+    start("follower-" + std::to_string(i), {"--id", std::to_string(i)});
+  }
+  start("leader", {});
+  out << "run " << so.run_id << ": " << kids.size() << " services on domain " << so.domain << ", partition "
+      << so.partition << ", mode " << to_string(sc.mode) << "; logs in " << (dir / "logs").string() << "\n";
+
+  const double total = sc.sim.duration.seconds();
+  const auto t0 = clock_type::now();
+  auto last_print = t0;
+  double sim_t = 0;
+  int rc = 0;
+  const bool tty = isatty(2);
+  child& logger = kids[1];
+  while (true) {
+    reap(kids);
+    events.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
+      if (e.header.sender_id == logger_sender && e.kind == armada_EVENT_INFO) sim_t = e.value;
+      if (e.kind == armada_EVENT_ERROR) std::cerr << (tty ? "\r" : "") << "service " << e.header.sender_id << ": " << e.text << "\n";
+      return std::nullopt;
+    });
+    if (g_signal.load()) {
+      std::cerr << "\ninterrupted: stopping every service\n";
+      stop_all(kids, 5000ms);
+      rc = 130;
+      break;
+    }
+    if (logger.status) break;
+    bool failed = false;
+    for (auto& c : kids)
+      if (c.status && *c.status != 0) {
+        std::cerr << (tty ? "\n" : "") << "service " << c.name << " exited with status " << *c.status << " (see "
+                  << (dir / "logs" / (c.name + ".log")).string() << ")\n";
+        failed = true;
+      }
+    if (failed) {
+      stop_all(kids, 5000ms);
+      rc = 1;
+      break;
+    }
+    const auto now = clock_type::now();
+    if (o.progress && now - last_print > 500ms) {
+      last_print = now;
+      const double wall = std::chrono::duration<double>(now - t0).count();
+      const double rtf = wall > 0 ? sim_t / wall : 0;
+      std::cerr << (tty ? "\r" : "") << "t = " << std::fixed << std::setprecision(2) << sim_t << " / " << total << " s, "
+                << std::setprecision(1) << rtf << "x real time, ETA "
+                << (rtf > 0 ? std::to_string(static_cast<int>((total - sim_t) / rtf)) + " s" : std::string("?"))
+                << (tty ? "   " : "\n") << std::flush;
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  if (rc == 0) {
+    stop_all(kids, 5000ms);
+    for (auto& c : kids)
+      if (c.status && *c.status != 0 && *c.status != 128 + SIGTERM) {
+        std::cerr << "service " << c.name << " exited with status " << *c.status << "\n";
+        rc = 1;
+      }
+  }
+  const double wall = std::chrono::duration<double>(clock_type::now() - t0).count();
+  if (o.progress && tty) std::cerr << "\n";
+  out << (rc == 0 ? "completed" : "FAILED") << " in " << std::fixed << std::setprecision(2) << wall << " s wall; outputs in "
+      << dir.string() << "\n";
+  return rc;
+}
+
+}  // namespace armada::svc
