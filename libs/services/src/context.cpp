@@ -59,7 +59,37 @@ run_context::run_context(const service_options& o, std::uint32_t sender_id)
   events_.emplace(pub_, events_topic, dds::qos().reliable().keep_last(256).transient_local());
 }
 
+void run_context::watch(const dds::entity& e, const std::string& what) {
+  constexpr std::uint32_t mask = DDS_LIVELINESS_CHANGED_STATUS | DDS_REQUESTED_DEADLINE_MISSED_STATUS |
+                                 DDS_OFFERED_DEADLINE_MISSED_STATUS | DDS_SAMPLE_LOST_STATUS | DDS_SAMPLE_REJECTED_STATUS;
+  listeners_.emplace_back(
+      e, io_.get_executor(),
+      [this, what](const dds::status_event& ev) {
+        switch (ev.kind) {
+          case dds::status_kind::liveliness_changed:
+            // A writer whose process died goes "not alive", or vanishes with its participant's lease.
+            if (ev.not_alive_count_change > 0 || ev.current_count_change < 0)
+              event(armada_EVENT_LIVELINESS_CHANGED,
+                    fmt::format("{}: a writer lost liveliness ({} alive, {} not alive)", what, ev.current_count, ev.not_alive_count),
+                    0, static_cast<double>(ev.not_alive_count));
+            else if (ev.current_count_change > 0)
+              spdlog::debug("{}: writer alive ({} alive)", what, ev.current_count);
+            break;
+          case dds::status_kind::requested_deadline_missed:
+          case dds::status_kind::offered_deadline_missed:
+            event(armada_EVENT_DEADLINE_MISSED, fmt::format("{}: deadline missed ({} in total)", what, ev.total_count), 0,
+                  static_cast<double>(ev.total_count));
+            break;
+          default:
+            event(armada_EVENT_WARNING, fmt::format("{}: {} ({} in total)", what, dds::to_string(ev.kind), ev.total_count), 0,
+                  static_cast<double>(ev.total_count));
+        }
+      },
+      dds::status_listener::data_handler{}, mask);
+}
+
 run_context::~run_context() {
+  listeners_.clear();
   io_.stop();
   if (io_thread_.joinable()) io_thread_.join();
 }

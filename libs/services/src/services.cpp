@@ -79,20 +79,31 @@ private:
   clock_type::time_point since_, last_{};
 };
 
-/// Wall-clock pacing for realtime mode: tick k happens at start + k * step / rtf.
+/// Wall-clock pacing for realtime mode: tick k happens at start + (k + phase) * step / rtf.
+/// Plants and the leader tick at phase 0 (they publish the state of step k), followers at
+/// phase 0.5 (the state of step k has arrived, the torque reaches the plant before its
+/// next tick), so realtime runs the lockstep sequence whenever latencies stay below half
+/// a period. Records how late each wake-up was.
 class pacer {
 public:
-  explicit pacer(const run_context& ctx)
+  pacer(const run_context& ctx, clock_type::time_point start, double phase)
       : period_(std::chrono::duration_cast<clock_type::duration>(
             std::chrono::duration<double>(ctx.sc().sim.step.seconds() / ctx.sc().realtime_factor))),
-        start_(clock_type::now()),
+        start_(start + std::chrono::duration_cast<clock_type::duration>(period_ * phase)),
         timer_(io_) {}
-  /// Sleeps until tick k; returns how late the wake-up was.
-  clock_type::duration wait(std::int64_t k) {
+  void wait(std::int64_t k) {
     const auto at = start_ + period_ * k;
     timer_.expires_at(at);
     timer_.wait();
-    return clock_type::now() - at;
+    late_.push_back(std::chrono::duration<double, std::micro>(clock_type::now() - at).count());
+  }
+  /// "p50 .. us, p99 .. us, max .. us" of the wake-up lateness.
+  std::string jitter() {
+    if (late_.empty()) return "no ticks";
+    std::sort(late_.begin(), late_.end());
+    auto pct = [&](double p) { return late_[static_cast<std::size_t>(p * static_cast<double>(late_.size() - 1))]; };
+    return fmt::format("wake-up lateness p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us over {} ticks", pct(0.5), pct(0.99),
+                       late_.back(), late_.size());
   }
 
 private:
@@ -100,7 +111,37 @@ private:
   clock_type::time_point start_;
   boost::asio::io_context io_;
   boost::asio::steady_timer timer_;
+  std::vector<double> late_;
 };
+
+/// Realtime runs start together: the leader announces a wall-clock start time on the
+/// (durable) events topic, and every service paces from it. Same host, or hosts with
+/// synchronised clocks (see README).
+clock_type::time_point announced_start(run_context& ctx) {
+  inbox<armada_ServiceEvent> ev(ctx, ctx.events_topic, dds::qos().reliable().keep_all().transient_local(), "events", 64, false);
+  std::optional<double> epoch;
+  auto since = clock_type::now();
+  while (!ctx.stopping() && !epoch) {
+    ev.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
+      if (e.header.sender_id == leader_sender && e.kind == armada_EVENT_STARTED && e.value > 0) epoch = e.value;
+      return std::nullopt;
+    });
+    if (!epoch) std::this_thread::sleep_for(5ms);
+    if (clock_type::now() - since > 5s) {
+      spdlog::info("waiting for the leader's start time");
+      since = clock_type::now();
+    }
+  }
+  const auto sys_now = std::chrono::system_clock::now();
+  const auto steady_now = clock_type::now();
+  const auto at = std::chrono::system_clock::time_point(std::chrono::duration_cast<std::chrono::system_clock::duration>(
+      std::chrono::duration<double>(epoch.value_or(0))));
+  return steady_now + std::chrono::duration_cast<clock_type::duration>(at - sys_now);
+}
+
+double epoch_seconds(std::chrono::system_clock::time_point t) {
+  return std::chrono::duration<double>(t.time_since_epoch()).count();
+}
 
 const follower_setup& follower_of(const run_context& ctx, int id) {
   const auto& fs = ctx.sc().sim.followers;
@@ -174,7 +215,12 @@ int run_leader(const service_options& o) {
     w.write(s);
   };
   if (!wait_matched(ctx, w, N + 1, "LeaderState")) return 0;
-  ctx.event(armada_EVENT_STARTED, fmt::format("leader started ({} steps, {})", K, to_string(ctx.sc().mode)));
+  // Realtime: everyone paces from a start time one second ahead (announced here), so
+  // that every service is waiting, warm, when step 0 comes.
+  const auto start_sys = std::chrono::system_clock::now() + 1s;
+  const auto start = clock_type::now() + 1s;
+  ctx.event(armada_EVENT_STARTED, fmt::format("leader started ({} steps, {})", K, to_string(ctx.sc().mode)), 0,
+            ctx.lockstep() ? 0.0 : epoch_seconds(start_sys));
   if (ctx.lockstep()) {
     // The leader needs no input, so it paces itself on the slowest follower: at most
     // `window` steps ahead of the torques it has seen. It polls instead of waking on
@@ -188,12 +234,13 @@ int run_leader(const service_options& o) {
       publish(k);
     }
   } else {
-    pacer p(ctx);
+    pacer p(ctx, start, 0.0);
     for (std::int64_t k = 0; k <= K && !ctx.stopping(); ++k) {
       p.wait(k);
       publish(k);
       drain();
     }
+    ctx.event(armada_EVENT_INFO, "leader " + p.jitter());
   }
   ctx.event(armada_EVENT_STOPPED, "leader finished its trajectory");
   serve_until_stopped(ctx, drain);
@@ -256,6 +303,7 @@ int run_plant(const service_options& o) {
                 id, sim_time::at_step(k + 1, ctx.sc().sim.step).seconds(), static_cast<std::uint64_t>(k + 1));
     }
   };
+  ctx.watch(torques.reader(), "torque of follower " + std::to_string(id));
   if (!wait_matched(ctx, wj, 2, "JointState") || !wait_matched(ctx, we, ee_readers, "EndEffectorState")) return 0;
   ctx.event(armada_EVENT_STARTED, fmt::format("plant {} started ({} joints)", id, n), id);
   if (ctx.lockstep()) {
@@ -276,16 +324,26 @@ int run_plant(const service_options& o) {
       wt.wait(100ms);
     }
   } else {
-    pacer pc(ctx);
+    pacer pc(ctx, announced_start(ctx), 0.0);
     torque_payload hold{small_vector::Zero(n), false};
+    std::int64_t stale = 0;
+    pc.wait(0);
     publish(0);
     for (std::int64_t k = 0; k < K && !ctx.stopping(); ++k) {
-      pc.wait(k);
+      pc.wait(k + 1);
       drain();
-      if (const torque_payload* tau = mine.latest()) hold = *tau;
+      // The torque of step k should be here; if it is late, the last one is held.
+      if (const torque_payload* tau = mine.at_or_before(static_cast<std::uint64_t>(k))) {
+        stale += mine.newest_step() == static_cast<std::uint64_t>(k) ? 0 : 1;
+        hold = *tau;
+      } else {
+        ++stale;
+      }
       apply(k, hold);
       publish(k + 1);
     }
+    ctx.event(armada_EVENT_INFO, fmt::format("plant {} {}; {} steps with a late torque", id, pc.jitter(), stale), id,
+              static_cast<double>(stale));
   }
   ctx.event(armada_EVENT_STOPPED, fmt::format("plant {} finished", id), id);
   serve_until_stopped(ctx, drain);
@@ -434,6 +492,9 @@ int run_follower(const service_options& o) {
       wl.wait(100ms);
     }
   }
+  ctx.watch(joints.reader(), "joint state of plant " + std::to_string(id));
+  ctx.watch(leaders.reader(), "leader state");
+  for (auto& [j, in] : ees) ctx.watch(in->reader(), "end effector of " + std::to_string(j));
   if (!wait_matched(ctx, wt, 3, "TorqueCommand") || !wait_matched(ctx, wd, 1, "ControllerDiagnostics")) return 0;
   ctx.event(armada_EVENT_STARTED, fmt::format("follower {} started ({} neighbours, b = {})", id, list_at(0)->nbs.size(), list_at(0)->b), id);
   if (ctx.lockstep()) {
@@ -453,12 +514,15 @@ int run_follower(const service_options& o) {
       w.wait(100ms);
     }
   } else {
-    pacer pc(ctx);
+    pacer pc(ctx, announced_start(ctx), 0.5);
+    std::int64_t missed = 0;
     for (std::int64_t k = 0; k <= K && !ctx.stopping(); ++k) {
       pc.wait(k);
       drain();
-      step(k, false);
+      if (!step(k, false)) ++missed;
     }
+    ctx.event(armada_EVENT_INFO, fmt::format("follower {} {}; {} steps without inputs", id, pc.jitter(), missed), id,
+              static_cast<double>(missed));
   }
   ctx.event(armada_EVENT_STOPPED, fmt::format("follower {} finished", id), id);
   serve_until_stopped(ctx, drain);
@@ -490,18 +554,19 @@ int run_logger(const service_options& o) {
     std::optional<sim_time> diverged;
   };
   constexpr std::size_t batch = 512;
-  inbox<armada_LeaderState> leaders(ctx, ctx.leader_topic, ctx.state_qos(), "leader", batch);
+  // The logger keeps every sample in both modes (history is not part of QoS matching).
+  const dds::qos all = dds::qos(ctx.state_qos()).keep_all();
+  inbox<armada_LeaderState> leaders(ctx, ctx.leader_topic, all, "leader", batch);
   inbox<armada_ServiceEvent> events(ctx, ctx.events_topic, dds::qos().reliable().keep_all().transient_local(), "events", 64,
                                     false);
   step_queue<leader_sample> lq;
   std::vector<robot> robots(N);
   for (std::size_t i = 0; i < N; ++i) {
     const int id = static_cast<int>(i + 1);
-    robots[i].joint = std::make_unique<inbox<armada_JointState>>(ctx, ctx.joint_topic(id), ctx.state_qos(), "joint", batch);
-    robots[i].ee = std::make_unique<inbox<armada_EndEffectorState>>(ctx, ctx.ee_topic(id), ctx.state_qos(), "end_effector", batch);
-    robots[i].torque = std::make_unique<inbox<armada_TorqueCommand>>(ctx, ctx.torque_topic(id), ctx.state_qos(), "torque", batch);
-    robots[i].diag =
-        std::make_unique<inbox<armada_ControllerDiagnostics>>(ctx, ctx.diagnostics_topic(id), ctx.state_qos(), "diagnostics", batch);
+    robots[i].joint = std::make_unique<inbox<armada_JointState>>(ctx, ctx.joint_topic(id), all, "joint", batch);
+    robots[i].ee = std::make_unique<inbox<armada_EndEffectorState>>(ctx, ctx.ee_topic(id), all, "end_effector", batch);
+    robots[i].torque = std::make_unique<inbox<armada_TorqueCommand>>(ctx, ctx.torque_topic(id), all, "torque", batch);
+    robots[i].diag = std::make_unique<inbox<armada_ControllerDiagnostics>>(ctx, ctx.diagnostics_topic(id), all, "diagnostics", batch);
   }
   auto drain = [&] {
     leaders.drain([&](const armada_LeaderState& s) -> std::optional<reject> {
@@ -543,8 +608,18 @@ int run_logger(const service_options& o) {
     });
   };
 
+  ctx.watch(leaders.reader(), "leader state");
+  for (std::size_t i = 0; i < N; ++i) {
+    const std::string n = std::to_string(i + 1);
+    ctx.watch(robots[i].joint->reader(), "joint state " + n);
+    ctx.watch(robots[i].torque->reader(), "torque " + n);
+  }
   run_recorder rec(sc, (dir / "trajectory.csv").string());
   std::vector<step_record> records(N);
+  const bool lockstep = ctx.lockstep();
+  std::vector<torque_payload> no_torque;
+  for (int n : dof) no_torque.push_back({small_vector::Zero(n), false});
+  const diag_payload no_diag{};
   ctx.event(armada_EVENT_STARTED, fmt::format("logger started, writing to {}", dir.string()));
   stall_reporter stall(ctx);
   std::optional<clock_type::time_point> t0;
@@ -563,9 +638,16 @@ int run_logger(const service_options& o) {
         robot& r = robots[i];
         const joint_payload* j = r.jq.at(uk);
         const ee_payload* e = r.eq.at(uk);
-        const torque_payload* t = r.tq.at(uk);
-        const diag_payload* d = r.dq.at(uk);
-        if (!(j && e && t && d)) return any;
+        // Realtime: a follower that had no inputs at a step published nothing for it;
+        // its plant held the last torque, which is what is recorded.
+        const torque_payload* t = lockstep ? r.tq.at(uk) : r.tq.at_or_before(uk);
+        const diag_payload* d = lockstep ? r.dq.at(uk) : r.dq.at_or_before(uk);
+        if (!(j && e)) return any;
+        if (!(t && d)) {
+          if (lockstep || !(lq.newest_step() && *lq.newest_step() > uk + 100)) return any;
+          t = &no_torque[i];
+          d = &no_diag;
+        }
         if (!r.diverged && (j->diverged || t->diverged)) r.diverged = tk;
         step_record& rr = records[i];
         rr.id = static_cast<int>(i + 1);

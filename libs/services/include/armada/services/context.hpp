@@ -104,6 +104,11 @@ public:
   void event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related = 0, double value = 0.0,
              std::uint64_t step = 0);
 
+  /// Reports the communication incidents of a reader or writer (liveliness changes,
+  /// missed deadlines, lost or rejected samples) as events and in the log, from the
+  /// context's Asio thread. `what` names the stream in the messages.
+  void watch(const dds::entity& e, const std::string& what);
+
   /// Fills a sample header for step k.
   armada_SampleHeader header(std::int64_t k) const;
 
@@ -117,6 +122,7 @@ private:
   boost::asio::signal_set signals_;
   std::thread io_thread_;
   std::optional<dds::writer<armada_ServiceEvent>> events_;
+  std::vector<dds::status_listener> listeners_;
 };
 
 /// Partition name of a run.

@@ -132,6 +132,11 @@ public:
     while (!q_.empty() && q_.front().first < k) q_.pop_front();
     return !q_.empty() && q_.front().first == k ? &q_.front().second : nullptr;
   }
+  /// The newest sample with step <= k, dropping older ones; null if none.
+  const P* at_or_before(std::uint64_t k) {
+    while (q_.size() > 1 && q_[1].first <= k) q_.pop_front();
+    return !q_.empty() && q_.front().first <= k ? &q_.front().second : nullptr;
+  }
   /// The newest sample, dropping the others; null if none.
   const P* latest() {
     while (q_.size() > 1) q_.pop_front();

@@ -1,0 +1,193 @@
+#!/usr/bin/env python3
+"""End-to-end tests of the DDS services with the real binaries on localhost.
+
+usage: dds_run.py CASE BIN_DIR SOURCE_DIR WORK_DIR
+CASE: lockstep_equals_simulate | two_runs | late_follower | killed_service | bad_samples | realtime
+"""
+import csv
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+case, bindir, src, work = sys.argv[1:5]
+armada = os.path.join(bindir, "armada")
+paper = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
+os.makedirs(work, exist_ok=True)
+failures = []
+
+
+def check(cond, what):
+    print(("ok   " if cond else "FAIL ") + what, flush=True)
+    if not cond:
+        failures.append(what)
+
+
+def simulate(duration, out, scenario=paper):
+    r = subprocess.run([armada, "simulate", scenario, "--duration", str(duration), "--out", out], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return open(os.path.join(out, "trajectory.csv")).read()
+
+
+def run(out, *extra, timeout=300, scenario=paper):
+    return subprocess.run([armada, "run", scenario, "--out", out, "--no-progress", *extra], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+class Services:
+    """Starts the services by hand, as a user on several terminals would."""
+
+    def __init__(self, name, duration, extra=()):
+        self.dir = os.path.join(work, name)
+        os.makedirs(os.path.join(self.dir, "logs"), exist_ok=True)
+        self.run_id = random.SystemRandom().randrange(1, 2**62)
+        self.domain = 1 + self.run_id % 99
+        self.partition = f"armada-test-{self.run_id}"
+        self.common = ["--scenario", paper, "--run-id", str(self.run_id), "--domain", str(self.domain), "--partition",
+                       self.partition, "--duration", str(duration), *extra]
+        self.procs = {}
+
+    def start(self, name, *args):
+        exe = os.path.join(bindir, "armada-" + name.split("-")[0])
+        log = open(os.path.join(self.dir, "logs", name + ".log"), "w")
+        self.procs[name] = subprocess.Popen([exe, *self.common, *args], stdout=log, stderr=subprocess.STDOUT)
+
+    def start_all(self, skip=()):
+        for name, args in [("topology", []), ("logger", ["--out", self.dir])] + \
+                [(f"plant-{i}", ["--id", str(i)]) for i in range(1, 5)] + \
+                [(f"follower-{i}", ["--id", str(i)]) for i in range(1, 5)] + [("leader", [])]:
+            if name not in skip:
+                self.start(name, *args)
+
+    def log(self, name):
+        return open(os.path.join(self.dir, "logs", name + ".log")).read()
+
+    def wait_logger(self, timeout):
+        return self.procs["logger"].wait(timeout=timeout)
+
+    def stop(self):
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        for p in self.procs.values():
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def rows(text):
+    return list(csv.DictReader(text.splitlines()))
+
+
+if case == "lockstep_equals_simulate":
+    out = os.path.join(work, "run")
+    r = run(out, "--mode", "lockstep", "--duration", "4")
+    check(r.returncode == 0, "armada run exits 0: " + r.stderr[-500:])
+    ref = simulate(4, os.path.join(work, "sim"))
+    check(open(os.path.join(out, "trajectory.csv")).read() == ref, "lockstep trajectory.csv is byte-identical to simulate")
+    s = json.load(open(os.path.join(out, "summary.json")))
+    s2 = json.load(open(os.path.join(work, "sim", "summary.json")))
+    check(s["followers"] == s2["followers"] and s["initial"] == s2["initial"], "summary.json followers and initial agree")
+    check(s["run"]["mode"] == "dds-lockstep" and s["run"]["steps"] == 4001, "summary run: mode and steps")
+    logs = sorted(os.listdir(os.path.join(out, "logs")))
+    check(len(logs) == 11 and "follower-4.log" in logs and "topology.log" in logs, f"one log per service: {logs}")
+
+elif case == "two_runs":
+    ref = simulate(3, os.path.join(work, "sim"))
+    outs = [os.path.join(work, f"run{k}") for k in (1, 2)]
+    procs = [subprocess.Popen([armada, "run", paper, "--out", o, "--duration", "3", "--no-progress"],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for o in outs]
+    for k, p in enumerate(procs):
+        _, err = p.communicate(timeout=300)
+        check(p.returncode == 0, f"run {k + 1} exits 0: {err[-300:]}")
+    for k, o in enumerate(outs):
+        check(open(os.path.join(o, "trajectory.csv")).read() == ref, f"run {k + 1} equals simulate while the other runs")
+
+elif case == "late_follower":
+    ref = simulate(2, os.path.join(work, "sim"))
+    s = Services("late", 2)
+    s.start_all(skip=("follower-3",))
+    time.sleep(3)
+    check(s.procs["logger"].poll() is None, "the run waits for the missing follower")
+    s.start("follower-3", "--id", "3")
+    rc = s.wait_logger(120)
+    s.stop()
+    check(rc == 0, "the logger completes once the late follower joined")
+    check("neighbour list version 1" in s.log("follower-3"), "the late follower got its neighbour list from the durable topic")
+    check(open(os.path.join(s.dir, "trajectory.csv")).read() == ref, "the run with a late follower equals simulate")
+
+elif case == "killed_service":
+    s = Services("kill", 30, ("--lease", "1"))
+    s.start_all()
+    time.sleep(4)
+    check(s.procs["plant-2"].poll() is None, "plant 2 is running")
+    s.procs["plant-2"].send_signal(signal.SIGKILL)
+    killed_at = time.time()
+    deadline = killed_at + 15
+    seen = False
+    while time.time() < deadline and not seen:
+        time.sleep(0.2)
+        seen = "lost liveliness" in s.log("follower-2") and "lost liveliness" in s.log("logger")
+    check(seen, f"follower 2 and the logger report plant 2's lost liveliness ({time.time() - killed_at:.1f} s after SIGKILL)")
+    time.sleep(2.5)
+    check("still waiting" in s.log("follower-2"), "follower 2 reports what it is waiting for")
+    alive = [n for n, p in s.procs.items() if n != "plant-2" and p.poll() is not None]
+    check(not alive, f"every other service keeps running (exited: {alive})")
+    s.stop()
+    codes = {n: p.returncode for n, p in s.procs.items()}
+    # plant 2 was killed (-9); the logger says the run is incomplete (3); the rest exit 0.
+    check(all(c == (-9 if n == "plant-2" else 3 if n == "logger" else 0) for n, c in codes.items()),
+          f"services exit cleanly on SIGTERM: {codes}")
+
+elif case == "bad_samples":
+    ref = simulate(20, os.path.join(work, "sim"))
+    s = Services("bad", 20)
+    s.start_all()
+    time.sleep(2)
+    inj = subprocess.run([os.path.join(bindir, "armada_inject"), "--domain", str(s.domain), "--partition", s.partition,
+                          "--run-id", str(s.run_id), "--id", "1", "--dof", "3"], capture_output=True, text=True, timeout=60)
+    check(inj.returncode == 0, "the injector published its samples: " + inj.stderr)
+    rc = s.wait_logger(300)
+    s.stop()
+    check(rc == 0, "the run completes")
+    for who in ("follower-1", "logger"):
+        log = s.log(who)
+        for reason in ("not_finite", "wrong_dimension", "other_run", "unknown_sender", "step_backwards"):
+            check(f"rejected joint sample" in log and reason in log, f"{who} rejected and reported a {reason} sample")
+    check(open(os.path.join(s.dir, "trajectory.csv")).read() == ref, "bad samples change nothing: the run equals simulate")
+
+elif case == "realtime":
+    # The known-parameters preset converges, so a late torque now and then shows as a small
+    # deviation instead of being amplified as in the adaptive run (see README).
+    known = os.path.join(src, "deploy/scenarios/paper-example-4.1-known-parameters.yaml")
+    out = os.path.join(work, "rt")
+    r = run(out, "--mode", "realtime", "--rtf", "1", "--duration", "12", scenario=known)
+    check(r.returncode == 0, "realtime run exits 0: " + r.stderr[-500:])
+    simulate(12, os.path.join(work, "sim"), scenario=known)
+    a = rows(open(os.path.join(out, "trajectory.csv")).read())
+    b = rows(open(os.path.join(work, "sim", "trajectory.csv")).read())
+    check(len(a) == len(b), f"same number of rows ({len(a)} vs {len(b)})")
+    worst = max(abs(float(x["x_1"]) - float(y["x_1"])) + abs(float(x["x_2"]) - float(y["x_2"])) for x, y in zip(a, b))
+    tail = [(float(x["e_norm"]), float(y["e_norm"])) for x, y in zip(a, b) if float(x["t"]) >= 10.0]
+    tail_diff = max(abs(p - q) for p, q in tail)
+    print(f"realtime vs simulate: max |dx| = {worst:.3g} m over 12 s; max ||e_rt| - |e_sim|| over t >= 10 s = {tail_diff:.3g} m")
+    # Documented tolerance (README): both converge, and over the last 2 s the tracking
+    # errors agree to 5 mm; late torques (counted in the plant logs) make the difference.
+    check(tail_diff < 5e-3, f"realtime tracking error within 5 mm of simulate over t >= 10 s ({tail_diff:.3g} m)")
+    check(max(p for p, _ in tail) < 1e-2, "the realtime run tracks (|e| < 1 cm over t >= 10 s)")
+    s = json.load(open(os.path.join(out, "summary.json")))
+    check(s["run"]["mode"] == "dds-realtime", "summary run mode")
+    check(0.8 < s["run"]["real_time_factor"] < 1.2, f"real-time factor near 1 ({s['run']['real_time_factor']:.3f})")
+    jitter = [l for f in os.listdir(os.path.join(out, "logs")) for l in open(os.path.join(out, "logs", f)) if "lateness" in l]
+    check(len(jitter) >= 9, "every paced service reports its wake-up lateness")
+    for l in jitter[:9]:
+        print("   ", l.strip()[:160])
+else:
+    sys.exit(f"unknown case {case}")
+
+print(f"{len(failures)} failed" if failures else "all checks passed")
+sys.exit(1 if failures else 0)
