@@ -1,6 +1,7 @@
 #include "armada/services/services.hpp"
 
 #include <spdlog/spdlog.h>
+#include <sys/prctl.h>
 
 #include <boost/asio/steady_timer.hpp>
 #include <chrono>
@@ -90,7 +91,9 @@ public:
       : period_(std::chrono::duration_cast<clock_type::duration>(
             std::chrono::duration<double>(ctx.sc().sim.step.seconds() / ctx.sc().realtime_factor))),
         start_(start + std::chrono::duration_cast<clock_type::duration>(period_ * phase)),
-        timer_(io_) {}
+        timer_(io_) {
+    prctl(PR_SET_TIMERSLACK, 1UL);  // the default 50 us slack is a twentieth of a period at RTF 1
+  }
   void wait(std::int64_t k) {
     const auto at = start_ + period_ * k;
     timer_.expires_at(at);
