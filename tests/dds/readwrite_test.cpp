@@ -100,7 +100,7 @@ TEST_F(readwrite_test, steady_state_take_reuses_storage_and_does_not_allocate) {
     std::size_t n = 0;
     std::uint64_t allocations = 0;
     {
-      test::allocation_counter counter;
+      armada::test::allocation_counter counter;
       n = rd.take(buf);  // same-process delivery is synchronous: all samples are there
       allocations = counter.count();
     }
@@ -138,7 +138,7 @@ TEST_F(readwrite_test, reserved_slots_make_even_the_first_take_allocation_free) 
   example<armada_JointState> ex;
   wr.write(ex.make(1, 7));
   wr.write(ex.make(2, 7));
-  test::allocation_counter counter;
+  armada::test::allocation_counter counter;
   ASSERT_EQ(rd.take(buf), 2u);
   EXPECT_EQ(counter.count(), 0u);
   EXPECT_EQ(buf[0].q._buffer, q0);

@@ -36,7 +36,7 @@ void* realloc(void* p, std::size_t n) {
 }
 }
 
-namespace armada::dds::test {
+namespace armada::test {
 
 allocation_counter::allocation_counter() noexcept {
   t_count = 0;
@@ -47,4 +47,4 @@ allocation_counter::~allocation_counter() { t_counting = false; }
 
 std::uint64_t allocation_counter::count() const noexcept { return t_count; }
 
-}  // namespace armada::dds::test
+}  // namespace armada::test

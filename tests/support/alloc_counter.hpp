@@ -4,7 +4,7 @@
 // Cyclone's own threads are not counted.
 #include <cstdint>
 
-namespace armada::dds::test {
+namespace armada::test {
 
 /// Counts allocations on this thread while alive.
 class allocation_counter {
@@ -17,4 +17,4 @@ public:
   [[nodiscard]] std::uint64_t count() const noexcept;
 };
 
-}  // namespace armada::dds::test
+}  // namespace armada::test
