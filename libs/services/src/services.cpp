@@ -271,12 +271,7 @@ int run_plant(const service_options& o) {
   step_queue<torque_payload> mine;
   bool diverged = false;
   auto drain = [&] {
-    torques.drain([&](const armada_TorqueCommand& s) -> std::optional<reject> {
-      if (s.id != id) return reject::unknown_sender;
-      if (auto r = check_torque(s, n)) return r;
-      mine.push(s.header.step, to_torque(s));
-      return std::nullopt;
-    });
+    torques.drain(queue_torque(mine, id, n));
   };
   auto publish = [&](std::int64_t k) {
     end_effector_state(ws, J, p.q(), p.qd(), x, xdot);
@@ -401,24 +396,9 @@ int run_follower(const service_options& o) {
         spdlog::info("neighbour list version {} (from step {})", s.topology_version, s.from_step);
       return std::nullopt;
     });
-    joints.drain([&](const armada_JointState& s) -> std::optional<reject> {
-      if (s.id != id) return reject::unknown_sender;
-      if (auto r = check_joint(s, n)) return r;
-      own.push(s.header.step, to_joint(s));
-      return std::nullopt;
-    });
-    for (auto& [j, in] : ees)
-      in->drain([&, j = j](const armada_EndEffectorState& s) -> std::optional<reject> {
-        if (s.id != j) return reject::unknown_sender;
-        if (auto r = check_ee(s)) return r;
-        from[j - 1].push(s.header.step, to_ee(s));
-        return std::nullopt;
-      });
-    leaders.drain([&](const armada_LeaderState& s) -> std::optional<reject> {
-      if (auto r = check_leader(s)) return r;
-      leader_q.push(s.header.step, to_leader(s));
-      return std::nullopt;
-    });
+    joints.drain(queue_joint(own, id, n));
+    for (auto& [j, in] : ees) in->drain(queue_ee(from[j - 1], j));
+    leaders.drain(queue_leader(leader_q));
   };
   auto list_at = [&](std::uint64_t k) -> const list_version* {
     const list_version* best = nullptr;
@@ -572,33 +552,13 @@ int run_logger(const service_options& o) {
     robots[i].diag = std::make_unique<inbox<armada_ControllerDiagnostics>>(ctx, ctx.diagnostics_topic(id), all, "diagnostics", batch);
   }
   auto drain = [&] {
-    leaders.drain([&](const armada_LeaderState& s) -> std::optional<reject> {
-      if (auto r = check_leader(s)) return r;
-      lq.push(s.header.step, to_leader(s));
-      return std::nullopt;
-    });
+    leaders.drain(queue_leader(lq));
     for (std::size_t i = 0; i < N; ++i) {
       robot& r = robots[i];
       const auto id = static_cast<std::uint32_t>(i + 1);
-      const int n = dof[i];
-      r.joint->drain([&](const armada_JointState& s) -> std::optional<reject> {
-        if (s.id != id) return reject::unknown_sender;
-        if (auto why = check_joint(s, n)) return why;
-        r.jq.push(s.header.step, to_joint(s));
-        return std::nullopt;
-      });
-      r.ee->drain([&](const armada_EndEffectorState& s) -> std::optional<reject> {
-        if (s.id != id) return reject::unknown_sender;
-        if (auto why = check_ee(s)) return why;
-        r.eq.push(s.header.step, to_ee(s));
-        return std::nullopt;
-      });
-      r.torque->drain([&](const armada_TorqueCommand& s) -> std::optional<reject> {
-        if (s.id != id) return reject::unknown_sender;
-        if (auto why = check_torque(s, n)) return why;
-        r.tq.push(s.header.step, to_torque(s));
-        return std::nullopt;
-      });
+      r.joint->drain(queue_joint(r.jq, id, dof[i]));
+      r.ee->drain(queue_ee(r.eq, id));
+      r.torque->drain(queue_torque(r.tq, id, dof[i]));
       r.diag->drain([&](const armada_ControllerDiagnostics& s) -> std::optional<reject> {
         if (s.id != id || s.header.sender_id != id) return reject::unknown_sender;
         r.dq.push(s.header.step, {s.sigma_min_J, s.singular});

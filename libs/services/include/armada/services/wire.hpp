@@ -178,4 +178,38 @@ joint_payload to_joint(const armada_JointState& s);
 ee_payload to_ee(const armada_EndEffectorState& s);
 torque_payload to_torque(const armada_TorqueCommand& s);
 
+/// Handlers for inbox::drain: check a sample of robot `id` (topic and key must agree),
+/// then queue its payload by step.
+inline auto queue_joint(step_queue<joint_payload>& q, std::uint32_t id, int n) {
+  return [&q, id, n](const armada_JointState& s) -> std::optional<reject> {
+    if (s.id != id) return reject::unknown_sender;
+    if (auto r = check_joint(s, n)) return r;
+    q.push(s.header.step, to_joint(s));
+    return std::nullopt;
+  };
+}
+inline auto queue_ee(step_queue<ee_payload>& q, std::uint32_t id) {
+  return [&q, id](const armada_EndEffectorState& s) -> std::optional<reject> {
+    if (s.id != id) return reject::unknown_sender;
+    if (auto r = check_ee(s)) return r;
+    q.push(s.header.step, to_ee(s));
+    return std::nullopt;
+  };
+}
+inline auto queue_torque(step_queue<torque_payload>& q, std::uint32_t id, int n) {
+  return [&q, id, n](const armada_TorqueCommand& s) -> std::optional<reject> {
+    if (s.id != id) return reject::unknown_sender;
+    if (auto r = check_torque(s, n)) return r;
+    q.push(s.header.step, to_torque(s));
+    return std::nullopt;
+  };
+}
+inline auto queue_leader(step_queue<leader_sample>& q) {
+  return [&q](const armada_LeaderState& s) -> std::optional<reject> {
+    if (auto r = check_leader(s)) return r;
+    q.push(s.header.step, to_leader(s));
+    return std::nullopt;
+  };
+}
+
 }  // namespace armada::svc
