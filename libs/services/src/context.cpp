@@ -59,6 +59,20 @@ run_context::run_context(const service_options& o, std::uint32_t sender_id)
   events_.emplace(pub_, events_topic, dds::qos().reliable().keep_last(256).transient_local());
 }
 
+void run_context::progress(std::int64_t k, double t) {
+  armada_ServiceEvent ev{};
+  ev.header = header(k);
+  ev.id = sender_;
+  ev.kind = armada_EVENT_INFO;
+  std::snprintf(ev.text, sizeof ev.text, "progress");
+  ev.value = t;
+  try {
+    events_->write(ev);
+  } catch (const std::exception& e) {
+    spdlog::warn("could not publish progress: {}", e.what());
+  }
+}
+
 void run_context::watch(const dds::entity& e, const std::string& what) {
   constexpr std::uint32_t mask = DDS_LIVELINESS_CHANGED_STATUS | DDS_REQUESTED_DEADLINE_MISSED_STATUS |
                                  DDS_OFFERED_DEADLINE_MISSED_STATUS | DDS_SAMPLE_LOST_STATUS | DDS_SAMPLE_REJECTED_STATUS;

@@ -195,18 +195,18 @@ int run_leader(const service_options& o) {
   const std::int64_t K = ctx.steps();
   const std::size_t N = follower_count(ctx);
   dds::writer<armada_LeaderState> w(ctx.pub(), ctx.leader_topic, ctx.state_qos());
-  std::vector<std::unique_ptr<inbox<armada_TorqueCommand>>> progress;
-  for (std::size_t i = 1; i <= N; ++i)
-    progress.push_back(std::make_unique<inbox<armada_TorqueCommand>>(ctx, ctx.torque_topic(static_cast<int>(i)),
-                                                                      ctx.state_qos(), "torque", 256));
-  std::vector<std::int64_t> done(N, -1);  // last torque step seen per follower
+  // Lockstep pacing: the logger reports the steps it has recorded (a progress event every
+  // few dozen steps); the leader stays at most `window` steps ahead of that. Reading the
+  // torques instead would add a delivery per follower and step.
+  inbox<armada_ServiceEvent> events(ctx, ctx.events_topic, dds::qos().reliable().keep_all().transient_local(), "events", 64,
+                                    false);
+  std::int64_t recorded = -1;
   auto drain = [&] {
-    for (std::size_t i = 0; i < N; ++i)
-      progress[i]->drain([&](const armada_TorqueCommand& s) -> std::optional<reject> {
-        if (s.id != i + 1) return reject::unknown_sender;
-        done[i] = static_cast<std::int64_t>(s.header.step);
-        return std::nullopt;
-      });
+    events.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
+      if (e.header.sender_id == logger_sender && e.kind == armada_EVENT_INFO)
+        recorded = std::max(recorded, static_cast<std::int64_t>(e.header.step) - 1);
+      return std::nullopt;
+    });
   };
   auto publish = [&](std::int64_t k) {
     const leader_sample L = traj->at(sim_time::at_step(k, ctx.sc().sim.step));
@@ -225,12 +225,11 @@ int run_leader(const service_options& o) {
   ctx.event(armada_EVENT_STARTED, fmt::format("leader started ({} steps, {})", K, to_string(ctx.sc().mode)), 0,
             ctx.lockstep() ? 0.0 : epoch_seconds(start_sys));
   if (ctx.lockstep()) {
-    // The leader needs no input, so it paces itself on the slowest follower: at most
-    // `window` steps ahead of the torques it has seen. It polls instead of waking on
-    // every torque: it is off the critical path, and wake-ups cost the others CPU.
-    constexpr std::int64_t window = 64;
+    // The leader needs no input, so it only bounds how far ahead it runs. It polls: it
+    // is off the critical path, and wake-ups cost the others CPU.
+    constexpr std::int64_t window = 128;
     for (std::int64_t k = 0; k <= K && !ctx.stopping(); ++k) {
-      while (!ctx.stopping() && k > *std::min_element(done.begin(), done.end()) + window) {
+      while (!ctx.stopping() && k > recorded + window) {
         std::this_thread::sleep_for(1ms);
         drain();
       }
@@ -409,6 +408,7 @@ int run_follower(const service_options& o) {
 
   std::vector<neighbour_state> inbox_states;
   bool diverged = false;
+  const std::int64_t sample_every = ctx.sc().output.sample_period / ctx.sc().sim.step;
   auto publish = [&](std::int64_t k, const controller_output& out) {
     armada_TorqueCommand tc{};
     tc.header = ctx.header(k);
@@ -416,6 +416,9 @@ int run_follower(const service_options& o) {
     borrow(tc.tau, out.tau);
     tc.diverged = diverged;
     wt.write(tc);
+    // Diagnostics at the output sample period (and the last step): they are for plots.
+    // The logger's statistics recompute sigma_min(J) from the joint state.
+    if (k % sample_every != 0 && k != K) return;
     armada_ControllerDiagnostics d{};
     d.header = ctx.header(k);
     d.id = id;
@@ -478,7 +481,8 @@ int run_follower(const service_options& o) {
   ctx.watch(joints.reader(), "joint state of plant " + std::to_string(id));
   ctx.watch(leaders.reader(), "leader state");
   for (auto& [j, in] : ees) ctx.watch(in->reader(), "end effector of " + std::to_string(j));
-  if (!wait_matched(ctx, wt, 3, "TorqueCommand") || !wait_matched(ctx, wd, 1, "ControllerDiagnostics")) return 0;
+  // Readers: the plant and the logger.
+  if (!wait_matched(ctx, wt, 2, "TorqueCommand") || !wait_matched(ctx, wd, 1, "ControllerDiagnostics")) return 0;
   ctx.event(armada_EVENT_STARTED, fmt::format("follower {} started ({} neighbours, b = {})", id, list_at(0)->nbs.size(), list_at(0)->b), id);
   if (ctx.lockstep()) {
     waiter w(ctx);
@@ -535,6 +539,9 @@ int run_logger(const service_options& o) {
     step_queue<torque_payload> tq;
     step_queue<diag_payload> dq;
     std::optional<sim_time> diverged;
+    std::unique_ptr<planar_arm> model;  // for sigma_min(J) of the recorded joint states
+    std::unique_ptr<arm_workspace> ws;
+    Eigen::MatrixXd J;
   };
   constexpr std::size_t batch = 512;
   // The logger keeps every sample in both modes (history is not part of QoS matching).
@@ -550,6 +557,9 @@ int run_logger(const service_options& o) {
     robots[i].ee = std::make_unique<inbox<armada_EndEffectorState>>(ctx, ctx.ee_topic(id), all, "end_effector", batch);
     robots[i].torque = std::make_unique<inbox<armada_TorqueCommand>>(ctx, ctx.torque_topic(id), all, "torque", batch);
     robots[i].diag = std::make_unique<inbox<armada_ControllerDiagnostics>>(ctx, ctx.diagnostics_topic(id), all, "diagnostics", batch);
+    robots[i].model = std::make_unique<planar_arm>(lengths_of(sc.sim.followers[i].arm), sc.sim.gravity);
+    robots[i].ws = std::make_unique<arm_workspace>(*robots[i].model);
+    robots[i].J.setZero(2, dof[i]);
   }
   auto drain = [&] {
     leaders.drain(queue_leader(lq));
@@ -582,7 +592,6 @@ int run_logger(const service_options& o) {
   const bool lockstep = ctx.lockstep();
   std::vector<torque_payload> no_torque;
   for (int n : dof) no_torque.push_back({small_vector::Zero(n), false});
-  const diag_payload no_diag{};
   ctx.event(armada_EVENT_STARTED, fmt::format("logger started, writing to {}", dir.string()));
   stall_reporter stall(ctx);
   std::optional<clock_type::time_point> t0;
@@ -590,27 +599,44 @@ int run_logger(const service_options& o) {
   std::int64_t k = 0;
   // Records every step once all its samples are in, in step order. The logger is off
   // the critical path, so it polls in batches rather than waking for every sample.
+  // Lockstep: step k is recorded once every stream delivered its sample of step k.
+  // Realtime: streams are sampled, not lossless (KEEP_LAST writers; an overloaded host
+  // drops packets that are then never repaired), so once step k has waited `patience`,
+  // it is recorded with the newest samples up to step k and counted as incomplete.
+  const auto patience = std::chrono::duration_cast<clock_type::duration>(
+      std::chrono::duration<double>(std::max(0.2, 100 * sc.sim.step.seconds() / sc.realtime_factor)));
+  std::optional<clock_type::time_point> waiting_since;
+  std::int64_t incomplete = 0;
   auto record_ready_steps = [&] {
     bool any = false;
     for (; k <= K; ++k) {
       const auto uk = static_cast<std::uint64_t>(k);
-      const leader_sample* L = lq.at(uk);
-      if (!L) return any;
+      auto pick = [&](auto& q) { return lockstep ? q.at(uk) : q.at_or_before(uk); };
+      auto exact = [&](auto& q) { return q.oldest_step() == uk; };
+      const leader_sample* L = pick(lq);
+      bool complete = L && exact(lq);
+      bool present = L != nullptr;
+      for (std::size_t i = 0; i < N && present; ++i) {
+        robot& r = robots[i];
+        present = pick(r.jq) && pick(r.eq);
+        // A follower without inputs at a step published nothing; its plant held the last
+        // torque (or none), which is what is recorded.
+        complete = complete && present && exact(r.jq) && exact(r.eq) && (lockstep ? r.tq.at(uk) != nullptr : true);
+      }
+      if (!complete) {
+        if (lockstep || !present) return any;
+        if (!waiting_since) waiting_since = clock_type::now();
+        if (clock_type::now() - *waiting_since < patience) return any;
+        ++incomplete;
+      }
+      waiting_since.reset();
       const sim_time tk = sim_time::at_step(k, sc.sim.step);
       for (std::size_t i = 0; i < N; ++i) {
         robot& r = robots[i];
-        const joint_payload* j = r.jq.at(uk);
-        const ee_payload* e = r.eq.at(uk);
-        // Realtime: a follower that had no inputs at a step published nothing for it;
-        // its plant held the last torque, which is what is recorded.
-        const torque_payload* t = lockstep ? r.tq.at(uk) : r.tq.at_or_before(uk);
-        const diag_payload* d = lockstep ? r.dq.at(uk) : r.dq.at_or_before(uk);
-        if (!(j && e)) return any;
-        if (!(t && d)) {
-          if (lockstep || !(lq.newest_step() && *lq.newest_step() > uk + 100)) return any;
-          t = &no_torque[i];
-          d = &no_diag;
-        }
+        const joint_payload* j = pick(r.jq);
+        const ee_payload* e = pick(r.eq);
+        const torque_payload* t = pick(r.tq);
+        if (!t) t = &no_torque[i];
         if (!r.diverged && (j->diverged || t->diverged)) r.diverged = tk;
         step_record& rr = records[i];
         rr.id = static_cast<int>(i + 1);
@@ -619,8 +645,11 @@ int run_logger(const service_options& o) {
         rr.q = j->q.data();
         rr.qd = j->qd.data();
         rr.tau = t->tau.data();
-        rr.sigma_min = d->sigma_min;
-        rr.singular = d->singular;
+        // sigma_min(J(q_k)) with the controller's own functions: the same bits it used.
+        r.ws->set_angles(j->q);
+        jacobian(*r.ws, r.J);
+        rr.sigma_min = sigma_min_2xn(r.J);
+        rr.singular = rr.sigma_min < sc.sim.followers[i].controller.singular_threshold;
         rr.diverged = r.diverged;
       }
       if (!t0) t0 = clock_type::now();
@@ -631,12 +660,13 @@ int run_logger(const service_options& o) {
   };
   while (k <= K && !ctx.stopping()) {
     drain();
+    const std::int64_t before = k;
     if (record_ready_steps()) {
       stall.progressed();
-      if (clock_type::now() - last_progress > 500ms) {
+      // Progress (steps recorded so far) paces the leader and feeds armada run's display.
+      if (k / 32 != before / 32 || clock_type::now() - last_progress > 500ms) {
         last_progress = clock_type::now();
-        const double t = sim_time::at_step(k, sc.sim.step).seconds();
-        ctx.event(armada_EVENT_INFO, fmt::format("progress t = {:.3f} s", t), 0, t, static_cast<std::uint64_t>(k));
+        ctx.progress(k, sim_time::at_step(k, sc.sim.step).seconds());
       }
       continue;
     }
@@ -644,6 +674,9 @@ int run_logger(const service_options& o) {
     std::this_thread::sleep_for(2ms);
   }
   if (k <= K) spdlog::warn("stopped at step {} of {}: outputs cover the steps recorded so far", k, K);
+  if (incomplete > 0)
+    ctx.event(armada_EVENT_WARNING, fmt::format("{} steps recorded with samples missing (realtime)", incomplete), 0,
+              static_cast<double>(incomplete));
   rec.finish();
   const double wall = t0 ? std::chrono::duration<double>(clock_type::now() - *t0).count() : 0.0;
   write_summary((dir / "summary.json").string(), sc, rec.statistics(),

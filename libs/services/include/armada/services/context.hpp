@@ -104,6 +104,10 @@ public:
   void event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related = 0, double value = 0.0,
              std::uint64_t step = 0);
 
+  /// Publishes a progress event (EVENT_INFO, "progress", step = k, value = t [s]) without
+  /// logging it.
+  void progress(std::int64_t k, double t);
+
   /// Reports the communication incidents of a reader or writer (liveliness changes,
   /// missed deadlines, lost or rejected samples) as events and in the log, from the
   /// context's Asio thread. `what` names the stream in the messages.

@@ -142,6 +142,10 @@ public:
     while (q_.size() > 1) q_.pop_front();
     return q_.empty() ? nullptr : &q_.front().second;
   }
+  /// Step of the oldest sample held.
+  std::optional<std::uint64_t> oldest_step() const {
+    return q_.empty() ? std::nullopt : std::optional<std::uint64_t>(q_.front().first);
+  }
   std::optional<std::uint64_t> newest_step() const {
     return q_.empty() ? std::nullopt : std::optional<std::uint64_t>(q_.back().first);
   }
