@@ -13,3 +13,5 @@ foreach(case lockstep_equals_simulate two_runs late_follower killed_service bad_
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_${case})
   set_tests_properties(e2e.dds.${case} PROPERTIES LABELS e2e TIMEOUT 600)
 endforeach()
+# Wall-clock pacing is judged against simulate: keep other heavy tests off the cores meanwhile.
+set_tests_properties(e2e.dds.realtime PROPERTIES RUN_SERIAL TRUE)
