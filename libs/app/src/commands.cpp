@@ -73,8 +73,8 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
       << sc.sim.duration.seconds() / wall << "x real time)\n";
   for (std::size_t i = 0; i < rec.statistics().size(); ++i) {
     const auto& s = rec.statistics()[i];
-    out << "  follower " << sc.sim.followers[i].id << ": final |e| " << std::setprecision(4) << s.last_e_norm()
-        << " m, RMS |e| last 10 s " << s.rms_tail() << " m";
+    out << "  follower " << sc.sim.followers[i].id << ": final |e| " << std::setprecision(4) << s.last_e_norm() << " m";
+    if (!s.diverged()) out << ", RMS |e| last 10 s " << s.rms_tail() << " m";
     if (auto tb = s.t_below(2)) out << ", |e| < 1e-3 from t = " << *tb << " s";
     if (s.diverged()) out << ", DIVERGED at t = " << s.diverged()->seconds() << " s";
     out << "\n";

@@ -129,7 +129,8 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
     for (std::size_t b = 0; b < tracking_statistics::bounds.size(); ++b) tb[names[b]] = opt(s.t_below(b));
     followers.push_back({{"id", f.id},
                          {"t_below", tb},
-                         {"rms_e_last10", s.rms_tail()},
+                         // A diverged follower has no meaningful tail: null, not a misleading 0.
+                         {"rms_e_last10", s.diverged() ? nlohmann::json(nullptr) : nlohmann::json(s.rms_tail())},
                          {"final_e_norm", s.last_e_norm()},
                          {"max_abs_tau", s.max_abs_tau()},
                          {"min_sigma_J", s.min_sigma()},
