@@ -172,3 +172,21 @@ TEST_F(qos_entity_test, inconsistent_qos_is_refused_at_creation) {
 
 }  // namespace
 }  // namespace armada::dds
+
+namespace armada::dds {
+namespace {
+
+TEST(Qos, DurableDepthSetsTheDurabilityServiceHistory) {
+  qos q;
+  q.transient_local().durable_depth(16);
+  dds_duration_t cleanup = -1;
+  dds_history_kind_t kind{};
+  std::int32_t depth = 0, ms = 0, mi = 0, mspi = 0;
+  ASSERT_TRUE(dds_qget_durability_service(q.get(), &cleanup, &kind, &depth, &ms, &mi, &mspi));
+  EXPECT_EQ(kind, DDS_HISTORY_KEEP_LAST);
+  EXPECT_EQ(depth, 16);
+  EXPECT_EQ(cleanup, 0);
+}
+
+}  // namespace
+}  // namespace armada::dds

@@ -2,7 +2,7 @@
 """End-to-end tests of the DDS services with the real binaries on localhost.
 
 usage: dds_run.py CASE BIN_DIR SOURCE_DIR WORK_DIR
-CASE: lockstep_equals_simulate | two_runs | late_follower | killed_service | bad_samples | realtime
+CASE: lockstep_equals_simulate | topology_change | two_runs | late_follower | killed_service | bad_samples | realtime
 """
 import csv
 import json
@@ -95,6 +95,17 @@ if case == "lockstep_equals_simulate":
     check(s["run"]["mode"] == "dds-lockstep" and s["run"]["steps"] == 4001, "summary run: mode and steps")
     logs = sorted(os.listdir(os.path.join(out, "logs")))
     check(len(logs) == 11 and "follower-4.log" in logs and "topology.log" in logs, f"one log per service: {logs}")
+
+elif case == "topology_change":
+    scen = os.path.join(src, "tests/scenarios/topology-change.yaml")
+    out = os.path.join(work, "run")
+    r = run(out, "--mode", "lockstep", scenario=scen)
+    check(r.returncode == 0, "armada run exits 0: " + r.stderr[-500:])
+    ref = simulate(3, os.path.join(work, "sim"), scenario=scen)
+    check(open(os.path.join(out, "trajectory.csv")).read() == ref,
+          "with a topology change at t = 1 s, lockstep equals simulate byte for byte")
+    log = open(os.path.join(out, "logs", "follower-2.log")).read()
+    check("neighbour list version 2 (from step 1000)" in log, "follower 2 got version 2 of its neighbour list")
 
 elif case == "two_runs":
     ref = simulate(3, os.path.join(work, "sim"))

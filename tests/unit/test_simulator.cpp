@@ -138,6 +138,26 @@ TEST(Simulator, SameScenarioSameBits) {
   EXPECT_EQ(a.e[0].size(), 501u);  // k = 0..500
 }
 
+TEST(Simulator, TopologyChangeTakesEffectAtItsStep) {
+  const scenario sc = load_scenario((kSource / "tests/scenarios/topology-change.yaml").string());
+  ASSERT_EQ(sc.sim.graph_changes.size(), 1u);
+  EXPECT_EQ(sc.sim.graph_changes[0].at.ns(), 1'000'000'000);
+  scenario fixed = sc;
+  fixed.sim.graph_changes.clear();
+  capture with, without;
+  simulator(sc.sim).run(&with);
+  simulator(fixed.sim).run(&without);
+  for (std::size_t i = 0; i < 4; ++i) {
+    // Identical up to and including t = 1 s (the change acts on the torques of step 1000).
+    for (std::size_t k = 0; k <= 1000; ++k) ASSERT_EQ(with.e[i][k], without.e[i][k]) << i << " " << k;
+  }
+  // Follower 2 now listens to 1 instead of 4 and no longer to the leader: it moves differently.
+  EXPECT_NE(with.e[1][1002], without.e[1][1002]);
+  capture again;
+  simulator(sc.sim).run(&again);
+  EXPECT_EQ(again.e, with.e);
+}
+
 TEST(Statistics, TimeBelowAndTailRms) {
   const sim_duration step = sim_duration::from_ns(1'000'000'000);
   tracking_statistics s(sim_time::from_ns(4'000'000'000), step, sim_duration::from_seconds(2.0));

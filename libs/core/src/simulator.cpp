@@ -50,21 +50,37 @@ simulator::simulator(const simulation_config& cfg)
     throw input_error("the graph has " + std::to_string(graph_.size()) + " followers but " +
                       std::to_string(cfg.followers.size()) + " are configured");
   steps_ = cfg.duration / cfg.step;
-  for (std::size_t i = 0; i < cfg.followers.size(); ++i) {
-    auto f = std::make_unique<follower>(cfg.followers[i], cfg.gravity);
-    f->neighbours = graph_.neighbours(static_cast<int>(i));
-    f->inbox.resize(f->neighbours.size());
-    f_.push_back(std::move(f));
+  sim_duration last = sim_duration::from_ns(0);
+  for (const graph_change& c : cfg.graph_changes) {
+    if (c.at <= last || c.at % cfg.step != 0 || c.at >= cfg.duration)
+      throw input_error("graph changes must come in increasing time, after 0, before the end, on exchange steps");
+    last = c.at;
+    const network_graph g(c.adjacency, c.leader_weights);
+    if (g.size() != graph_.size()) throw input_error("a graph change must keep the number of followers");
   }
+  for (std::size_t i = 0; i < cfg.followers.size(); ++i) f_.push_back(std::make_unique<follower>(cfg.followers[i], cfg.gravity));
+  apply_graph(graph_);
   for (const auto& f : f_)
     views_.push_back({f->id, &f->model, &f->plant_.q(), &f->plant_.qd(), &f->x, &f->xdot, &f->ctrl.last(), &f->ctrl.theta_hat(), {}});
 }
 
 simulator::~simulator() = default;
 
+void simulator::apply_graph(const network_graph& g) {
+  for (std::size_t i = 0; i < f_.size(); ++i) {
+    f_[i]->neighbours = g.neighbours(static_cast<int>(i));
+    f_[i]->inbox.resize(f_[i]->neighbours.size());
+  }
+  leader_weights_ = g.leader_weights();
+}
+
 bool simulator::advance(step_observer* obs) {
   if (k_ > steps_) return false;
   const sim_time t = sim_time::at_step(k_, cfg_.step);
+  if (next_change_ < cfg_.graph_changes.size() && cfg_.graph_changes[next_change_].at / cfg_.step == k_) {
+    const graph_change& c = cfg_.graph_changes[next_change_++];
+    apply_graph(network_graph(c.adjacency, c.leader_weights));
+  }
   const leader_sample L = leader_->at(t);
   for (auto& f : f_) end_effector_state(f->ws, f->J, f->plant_.q(), f->plant_.qd(), f->x, f->xdot);
   for (std::size_t i = 0; i < f_.size(); ++i) {
@@ -75,7 +91,7 @@ bool simulator::advance(step_observer* obs) {
       f.inbox[m] = {f.neighbours[m].weight, src.x, src.xdot};
     }
     const controller_output& o =
-        f.ctrl.compute({f.plant_.q(), f.plant_.qd(), f.inbox, L, cfg_.leader_weights[static_cast<Eigen::Index>(i)]});
+        f.ctrl.compute({f.plant_.q(), f.plant_.qd(), f.inbox, L, leader_weights_[static_cast<Eigen::Index>(i)]});
     if (!o.tau.allFinite() || !o.theta_hat_dot.allFinite()) f.diverged = t;
   }
   for (std::size_t i = 0; i < f_.size(); ++i) views_[i].diverged = f_[i]->diverged;

@@ -75,6 +75,12 @@ qos& qos::transient_local() {
   return *this;
 }
 
+qos& qos::durable_depth(std::int32_t depth) {
+  dds_qset_durability_service(qos_, 0, DDS_HISTORY_KEEP_LAST, depth, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
+                              DDS_LENGTH_UNLIMITED);
+  return *this;
+}
+
 qos& qos::deadline(std::chrono::nanoseconds period) {
   dds_qset_deadline(qos_, to_dds_duration(period));
   return *this;

@@ -415,17 +415,39 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   sc.sim.leader = parse_leader(top["leader"]);
 
   const field g = top["graph"];
-  g.allow_keys({"adjacency", "leader_weights", "H", "P"});
-  const network_graph graph = [&] {
-    if (g.has("H")) {
-      if (g.has("adjacency") || g.has("leader_weights")) g["H"].fail("give either H or adjacency + leader_weights, not both");
-      const field h = g["H"];
+  g.allow_keys({"adjacency", "leader_weights", "H", "P", "changes"});
+  auto parse_graph = [&](const field& gf) {
+    if (gf.has("H")) {
+      if (gf.has("adjacency") || gf.has("leader_weights")) gf["H"].fail("give either H or adjacency + leader_weights, not both");
+      const field h = gf["H"];
       return with_field(h, [&] { return network_graph::from_H(h.as_matrix()); });
     }
-    const Eigen::MatrixXd A = g["adjacency"].as_matrix();
-    const Eigen::VectorXd b = g["leader_weights"].as_vector();
-    return with_field(g, [&] { return network_graph(A, b); });
-  }();
+    const Eigen::MatrixXd A = gf["adjacency"].as_matrix();
+    const Eigen::VectorXd b = gf["leader_weights"].as_vector();
+    return with_field(gf, [&] { return network_graph(A, b); });
+  };
+  const network_graph graph = parse_graph(g);
+  if (auto ch = g.optional("changes")) {
+    if (!ch->is_seq()) ch->fail_value("must be a list of {at, adjacency, leader_weights} or {at, H}");
+    if (ch->size() > 15) ch->fail("at most 15 topology changes");
+    sim_duration last = sim_duration::from_ns(0);
+    for (std::size_t i = 0; i < ch->size(); ++i) {
+      const field c = ch->at(i);
+      c.allow_keys({"at", "adjacency", "leader_weights", "H"});
+      graph_change gc;
+      gc.at = c["at"].as_duration();
+      if (gc.at <= last) c["at"].fail_value("changes must come in increasing time, after 0");
+      if (gc.at % sc.sim.step != 0) c["at"].fail_value("must be a whole multiple of time.step");
+      if (gc.at >= sc.sim.duration) c["at"].fail_value("must be before the end of the run");
+      last = gc.at;
+      const network_graph ng = parse_graph(c);
+      if (ng.size() != graph.size())
+        c.fail("has " + std::to_string(ng.size()) + " followers, the graph has " + std::to_string(graph.size()));
+      gc.adjacency = ng.adjacency();
+      gc.leader_weights = ng.leader_weights();
+      sc.sim.graph_changes.push_back(std::move(gc));
+    }
+  }
   sc.sim.adjacency = graph.adjacency();
   sc.sim.leader_weights = graph.leader_weights();
   const auto N = static_cast<Eigen::Index>(graph.size());

@@ -56,7 +56,7 @@ run_context::run_context(const service_options& o, std::uint32_t sender_id)
     }
   });
   io_thread_ = std::thread([this] { io_.run(); });
-  events_.emplace(pub_, events_topic, dds::qos().reliable().keep_last(256).transient_local());
+  events_.emplace(pub_, events_topic, dds::qos().reliable().keep_last(256).transient_local().durable_depth(256));
 }
 
 void run_context::progress(std::int64_t k, double t) {
@@ -127,7 +127,7 @@ dds::qos run_context::state_qos() const {
 
 dds::qos run_context::durable_qos() const {
   dds::qos q;
-  q.reliable().transient_local().keep_last(16);
+  q.reliable().transient_local().keep_last(16).durable_depth(16);  // every topology version for late joiners
   return q;
 }
 

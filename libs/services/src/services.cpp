@@ -166,24 +166,37 @@ std::size_t follower_count(const run_context& ctx) { return ctx.sc().sim.followe
 // ---------------------------------------------------------------------------------------
 int run_topology(const service_options& o) {
   run_context ctx(o, topology_sender);
-  const network_graph g(ctx.sc().sim.adjacency, ctx.sc().sim.leader_weights);
+  const simulation_config& sim = ctx.sc().sim;
+  // Version 1 is the scenario's graph from step 0; each graph change is a further version
+  // from its step. All are published at once (durable), so every follower knows every
+  // version, and every neighbour it will ever need, before the first step.
+  std::vector<std::pair<std::uint64_t, network_graph>> versions;
+  versions.emplace_back(0, network_graph(sim.adjacency, sim.leader_weights));
+  for (const graph_change& c : sim.graph_changes)
+    versions.emplace_back(static_cast<std::uint64_t>(c.at / sim.step), network_graph(c.adjacency, c.leader_weights));
   dds::writer<armada_NeighbourList> w(ctx.pub(), ctx.neighbours_topic, ctx.durable_qos());
   std::vector<armada_NeighbourWeight> nbs;
-  for (int i = 0; i < g.size(); ++i) {
-    nbs.clear();
-    for (const auto& nb : g.neighbours(i)) nbs.push_back({static_cast<std::uint32_t>(nb.index + 1), nb.weight});
-    armada_NeighbourList s{};
-    s.header = ctx.header(0);
-    s.id = static_cast<std::uint32_t>(i + 1);
-    s.neighbours._buffer = nbs.data();
-    s.neighbours._length = s.neighbours._maximum = static_cast<std::uint32_t>(nbs.size());
-    s.neighbours._release = false;
-    s.leader_weight = g.leader_weights()[i];
-    s.topology_version = 1;
-    s.from_step = 0;
-    w.write(s);
+  for (std::size_t v = 0; v < versions.size(); ++v) {
+    const auto& [from, g] = versions[v];
+    for (int i = 0; i < g.size(); ++i) {
+      nbs.clear();
+      for (const auto& nb : g.neighbours(i)) nbs.push_back({static_cast<std::uint32_t>(nb.index + 1), nb.weight});
+      armada_NeighbourList s{};
+      s.header = ctx.header(static_cast<std::int64_t>(from));
+      s.id = static_cast<std::uint32_t>(i + 1);
+      s.neighbours._buffer = nbs.data();
+      s.neighbours._length = s.neighbours._maximum = static_cast<std::uint32_t>(nbs.size());
+      s.neighbours._release = false;
+      s.leader_weight = g.leader_weights()[i];
+      s.topology_version = static_cast<std::uint32_t>(v + 1);
+      s.from_step = from;
+      s.version_count = static_cast<std::uint32_t>(versions.size());
+      w.write(s);
+    }
+    ctx.event(armada_EVENT_TOPOLOGY_CHANGED,
+              fmt::format("published neighbour lists of {} followers, version {} from step {}", g.size(), v + 1, from), 0,
+              static_cast<double>(v + 1), from);
   }
-  ctx.event(armada_EVENT_TOPOLOGY_CHANGED, fmt::format("published neighbour lists of {} followers (version 1)", g.size()), 0, 1);
   serve_until_stopped(ctx, [] {});
   return 0;
 }
@@ -264,9 +277,14 @@ int run_plant(const service_options& o) {
   dds::writer<armada_JointState> wj(ctx.pub(), ctx.joint_topic(o.id), ctx.state_qos());
   dds::writer<armada_EndEffectorState> we(ctx.pub(), ctx.ee_topic(o.id), ctx.state_qos());
   inbox<armada_TorqueCommand> torques(ctx, ctx.torque_topic(o.id), ctx.state_qos(), "torque");
-  // Readers of this plant's end effector: the followers that listen to it, and the logger.
+  // Readers of this plant's end effector: the followers that listen to it in any topology
+  // version, and the logger.
   std::size_t ee_readers = 1;
-  for (Eigen::Index j = 0; j < ctx.sc().sim.adjacency.rows(); ++j) ee_readers += ctx.sc().sim.adjacency(j, o.id - 1) > 0 ? 1 : 0;
+  for (Eigen::Index j = 0; j < ctx.sc().sim.adjacency.rows(); ++j) {
+    bool listens = ctx.sc().sim.adjacency(j, o.id - 1) > 0;
+    for (const graph_change& c : ctx.sc().sim.graph_changes) listens = listens || c.adjacency(j, o.id - 1) > 0;
+    ee_readers += listens ? 1 : 0;
+  }
   step_queue<torque_payload> mine;
   bool diverged = false;
   auto drain = [&] {
@@ -371,6 +389,7 @@ int run_follower(const service_options& o) {
     double b;
   };
   std::map<std::uint32_t, list_version> versions;  // by topology version
+  std::uint32_t version_count = 0;
   step_queue<joint_payload> own;
   std::vector<step_queue<ee_payload>> from(N);
   step_queue<leader_sample> leader_q;
@@ -385,6 +404,7 @@ int run_follower(const service_options& o) {
         v.nbs.push_back({static_cast<int>(nb.id) - 1, nb.weight});
       }
       if (!(s.leader_weight >= 0) || !std::isfinite(s.leader_weight)) return reject::not_finite;
+      version_count = std::max(version_count, s.version_count);
       for (const neighbour& nb : v.nbs) {
         const auto j = static_cast<std::uint32_t>(nb.index + 1);
         if (!ees.count(j))
@@ -468,9 +488,10 @@ int run_follower(const service_options& o) {
     waiter wl(ctx);
     wl.add(lists.reader());
     auto since = clock_type::now();
-    while (!ctx.stopping() && !list_at(0)) {
+    auto have_all = [&] { return list_at(0) && versions.size() >= version_count; };
+    while (!ctx.stopping() && !have_all()) {
       drain();
-      if (list_at(0)) break;
+      if (have_all()) break;
       if (clock_type::now() - since > 5s) {
         spdlog::info("waiting for the neighbour list from the topology service");
         since = clock_type::now();

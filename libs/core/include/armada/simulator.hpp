@@ -28,6 +28,13 @@ struct follower_setup {
   Eigen::VectorXd q0, qd0, theta_hat0;
 };
 
+/// A new graph from simulated time `at` on (a multiple of the exchange step).
+struct graph_change {
+  sim_duration at;
+  Eigen::MatrixXd adjacency;
+  Eigen::VectorXd leader_weights;
+};
+
 struct simulation_config {
   sim_duration step = sim_duration::from_ns(1'000'000);   ///< exchange period
   sim_duration substep = sim_duration::from_ns(100'000);  ///< RK4 sub-step
@@ -37,6 +44,7 @@ struct simulation_config {
   Eigen::MatrixXd adjacency;      ///< N x N, a_ij
   Eigen::VectorXd leader_weights; ///< N, b_i
   std::vector<follower_setup> followers;
+  std::vector<graph_change> graph_changes;  ///< in increasing `at`; each keeps a spanning tree
 };
 
 /// x = f(q), xdot = J(q) qd. The one function every transport uses for the end-effector
@@ -76,6 +84,8 @@ public:
   /// Runs one exchange step; returns false once k = steps() has been observed.
   bool advance(step_observer* obs);
   const network_graph& graph() const { return graph_; }
+  /// Sets every follower's neighbours from `g` (topology version change).
+  void apply_graph(const network_graph& g);
 
 private:
   struct follower;
@@ -84,6 +94,8 @@ private:
   std::unique_ptr<leader_trajectory> leader_;
   std::vector<std::unique_ptr<follower>> f_;
   std::vector<follower_view> views_;
+  std::size_t next_change_ = 0;
+  Eigen::VectorXd leader_weights_;
   std::int64_t k_ = 0;
   std::int64_t steps_ = 0;
 };

@@ -41,6 +41,9 @@ public:
   qos& volatile_durability();
   /// TRANSIENT_LOCAL: a writer keeps its history for late-joining readers.
   qos& transient_local();
+  /// How many samples per instance a TRANSIENT_LOCAL writer keeps for late joiners
+  /// (DURABILITY_SERVICE history, KEEP_LAST `depth`; DDS's default is 1).
+  qos& durable_depth(std::int32_t depth);
   /// Expected maximum period between samples of an instance.
   qos& deadline(std::chrono::nanoseconds period);
   /// AUTOMATIC liveliness: asserted by the participant while the process runs.
