@@ -22,15 +22,10 @@ arm_params paper_arm(int i) {
   p.friction = {5.81 + 0.02 * i, 5.81 + 0.021 * i, 5.81 + 0.023 * i};
   return p;
 }
-std::vector<double> lengths(const arm_params& a) {
-  std::vector<double> l;
-  for (const auto& k : a.links) l.push_back(k.length);
-  return l;
-}
 
 void BM_Regressor(benchmark::State& st) {
   const arm_params a = paper_arm(1);
-  const planar_arm m(lengths(a), {0, 9.8});
+  const planar_arm m(link_lengths(a), {0, 9.8});
   arm_workspace ws(m);
   Eigen::VectorXd q(3), qd(3), p(3), pd(3);
   q << 0.3, -0.5, 0.9;
@@ -49,7 +44,7 @@ BENCHMARK(BM_Regressor);
 
 void BM_ForwardDynamics(benchmark::State& st) {
   const arm_params a = paper_arm(1);
-  const planar_arm m(lengths(a), {0, 9.8});
+  const planar_arm m(link_lengths(a), {0, 9.8});
   arm_workspace ws(m);
   const Eigen::VectorXd th = m.theta(a);
   Eigen::VectorXd q(3), qd(3), tau(3), qdd(3);
@@ -65,7 +60,7 @@ BENCHMARK(BM_ForwardDynamics);
 
 void BM_MassCoriolisGravity(benchmark::State& st) {
   const arm_params a = paper_arm(1);
-  const planar_arm m(lengths(a), {0, 9.8});
+  const planar_arm m(link_lengths(a), {0, 9.8});
   arm_workspace ws(m);
   const Eigen::VectorXd th = m.theta(a);
   Eigen::VectorXd q(3), qd(3), G(3);
@@ -87,7 +82,7 @@ BENCHMARK(BM_MassCoriolisGravity);
 
 void BM_ControllerStep(benchmark::State& st) {
   const arm_params a = paper_arm(2);
-  const planar_arm m(lengths(a), {0, 9.8});
+  const planar_arm m(link_lengths(a), {0, 9.8});
   controller_config cfg;
   cfg.subtask.type = subtask_config::kind::paper_eq22;
   adaptive_controller c(m, cfg, m.theta(a));
@@ -153,7 +148,7 @@ void BM_RandomNetwork(benchmark::State& st) {
     follower_setup f;
     f.id = i + 1;
     f.arm = paper_arm(1 + i % 4);
-    const planar_arm m(lengths(f.arm), cfg.gravity);
+    const planar_arm m(link_lengths(f.arm), cfg.gravity);
     f.controller.subtask.type = subtask_config::kind::paper_eq22;
     f.q0 = Eigen::Vector3d(0.4 + 0.01 * r.uniform(-1, 1), -0.6, 0.5);
     f.qd0 = Eigen::Vector3d::Zero();

@@ -22,7 +22,7 @@ TEST(NoAllocation, CounterSeesAllocations) {  // the checks below could not fail
 
 TEST(NoAllocation, ControllerAndPlantSteps) {
   const arm_params a = test::paper_arm(1);
-  const planar_arm m(test::lengths_of(a), {0, 9.8});
+  const planar_arm m(link_lengths(a), {0, 9.8});
   controller_config cfg;
   cfg.subtask.type = subtask_config::kind::paper_eq22;
   cfg.damping = 0.01;

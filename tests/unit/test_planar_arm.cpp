@@ -109,7 +109,7 @@ TEST(PlanarArm, ParameterCountAndLayout) {
 TEST(PlanarArm, ThetaMatchesPaperDefinitions) {
   for (int i = 1; i <= 4; ++i) {
     const arm_params a = test::paper_arm(i);
-    const planar_arm m(test::lengths_of(a), {0, 9.8});
+    const planar_arm m(link_lengths(a), {0, 9.8});
     EXPECT_LT((m.theta(a) - paper_theta(a, 9.8)).norm(), kTol) << "follower " << i;
   }
 }
@@ -118,7 +118,7 @@ TEST(PlanarArm, MatchesPaperClosedFormsWithErrata) {
   rng r(20261214);
   for (int trial = 0; trial < 200; ++trial) {
     const arm_params a = test::paper_arm(1 + trial % 4);
-    const planar_arm m(test::lengths_of(a), {0, 9.8});
+    const planar_arm m(link_lengths(a), {0, 9.8});
     arm_workspace ws(m);
     const VectorXd th = random_vector(r, 12, -3, 3);  // linear in Theta: any values
     const VectorXd q = random_vector(r, 3, -std::numbers::pi, std::numbers::pi), qd = random_vector(r, 3, -2, 2);
@@ -142,7 +142,7 @@ TEST(PlanarArm, PrintedRegressorTyposAreWrong) {
   // ERRATA items 1 and 2 are real: the printed beta2 and gamma1 break Y Theta = M pd + ...
   rng r(7);
   const arm_params a = test::paper_arm(2);
-  const planar_arm m(test::lengths_of(a), {0, 9.8});
+  const planar_arm m(link_lengths(a), {0, 9.8});
   arm_workspace ws(m);
   const VectorXd th = m.theta(a);
   const VectorXd q = random_vector(r, 3, -std::numbers::pi, std::numbers::pi), qd = random_vector(r, 3, -2, 2);
@@ -171,7 +171,7 @@ TEST_P(PlanarArmN, RegressorTimesThetaIsInverseDynamics) {
   for (int trial = 0; trial < 100; ++trial) {
     const arm_params a = random_arm(r, n);
     const Eigen::Vector2d g(r.uniform(-10, 10), r.uniform(-10, 10));
-    const planar_arm m(test::lengths_of(a), g);
+    const planar_arm m(link_lengths(a), g);
     arm_workspace ws(m);
     const VectorXd th = m.theta(a);
     const VectorXd q = random_vector(r, n, -std::numbers::pi, std::numbers::pi), qd = random_vector(r, n, -2, 2);
@@ -196,7 +196,7 @@ TEST_P(PlanarArmN, MassMatrixIsSpdAndEqualsComJacobianForm) {
   rng r(2000 + static_cast<std::uint64_t>(n));
   for (int trial = 0; trial < 100; ++trial) {
     const arm_params a = random_arm(r, n);
-    const planar_arm m(test::lengths_of(a), {0, 9.8});
+    const planar_arm m(link_lengths(a), {0, 9.8});
     arm_workspace ws(m);
     const VectorXd q = random_vector(r, n, -std::numbers::pi, std::numbers::pi);
     ws.set_angles(q);
@@ -231,7 +231,7 @@ TEST_P(PlanarArmN, CoriolisIsChristoffelAndMdotMinus2CIsSkew) {
   const double h = 1e-6;
   for (int trial = 0; trial < 50; ++trial) {
     const arm_params a = random_arm(r, n);
-    const planar_arm m(test::lengths_of(a), {0, 9.8});
+    const planar_arm m(link_lengths(a), {0, 9.8});
     arm_workspace ws(m);
     const VectorXd th = m.theta(a);
     const VectorXd q = random_vector(r, n, -std::numbers::pi, std::numbers::pi), qd = random_vector(r, n, -2, 2);
@@ -270,7 +270,7 @@ TEST_P(PlanarArmN, GravityIsGradientOfPotential) {
   for (int trial = 0; trial < 50; ++trial) {
     const arm_params a = random_arm(r, n);
     const Eigen::Vector2d g(r.uniform(-10, 10), r.uniform(-10, 10));
-    const planar_arm m(test::lengths_of(a), g);
+    const planar_arm m(link_lengths(a), g);
     arm_workspace ws(m);
     const VectorXd q = random_vector(r, n, -std::numbers::pi, std::numbers::pi);
     // U = -sum_k m_k g . r_ck with r_ck from eq. (19)'s convention.
@@ -304,7 +304,7 @@ TEST_P(PlanarArmN, JacobianAndRateMatchFiniteDifferences) {
   rng r(5000 + static_cast<std::uint64_t>(n));
   for (int trial = 0; trial < 50; ++trial) {
     const arm_params a = random_arm(r, n);
-    const planar_arm m(test::lengths_of(a), {0, 9.8});
+    const planar_arm m(link_lengths(a), {0, 9.8});
     arm_workspace ws(m);
     const VectorXd q = random_vector(r, n, -std::numbers::pi, std::numbers::pi), qd = random_vector(r, n, -2, 2);
     auto x_at = [&](const VectorXd& qq) {
@@ -354,7 +354,7 @@ INSTANTIATE_TEST_SUITE_P(Links, PlanarArmN, ::testing::Values(2, 3, 4, 6));
 TEST(PlanarArm, PaperJacobianAndRate) {
   rng r(99);
   const arm_params a = test::paper_arm(3);
-  const planar_arm m(test::lengths_of(a), {0, 9.8});
+  const planar_arm m(link_lengths(a), {0, 9.8});
   arm_workspace ws(m);
   const double l1 = a.links[0].length, l2 = a.links[1].length, l3 = a.links[2].length;
   for (int trial = 0; trial < 50; ++trial) {
@@ -387,7 +387,7 @@ TEST(PlanarArm, ForwardDynamicsInvertsInverseDynamics) {
   rng r(31);
   for (int n : {2, 3, 5}) {
     const arm_params a = random_arm(r, n);
-    const planar_arm m(test::lengths_of(a), {0.3, 9.8});
+    const planar_arm m(link_lengths(a), {0.3, 9.8});
     arm_workspace ws(m);
     const VectorXd th = m.theta(a);
     const VectorXd q = random_vector(r, n, -std::numbers::pi, std::numbers::pi), qd = random_vector(r, n, -2, 2), qdd = random_vector(r, n, -2, 2);

@@ -81,9 +81,7 @@ TEST(Scenario, KnownParametersPresetStartsFromTrueTheta) {
   const scenario paper = load_scenario((kSource / "deploy/scenarios/paper-example-4.1.yaml").string());
   for (std::size_t i = 0; i < 4; ++i) {
     const auto& f = sc.sim.followers[i];
-    std::vector<double> l;
-    for (const auto& k : f.arm.links) l.push_back(k.length);
-    EXPECT_EQ(f.theta_hat0, planar_arm(l, sc.sim.gravity).theta(f.arm));
+    EXPECT_EQ(f.theta_hat0, planar_arm(link_lengths(f.arm), sc.sim.gravity).theta(f.arm));
     EXPECT_FALSE(f.controller.adapt);
     EXPECT_EQ(f.q0, paper.sim.followers[i].q0);  // same seed, same initial state
   }

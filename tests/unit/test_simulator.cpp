@@ -39,7 +39,7 @@ TEST(Controller, ReferenceVelocityIdentities) {
   rng r(77);
   for (int n : {2, 3, 5}) {
     const arm_params a = test::random_arm(r, n);
-    const planar_arm m(test::lengths_of(a), {0, 9.8});
+    const planar_arm m(link_lengths(a), {0, 9.8});
     controller_config cfg;
     cfg.subtask.type = subtask_config::kind::joint_centering;
     cfg.subtask.gain = 1.3;
@@ -75,7 +75,7 @@ TEST(Controller, PdotIsTheTimeDerivativeOfP) {
   // constant acceleration, pdot from eq. (6) equals dp/dt by central differences.
   rng r(91);
   const arm_params a = test::paper_arm(2);
-  const planar_arm m(test::lengths_of(a), {0, 9.8});
+  const planar_arm m(link_lengths(a), {0, 9.8});
   controller_config cfg;
   cfg.subtask.type = subtask_config::kind::paper_eq22;
   adaptive_controller c(m, cfg, m.theta(a));

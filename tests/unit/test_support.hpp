@@ -29,11 +29,6 @@ inline arm_params random_arm(rng& r, int n) {
   return p;
 }
 
-inline std::vector<double> lengths_of(const arm_params& p) {
-  std::vector<double> l;
-  for (const auto& k : p.links) l.push_back(k.length);
-  return l;
-}
 
 /// The example's arms (paper Sec. 4): follower i = 1..4.
 inline arm_params paper_arm(int i) {

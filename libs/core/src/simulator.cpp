@@ -26,11 +26,6 @@ struct simulator::follower {
   follower(const follower_setup& s, const Eigen::Vector2d& gravity)
       : id(s.id), model(link_lengths(s.arm), gravity), plant_(model, model.theta(s.arm), s.q0, s.qd0),
         ctrl(model, s.controller, s.theta_hat0), ws(model), J(2, model.dof()) {}
-  static std::vector<double> link_lengths(const arm_params& a) {
-    std::vector<double> l;
-    for (const auto& k : a.links) l.push_back(k.length);
-    return l;
-  }
   int id;
   planar_arm model;
   plant plant_;

@@ -359,9 +359,7 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
   if ((fr.array() < 0.0).any()) f["friction"].fail_value("entries must be >= 0");
   s.arm.friction.assign(fr.data(), fr.data() + fr.size());
 
-  std::vector<double> lengths;
-  for (const auto& L : s.arm.links) lengths.push_back(L.length);
-  const planar_arm model(lengths, gravity);
+  const planar_arm model(link_lengths(s.arm), gravity);
   const Eigen::VectorXd theta = with_field(links, [&] { return model.theta(s.arm); });
   s.controller = parse_controller(f["controller"], n, model.num_params(), kp);
 

@@ -153,11 +153,6 @@ const follower_setup& follower_of(const run_context& ctx, int id) {
   return fs[static_cast<std::size_t>(id - 1)];
 }
 
-std::vector<double> lengths_of(const arm_params& a) {
-  std::vector<double> l;
-  for (const auto& k : a.links) l.push_back(k.length);
-  return l;
-}
 
 std::size_t follower_count(const run_context& ctx) { return ctx.sc().sim.followers.size(); }
 
@@ -266,7 +261,7 @@ int run_leader(const service_options& o) {
 int run_plant(const service_options& o) {
   run_context ctx(o, static_cast<std::uint32_t>(o.id));
   const follower_setup& f = follower_of(ctx, o.id);
-  const planar_arm model(lengths_of(f.arm), ctx.sc().sim.gravity);
+  const planar_arm model(link_lengths(f.arm), ctx.sc().sim.gravity);
   plant p(model, model.theta(f.arm), f.q0, f.qd0);
   const int n = model.dof();
   const std::int64_t K = ctx.steps();
@@ -369,7 +364,7 @@ int run_plant(const service_options& o) {
 int run_follower(const service_options& o) {
   run_context ctx(o, static_cast<std::uint32_t>(o.id));
   const follower_setup& f = follower_of(ctx, o.id);
-  const planar_arm model(lengths_of(f.arm), ctx.sc().sim.gravity);
+  const planar_arm model(link_lengths(f.arm), ctx.sc().sim.gravity);
   adaptive_controller ctrl(model, f.controller, f.theta_hat0);
   const int n = model.dof();
   const std::int64_t K = ctx.steps();
@@ -578,7 +573,7 @@ int run_logger(const service_options& o) {
     robots[i].ee = std::make_unique<inbox<armada_EndEffectorState>>(ctx, ctx.ee_topic(id), all, "end_effector", batch);
     robots[i].torque = std::make_unique<inbox<armada_TorqueCommand>>(ctx, ctx.torque_topic(id), all, "torque", batch);
     robots[i].diag = std::make_unique<inbox<armada_ControllerDiagnostics>>(ctx, ctx.diagnostics_topic(id), all, "diagnostics", batch);
-    robots[i].model = std::make_unique<planar_arm>(lengths_of(sc.sim.followers[i].arm), sc.sim.gravity);
+    robots[i].model = std::make_unique<planar_arm>(link_lengths(sc.sim.followers[i].arm), sc.sim.gravity);
     robots[i].ws = std::make_unique<arm_workspace>(*robots[i].model);
     robots[i].J.setZero(2, dof[i]);
   }

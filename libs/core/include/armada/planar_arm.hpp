@@ -37,6 +37,14 @@ struct arm_params {
   std::vector<double> friction;
 };
 
+/// The joint-to-joint lengths of `p`'s links, in order: what a planar_arm is built from.
+inline std::vector<double> link_lengths(const arm_params& p) {
+  std::vector<double> l;
+  l.reserve(p.links.size());
+  for (const auto& k : p.links) l.push_back(k.length);
+  return l;
+}
+
 /// The const model of an arm: what the controller may know (geometry, parameter layout,
 /// gravity), not the dynamic parameter values.
 class planar_arm {
