@@ -553,7 +553,6 @@ int run_logger(const service_options& o) {
     step_queue<joint_payload> jq;
     step_queue<ee_payload> eq;
     step_queue<torque_payload> tq;
-    step_queue<diag_payload> dq;
     std::optional<sim_time> diverged;
     std::unique_ptr<planar_arm> model;  // for sigma_min(J) of the recorded joint states
     std::unique_ptr<arm_workspace> ws;
@@ -585,10 +584,9 @@ int run_logger(const service_options& o) {
       r.joint->drain(queue_joint(r.jq, id, dof[i]));
       r.ee->drain(queue_ee(r.eq, id));
       r.torque->drain(queue_torque(r.tq, id, dof[i]));
+      // Checked and counted; the statistics recompute sigma_min from the joint state.
       r.diag->drain([&](const armada_ControllerDiagnostics& s) -> std::optional<reject> {
-        if (s.id != id || s.header.sender_id != id) return reject::unknown_sender;
-        r.dq.push(s.header.step, {s.sigma_min_J, s.singular});
-        return std::nullopt;
+        return s.id != id || s.header.sender_id != id ? std::optional<reject>(reject::unknown_sender) : std::nullopt;
       });
     }
     events.drain([&](const armada_ServiceEvent& s) -> std::optional<reject> {

@@ -166,10 +166,6 @@ struct torque_payload {
   small_vector tau;
   bool diverged = false;
 };
-struct diag_payload {
-  double sigma_min = 0;
-  bool singular = false;
-};
 
 /// Payload checks shared by the services. They return the reason to reject, if any.
 std::optional<reject> check_joint(const armada_JointState& s, int n);
