@@ -3,3 +3,7 @@ find_package(benchmark REQUIRED)
 add_executable(armada_bench bench_core.cpp)
 target_link_libraries(armada_bench PRIVATE armada_scenario benchmark::benchmark armada_warnings)
 target_compile_definitions(armada_bench PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The host's pacing floor for bench/dds_realtime.py.
+add_executable(armada_timer_floor timer_floor.cpp)
+target_link_libraries(armada_timer_floor PRIVATE armada_warnings)

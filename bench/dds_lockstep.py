@@ -26,12 +26,30 @@ open(xml, "w").write(
     "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
     '<Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>')
 env = dict(os.environ, CYCLONEDDS_URI="file://" + xml)
+def cpu_seconds(proc):
+    """User + system CPU of a finished child."""
+    _, status, ru = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    return ru.ru_utime + ru.ru_stime
+
+
+def udp_datagrams():
+    """Datagrams sent on this host so far (/proc/net/snmp, Udp OutDatagrams)."""
+    lines = [l.split() for l in open("/proc/net/snmp") if l.startswith("Udp:")]
+    return int(lines[1][lines[0].index("OutDatagrams")])
+
+
 pong = subprocess.Popen(["ddsperf", "-D", "7", "-i", "201", "pong"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-ping = subprocess.run(["ddsperf", "-D", "6", "-i", "201", "ping"], env=env, capture_output=True, text=True)
-pong.wait()
-medians = [float(m) for m in re.findall(r" 50% ([0-9.]+)us", ping.stdout)]
+ping = subprocess.Popen(["ddsperf", "-D", "6", "-i", "201", "ping"], env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+ping_out = ping.stdout.read()
+ping_cpu = cpu_seconds(ping)
+pong_cpu = cpu_seconds(pong)
+medians = [float(m) for m in re.findall(r" 50% ([0-9.]+)us", ping_out)]
+round_trips = sum(int(c) for c in re.findall(r" cnt ([0-9]+)", ping_out))
 half_rtt = sorted(medians[1:] or medians)[len(medians[1:] or medians) // 2] if medians else float("nan")
 rtt_us = 2 * half_rtt
+# Every round trip is two datagrams, each sent by one process and received by the other.
+cpu_per_datagram_us = (ping_cpu + pong_cpu) / (2 * round_trips) * 1e6 if round_trips else float("nan")
 
 # (a) in-process reference.
 out = os.path.join(work, "sim")
@@ -42,10 +60,14 @@ sim_step_us = sim["wall_seconds"] / steps * 1e6
 
 # Lockstep over DDS, every service its own process.
 out = os.path.join(work, "dds")
+sent_before = udp_datagrams()
 subprocess.run([os.path.join(bindir, "armada"), "run", scenario, "--mode", "lockstep", "--duration", str(duration),
                 "--out", out, "--no-progress"], check=True, capture_output=True)
 dds = json.load(open(os.path.join(out, "summary.json")))["run"]
 dds_step_us = dds["wall_seconds"] / steps * 1e6
+datagrams_per_step = (udp_datagrams() - sent_before) / steps
+cores = os.cpu_count()
+floor_step_us = datagrams_per_step * cpu_per_datagram_us / cores
 
 print(f"Example 4.1, {duration:g} s simulated, 1 ms exchange, 11 processes on {os.cpu_count()} cores")
 print(f"  ddsperf ping/pong round trip (median): {rtt_us:8.1f} us")
@@ -53,3 +75,6 @@ print(f"  in-process step (armada simulate):     {sim_step_us:8.1f} us   real-ti
 print(f"  lockstep step over DDS (armada run):   {dds_step_us:8.1f} us   real-time factor {dds['real_time_factor']:7.1f}x")
 print(f"  lockstep step / round trip:            {dds_step_us / rtt_us:8.1f}   (target <= 3)")
 print(f"  lockstep step / in-process step:       {dds_step_us / sim_step_us:8.1f}")
+print(f"  CPU per datagram (ddsperf, send + receive): {cpu_per_datagram_us:5.1f} us")
+print(f"  datagrams per lockstep step (whole host):  {datagrams_per_step:5.1f}")
+print(f"  CPU floor of a step = datagrams x CPU / {cores} cores: {floor_step_us:6.1f} us   (lockstep step / floor {dds_step_us / floor_step_us:4.2f})")

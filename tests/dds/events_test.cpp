@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdio>
 #include <optional>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -249,6 +250,59 @@ TEST_F(events_test, data_available_is_posted_and_coalesced) {
   wr.write(ex_.make(0, 10));
   ASSERT_TRUE(run_until(io_, [&] { return steps.size() == 11; }, 2s));
   EXPECT_EQ(calls, 2);
+}
+
+TEST_F(events_test, inline_data_handler_runs_before_the_write_returns) {
+  // In one process Cyclone delivers inside dds_write: an inline handler has taken the
+  // sample when write returns, and nobody ran the io_context.
+  topic<armada_LeaderState> tp(participant_);
+  const auto q = qos{}.reliable().keep_all();
+  writer<armada_LeaderState> wr(pub_, tp, q);
+  reader<armada_LeaderState> rd(sub_, tp, q);
+  sample_buffer<armada_LeaderState> buf(4);
+  std::vector<std::uint64_t> steps;
+  status_listener rl(
+      rd, io_.get_executor(), [](const status_event&) {},
+      [&] {
+        rd.take(buf);
+        for (std::size_t i = 0; i < buf.size(); ++i)
+          steps.push_back(buf[i].header.step);
+      },
+      all_statuses, data_delivery::inline_on_cyclone_thread);
+  ASSERT_TRUE(wr.wait_for_matched(1, 5s));
+  for (std::uint64_t k = 0; k < 5; ++k) {
+    wr.write(ex_.make(0, k));
+    ASSERT_EQ(steps.size(), k + 1) << "sample " << k << " was not handled inside write";
+    EXPECT_EQ(steps.back(), k);
+  }
+  EXPECT_NO_THROW(rl.rethrow_data_error());
+}
+
+TEST_F(events_test, inline_handler_that_throws_is_stopped_and_its_error_kept) {
+  topic<armada_LeaderState> tp(participant_);
+  const auto q = qos{}.reliable().keep_all();
+  writer<armada_LeaderState> wr(pub_, tp, q);
+  reader<armada_LeaderState> rd(sub_, tp, q);
+  int calls = 0;
+  status_listener rl(
+      rd, io_.get_executor(), [](const status_event&) {},
+      [&] {
+        ++calls;
+        throw std::runtime_error("handler failed on sample");
+      },
+      all_statuses, data_delivery::inline_on_cyclone_thread);
+  ASSERT_TRUE(wr.wait_for_matched(1, 5s));
+  wr.write(ex_.make(0, 1));  // the exception stays inside the C callback
+  wr.write(ex_.make(0, 2));
+  EXPECT_EQ(calls, 1);       // no call after the failure
+  try {
+    rl.rethrow_data_error();
+    ADD_FAILURE() << "no exception was kept";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "handler failed on sample");
+  }
+  sample_buffer<armada_LeaderState> buf(4);
+  EXPECT_EQ(rd.take(buf), 2u);  // the samples themselves are untouched
 }
 
 TEST_F(events_test, handlers_queued_after_the_listener_is_gone_do_nothing) {

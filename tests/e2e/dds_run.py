@@ -193,10 +193,19 @@ elif case == "realtime":
     s = json.load(open(os.path.join(out, "summary.json")))
     check(s["run"]["mode"] == "dds-realtime", "summary run mode")
     check(0.8 < s["run"]["real_time_factor"] < 1.2, f"real-time factor near 1 ({s['run']['real_time_factor']:.3f})")
-    jitter = [l for f in os.listdir(os.path.join(out, "logs")) for l in open(os.path.join(out, "logs", f)) if "lateness" in l]
-    check(len(jitter) >= 9, "every paced service reports its wake-up lateness")
-    for l in jitter[:9]:
-        print("   ", l.strip()[:160])
+    timing = s["run"].get("timing", [])
+    services = sorted(t["service"] for t in timing)
+    expected = sorted(["leader"] + [f"{k}-{i}" for k in ("plant", "follower") for i in range(1, 5)])
+    check(services == expected, f"summary run.timing has every paced service ({services})")
+    for t in timing:
+        check(t["ticks"] == 12001, f"{t['service']} paced every step ({t['ticks']} ticks)")
+        check(0 <= t["lateness_p50_us"] <= t["lateness_p99_us"] <= t["lateness_max_us"], f"{t['service']}: p50 <= p99 <= max")
+        print(f"    {t['service']:<11} lateness p50 {t['lateness_p50_us']:6.0f} us p99 {t['lateness_p99_us']:6.0f} us "
+              f"max {t['lateness_max_us']:6.0f} us, deadline misses {t['deadline_missed']}")
+    # The run total is the paced services' counts plus the logger's own.
+    check(isinstance(s["run"].get("deadline_missed"), int) and s["run"]["deadline_missed"] >= sum(t["deadline_missed"] for t in timing),
+          f"run.deadline_missed counts every service's misses ({s['run'].get('deadline_missed')})")
+    check("loop timing of 9 paced services" in r.stdout, "armada run prints the loop timing: " + r.stdout[-300:])
 else:
     sys.exit(f"unknown case {case}")
 

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <exception>
+#include <mutex>
 #include <new>
 #include <utility>
 
@@ -15,8 +16,34 @@ namespace detail {
 
 struct listener_state : std::enable_shared_from_this<listener_state> {
   listener_state(boost::asio::any_io_executor ex, status_listener::status_handler s,
-                 status_listener::data_handler d)
-      : executor(std::move(ex)), on_status(std::move(s)), on_data(std::move(d)) {}
+                 status_listener::data_handler d, data_delivery how)
+      : executor(std::move(ex)), on_status(std::move(s)), on_data(std::move(d)), delivery(how) {}
+
+  void data_arrived() noexcept {
+    if (delivery == data_delivery::posted) {
+      post_data();
+      return;
+    }
+    if (failed.load(std::memory_order_acquire))
+      return;
+    try {
+      on_data();
+    } catch (...) {
+      {
+        std::lock_guard lock(error_mutex);
+        if (!error)
+          error = std::current_exception();
+      }
+      failed.store(true, std::memory_order_release);
+      try {
+        std::rethrow_exception(std::current_exception());
+      } catch (const std::exception& e) {
+        log_dropped("data-available (inline handler failed; no further calls)", e.what());
+      } catch (...) {
+        log_dropped("data-available (inline handler failed; no further calls)", "unknown exception");
+      }
+    }
+  }
 
   // Called on Cyclone threads: copy, post, never throw.
   void post_status(const status_event& ev) noexcept {
@@ -64,6 +91,10 @@ struct listener_state : std::enable_shared_from_this<listener_state> {
   status_listener::status_handler on_status;
   status_listener::data_handler on_data;
   std::atomic<bool> data_pending{false};
+  data_delivery delivery;
+  std::atomic<bool> failed{false};
+  std::mutex error_mutex;
+  std::exception_ptr error;
 };
 
 }  // namespace detail
@@ -176,7 +207,7 @@ static void on_subscription_matched(dds_entity_t e, const dds_subscription_match
   state_of(arg).post_status(ev);
 }
 
-static void on_data_available(dds_entity_t, void* arg) noexcept { state_of(arg).post_data(); }
+static void on_data_available(dds_entity_t, void* arg) noexcept { state_of(arg).data_arrived(); }
 
 }  // extern "C"
 
@@ -271,9 +302,10 @@ std::uint32_t status_bit(status_kind kind) noexcept {
 }
 
 status_listener::status_listener(const entity& target, boost::asio::any_io_executor executor,
-                                 status_handler on_status, data_handler on_data, std::uint32_t mask)
+                                 status_handler on_status, data_handler on_data, std::uint32_t mask,
+                                 data_delivery delivery)
     : state_(std::make_shared<listener_state>(std::move(executor), std::move(on_status),
-                                              std::move(on_data))) {
+                                              std::move(on_data), delivery)) {
   listener_ptr l{dds_create_listener(state_.get())};
   if (l.p == nullptr)
     throw std::bad_alloc();
@@ -308,7 +340,19 @@ status_listener::status_listener(const entity& target, boost::asio::any_io_execu
   std::uint32_t data = 0;
   if (state_->on_data && dds_read_status(target_, &data, DDS_DATA_AVAILABLE_STATUS) == DDS_RETCODE_OK &&
       data != 0)
-    state_->post_data();
+    state_->data_arrived();
+}
+
+void status_listener::rethrow_data_error() const {
+  if (!state_ || !state_->failed.load(std::memory_order_acquire))
+    return;
+  std::exception_ptr e;
+  {
+    std::lock_guard lock(state_->error_mutex);
+    e = state_->error;
+  }
+  if (e)
+    std::rethrow_exception(e);
 }
 
 status_listener::status_listener(status_listener&& other) noexcept

@@ -145,6 +145,15 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
               {"initial", initial},
               {"run", {{"mode", run.mode}, {"steps", run.steps}, {"wall_seconds", run.wall_seconds},
                        {"real_time_factor", run.wall_seconds > 0 ? json(sim_s / run.wall_seconds) : json(nullptr)}}}};
+  if (run.deadline_missed) doc["run"]["deadline_missed"] = *run.deadline_missed;
+  if (!run.timing.empty()) {
+    json timing = json::array();
+    for (const loop_timing& t : run.timing)
+      timing.push_back({{"service", t.service}, {"ticks", t.ticks}, {"lateness_p50_us", t.lateness_p50_us},
+                        {"lateness_p99_us", t.lateness_p99_us}, {"lateness_max_us", t.lateness_max_us},
+                        {"late_inputs", t.late_inputs}, {"deadline_missed", t.deadline_missed}});
+    doc["run"]["timing"] = timing;
+  }
   std::ofstream out(path);
   if (!out) throw std::runtime_error(path + ": cannot open for writing");
   out << doc.dump(2) << '\n';

@@ -401,13 +401,17 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   if (seed) sc.seed = *seed;
 
   const field t = top["time"];
-  t.allow_keys({"step", "substep", "duration", "mode", "realtime_factor"});
+  t.allow_keys({"step", "substep", "duration", "mode", "realtime_factor", "deadline_periods"});
   sc.sim.step = t["step"].as_duration();
   sc.sim.substep = t.has("substep") ? t["substep"].as_duration() : sc.sim.step;
   sc.sim.duration = t["duration"].as_duration();
   with_field(t, [&] { validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration); });
   if (auto m = t.optional("mode")) sc.mode = static_cast<time_mode>(m->as_choice({"lockstep", "realtime"}));
   if (auto r = t.optional("realtime_factor")) sc.realtime_factor = r->as_positive();
+  if (auto d = t.optional("deadline_periods")) {
+    sc.deadline_periods = d->as_positive();
+    if (sc.deadline_periods < 1) d->fail_value("must be >= 1 (a deadline shorter than one exchange period always misses)");
+  }
 
   if (auto g = top.optional("gravity")) sc.sim.gravity = g->as_vector(2);
   sc.sim.leader = parse_leader(top["leader"]);

@@ -2,6 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cstdio>
+
 namespace armada::svc {
 
 scenario load_for_service(const service_options& o) {
@@ -41,6 +44,7 @@ run_context::run_context(const service_options& o, std::uint32_t sender_id)
       leader_topic(pp_),
       neighbours_topic(pp_),
       events_topic(pp_),
+      timing_topic(pp_),
       signals_(io_, SIGINT, SIGTERM) {
   for (std::size_t i = 1; i <= sc_.sim.followers.size(); ++i) {
     const std::string suffix = "_" + std::to_string(i);
@@ -73,7 +77,7 @@ void run_context::progress(std::int64_t k, double t) {
   }
 }
 
-void run_context::watch(const dds::entity& e, const std::string& what) {
+void run_context::watch(const dds::entity& e, const std::string& what, dds::status_listener::data_handler on_data) {
   constexpr std::uint32_t mask = DDS_LIVELINESS_CHANGED_STATUS | DDS_REQUESTED_DEADLINE_MISSED_STATUS |
                                  DDS_OFFERED_DEADLINE_MISSED_STATUS | DDS_SAMPLE_LOST_STATUS | DDS_SAMPLE_REJECTED_STATUS;
   listeners_.emplace_back(
@@ -91,6 +95,8 @@ void run_context::watch(const dds::entity& e, const std::string& what) {
             break;
           case dds::status_kind::requested_deadline_missed:
           case dds::status_kind::offered_deadline_missed:
+            if (streams_ended_.load()) break;
+            deadline_missed_ += static_cast<std::uint64_t>(std::max(0, ev.total_count_change));
             event(armada_EVENT_DEADLINE_MISSED, fmt::format("{}: deadline missed ({} in total)", what, ev.total_count), 0,
                   static_cast<double>(ev.total_count));
             break;
@@ -99,7 +105,33 @@ void run_context::watch(const dds::entity& e, const std::string& what) {
                   static_cast<double>(ev.total_count));
         }
       },
-      dds::status_listener::data_handler{}, mask);
+      on_data, mask, dds::data_delivery::inline_on_cyclone_thread);
+}
+
+dds::qos run_context::timing_qos() { return dds::qos().reliable().keep_last(1).transient_local().durable_depth(1); }
+
+void run_context::publish_timing(const std::string& service, std::uint64_t ticks, double p50_us, double p99_us,
+                                 double max_us, std::uint64_t late_inputs) {
+  armada_LoopTiming t{};
+  t.header = header(steps());
+  t.id = sender_;
+  std::snprintf(t.service, sizeof t.service, "%s", service.c_str());
+  t.ticks = ticks;
+  t.lateness_p50_us = p50_us;
+  t.lateness_p99_us = p99_us;
+  t.lateness_max_us = max_us;
+  t.late_inputs = late_inputs;
+  t.deadline_missed = deadline_missed();
+  try {
+    timing_writer_.emplace(pub_, timing_topic, timing_qos());
+    timing_writer_->write(t);
+  } catch (const std::exception& e) {
+    spdlog::warn("could not publish the loop timing: {}", e.what());
+  }
+}
+
+void run_context::rethrow_listener_errors() const {
+  for (const auto& l : listeners_) l.rethrow_data_error();
 }
 
 run_context::~run_context() {
@@ -111,7 +143,7 @@ run_context::~run_context() {
 std::chrono::nanoseconds run_context::deadline() const {
   if (lockstep()) return std::chrono::seconds(2);  // a stalled lockstep run
   const double period = sc_.sim.step.seconds() / sc_.realtime_factor;
-  return std::chrono::nanoseconds(static_cast<std::int64_t>(5 * period * 1e9));
+  return std::chrono::nanoseconds(static_cast<std::int64_t>(sc_.deadline_periods * period * 1e9));
 }
 
 dds::qos run_context::state_qos() const {

@@ -6,15 +6,19 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <random>
 #include <thread>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "armada/services/context.hpp"
 #include "armada/services/wire.hpp"
@@ -22,6 +26,30 @@
 namespace armada::svc {
 
 namespace {
+
+/// Realtime: the loop timing of the paced services, from the summary the logger wrote.
+void print_timing(std::ostream& out, const std::filesystem::path& summary) {
+  try {
+    std::ifstream in(summary);
+    const auto doc = nlohmann::json::parse(in);
+    const auto& run = doc.at("run");
+    if (!run.contains("timing")) return;
+    double p50 = 0, p99 = 0, mx = 0;
+    std::size_t n = 0;
+    for (const auto& t : run.at("timing")) {
+      p50 = std::max(p50, t.at("lateness_p50_us").get<double>());
+      p99 = std::max(p99, t.at("lateness_p99_us").get<double>());
+      mx = std::max(mx, t.at("lateness_max_us").get<double>());
+      ++n;
+    }
+    out << "loop timing of " << n << " paced services (worst of each): wake-up lateness p50 " << std::fixed
+        << std::setprecision(0) << p50 << " us, p99 " << p99 << " us, max " << mx << " us; deadline misses "
+        << run.value("deadline_missed", std::uint64_t{0}) << "\n";
+  } catch (const std::exception& e) {
+    out << "no loop timing in " << summary.string() << ": " << e.what() << "\n";
+  }
+}
+
 
 namespace fs = std::filesystem;
 using clock_type = std::chrono::steady_clock;
@@ -157,6 +185,7 @@ int run_command(const run_command_options& o, std::ostream& out) {
       << so.partition << ", mode " << to_string(sc.mode) << "; logs in " << (dir / "logs").string() << "\n";
 
   const double total = sc.sim.duration.seconds();
+  const bool lockstep_mode = sc.mode == time_mode::lockstep;
   const auto t0 = clock_type::now();
   auto last_print = t0;
   double sim_t = 0;
@@ -211,6 +240,7 @@ int run_command(const run_command_options& o, std::ostream& out) {
   }
   const double wall = std::chrono::duration<double>(clock_type::now() - t0).count();
   if (o.progress && tty) std::cerr << "\n";
+  if (rc == 0 && !lockstep_mode) print_timing(out, dir / "summary.json");
   out << (rc == 0 ? "completed" : "FAILED") << " in " << std::fixed << std::setprecision(2) << wall << " s wall; outputs in "
       << dir.string() << "\n";
   return rc;

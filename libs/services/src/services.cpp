@@ -7,6 +7,8 @@
 #include <chrono>
 #include <deque>
 #include <filesystem>
+#include <functional>
+#include <mutex>
 #include <thread>
 
 #include "armada/recorder.hpp"
@@ -80,6 +82,66 @@ private:
   clock_type::time_point since_, last_{};
 };
 
+/// Lockstep without a thread hop. `advance` takes what has arrived and runs every step
+/// whose inputs are complete; it is called on Cyclone's delivery thread whenever one of
+/// the inputs gets data (pass `trigger()` to `run_context::watch`), under a mutex, so
+/// a step's reply leaves from the thread that received its last input. The service's
+/// own thread only starts it, reports stalls and waits for the end.
+class inline_lockstep {
+public:
+  /// `advance(k)`: runs steps from k on; returns the next step it still waits for.
+  using advance_fn = std::function<std::int64_t(std::int64_t)>;
+  inline_lockstep(run_context& ctx, advance_fn advance) : ctx_(&ctx), advance_(std::move(advance)) {}
+
+  dds::status_listener::data_handler trigger() {
+    return [this] { pump(); };
+  }
+
+  /// Runs steps `first`.. until `last` is done or the service is stopped; `describe`
+  /// names what a stalled step waits for.
+  template <class F>
+  void run(std::int64_t first, std::int64_t last, F&& describe) {
+    {
+      std::lock_guard lock(mutex_);
+      next_ = first;
+      started_ = true;
+    }
+    pump();  // what arrived before the start
+    stall_reporter stall(*ctx_);
+    std::int64_t seen = first;
+    while (!ctx_->stopping()) {
+      ctx_->rethrow_listener_errors();
+      std::int64_t k;
+      {
+        std::lock_guard lock(mutex_);
+        k = next_;
+      }
+      if (k > last) break;
+      if (k != seen) {
+        seen = k;
+        stall.progressed();
+      } else {
+        stall.waiting(k, describe);
+      }
+      std::this_thread::sleep_for(20ms);
+    }
+    std::lock_guard lock(mutex_);
+    started_ = false;  // stopped: late deliveries no longer step
+  }
+
+private:
+  void pump() {
+    std::lock_guard lock(mutex_);
+    if (started_) next_ = advance_(next_);
+  }
+
+  run_context* ctx_;
+  advance_fn advance_;
+  std::mutex mutex_;
+  bool started_ = false;
+  std::int64_t next_ = 0;
+};
+
 /// Wall-clock pacing for realtime mode: tick k happens at start + (k + phase) * step / rtf.
 /// Plants and the leader tick at phase 0 (they publish the state of step k), followers at
 /// phase 0.5 (the state of step k has arrived, the torque reaches the plant before its
@@ -100,13 +162,30 @@ public:
     timer_.wait();
     late_.push_back(std::chrono::duration<double, std::micro>(clock_type::now() - at).count());
   }
-  /// "p50 .. us, p99 .. us, max .. us" of the wake-up lateness.
-  std::string jitter() {
-    if (late_.empty()) return "no ticks";
+  struct lateness {
+    std::uint64_t ticks = 0;
+    double p50 = 0, p99 = 0, max = 0;  // [us]
+  };
+  lateness stats() {
+    if (late_.empty()) return {};
     std::sort(late_.begin(), late_.end());
     auto pct = [&](double p) { return late_[static_cast<std::size_t>(p * static_cast<double>(late_.size() - 1))]; };
-    return fmt::format("wake-up lateness p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us over {} ticks", pct(0.5), pct(0.99),
-                       late_.back(), late_.size());
+    return {late_.size(), pct(0.5), pct(0.99), late_.back()};
+  }
+  /// "p50 .. us, p99 .. us, max .. us" of the wake-up lateness.
+  std::string jitter() {
+    const lateness l = stats();
+    return fmt::format("wake-up lateness p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us over {} ticks", l.p50, l.p99, l.max,
+                       l.ticks);
+  }
+  /// Logs the lateness (as an event) and publishes it for the run's summary.
+  void report(run_context& ctx, const std::string& service, std::uint32_t related, std::uint64_t late_inputs,
+              const std::string& late_what) {
+    ctx.streams_ended();
+    const lateness l = stats();
+    ctx.event(armada_EVENT_INFO, fmt::format("{} {}; {} {}", service, jitter(), late_inputs, late_what), related,
+              static_cast<double>(late_inputs));
+    ctx.publish_timing(service, l.ticks, l.p50, l.p99, l.max, late_inputs);
   }
 
 private:
@@ -250,7 +329,7 @@ int run_leader(const service_options& o) {
       publish(k);
       drain();
     }
-    ctx.event(armada_EVENT_INFO, "leader " + p.jitter());
+    p.report(ctx, "leader", 0, 0, "late inputs (none: the leader has no inputs)");
   }
   ctx.event(armada_EVENT_STOPPED, "leader finished its trajectory");
   serve_until_stopped(ctx, drain);
@@ -313,26 +392,23 @@ int run_plant(const service_options& o) {
                 id, sim_time::at_step(k + 1, ctx.sc().sim.step).seconds(), static_cast<std::uint64_t>(k + 1));
     }
   };
-  ctx.watch(torques.reader(), "torque of follower " + std::to_string(id));
+  inline_lockstep lockstep(ctx, [&](std::int64_t k) {
+    drain();
+    for (; k < K; ++k) {
+      const torque_payload* tau = mine.at(static_cast<std::uint64_t>(k));
+      if (!tau) break;
+      apply(k, *tau);
+      publish(k + 1);
+    }
+    return k;
+  });
+  ctx.watch(torques.reader(), "torque of follower " + std::to_string(id),
+            ctx.lockstep() ? lockstep.trigger() : dds::status_listener::data_handler{});
   if (!wait_matched(ctx, wj, 2, "JointState") || !wait_matched(ctx, we, ee_readers, "EndEffectorState")) return 0;
   ctx.event(armada_EVENT_STARTED, fmt::format("plant {} started ({} joints)", id, n), id);
   if (ctx.lockstep()) {
-    waiter wt(ctx);
-    wt.add(torques.reader());
-    stall_reporter stall(ctx);
     publish(0);
-    for (std::int64_t k = 0; k < K && !ctx.stopping();) {
-      drain();
-      if (const torque_payload* tau = mine.at(static_cast<std::uint64_t>(k))) {
-        apply(k, *tau);
-        ++k;
-        publish(k);
-        stall.progressed();
-        continue;
-      }
-      stall.waiting(k, [&] { return fmt::format("the torque of follower {}", id); });
-      wt.wait(100ms);
-    }
+    lockstep.run(0, K - 1, [&] { return fmt::format("the torque of follower {}", id); });
   } else {
     pacer pc(ctx, announced_start(ctx), 0.0);
     torque_payload hold{small_vector::Zero(n), false};
@@ -352,8 +428,7 @@ int run_plant(const service_options& o) {
       apply(k, hold);
       publish(k + 1);
     }
-    ctx.event(armada_EVENT_INFO, fmt::format("plant {} {}; {} steps with a late torque", id, pc.jitter(), stale), id,
-              static_cast<double>(stale));
+    pc.report(ctx, fmt::format("plant-{}", id), id, static_cast<std::uint64_t>(stale), "steps with a late torque");
   }
   ctx.event(armada_EVENT_STOPPED, fmt::format("plant {} finished", id), id);
   serve_until_stopped(ctx, drain);
@@ -494,28 +569,20 @@ int run_follower(const service_options& o) {
       wl.wait(100ms);
     }
   }
-  ctx.watch(joints.reader(), "joint state of plant " + std::to_string(id));
-  ctx.watch(leaders.reader(), "leader state");
-  for (auto& [j, in] : ees) ctx.watch(in->reader(), "end effector of " + std::to_string(j));
+  inline_lockstep lockstep(ctx, [&](std::int64_t k) {
+    drain();
+    while (k <= K && step(k, true)) ++k;
+    return k;
+  });
+  const auto trigger = ctx.lockstep() ? lockstep.trigger() : dds::status_listener::data_handler{};
+  ctx.watch(joints.reader(), "joint state of plant " + std::to_string(id), trigger);
+  ctx.watch(leaders.reader(), "leader state", trigger);
+  for (auto& [j, in] : ees) ctx.watch(in->reader(), "end effector of " + std::to_string(j), trigger);
   // Readers: the plant and the logger.
   if (!wait_matched(ctx, wt, 2, "TorqueCommand") || !wait_matched(ctx, wd, 1, "ControllerDiagnostics")) return 0;
   ctx.event(armada_EVENT_STARTED, fmt::format("follower {} started ({} neighbours, b = {})", id, list_at(0)->nbs.size(), list_at(0)->b), id);
   if (ctx.lockstep()) {
-    waiter w(ctx);
-    w.add(joints.reader());
-    for (auto& [j, in] : ees) w.add(in->reader());
-    w.add(leaders.reader());
-    stall_reporter stall(ctx);
-    for (std::int64_t k = 0; k <= K && !ctx.stopping();) {
-      drain();
-      if (step(k, true)) {
-        ++k;
-        stall.progressed();
-        continue;
-      }
-      stall.waiting(k, [&] { return fmt::format("inputs of follower {}", id); });
-      w.wait(100ms);
-    }
+    lockstep.run(0, K, [&] { return fmt::format("inputs of follower {}", id); });
   } else {
     pacer pc(ctx, announced_start(ctx), 0.5);
     std::int64_t missed = 0;
@@ -524,8 +591,7 @@ int run_follower(const service_options& o) {
       drain();
       if (!step(k, false)) ++missed;
     }
-    ctx.event(armada_EVENT_INFO, fmt::format("follower {} {}; {} steps without inputs", id, pc.jitter(), missed), id,
-              static_cast<double>(missed));
+    pc.report(ctx, fmt::format("follower-{}", id), id, static_cast<std::uint64_t>(missed), "steps without inputs");
   }
   ctx.event(armada_EVENT_STOPPED, fmt::format("follower {} finished", id), id);
   serve_until_stopped(ctx, drain);
@@ -565,6 +631,17 @@ int run_logger(const service_options& o) {
   inbox<armada_ServiceEvent> events(ctx, ctx.events_topic, dds::qos().reliable().keep_all().transient_local(), "events", 64,
                                     false);
   step_queue<leader_sample> lq;
+  // Paced services report their loop timing once, at their end (realtime).
+  inbox<armada_LoopTiming> timings(ctx, ctx.timing_topic, run_context::timing_qos().keep_all(), "timing", 64, false);
+  std::map<std::string, loop_timing> timing_by_service;  // plant i and follower i share sender id i
+  auto drain_timing = [&] {
+    timings.drain([&](const armada_LoopTiming& t) -> std::optional<reject> {
+      if (t.id != t.header.sender_id) return reject::unknown_sender;
+      timing_by_service[t.service] = {t.service, t.ticks, t.lateness_p50_us, t.lateness_p99_us, t.lateness_max_us, t.late_inputs,
+                                t.deadline_missed};
+      return std::nullopt;
+    });
+  };
   std::vector<robot> robots(N);
   for (std::size_t i = 0; i < N; ++i) {
     const int id = static_cast<int>(i + 1);
@@ -691,10 +768,27 @@ int run_logger(const service_options& o) {
   if (incomplete > 0)
     ctx.event(armada_EVENT_WARNING, fmt::format("{} steps recorded with samples missing (realtime)", incomplete), 0,
               static_cast<double>(incomplete));
+  ctx.streams_ended();
   rec.finish();
   const double wall = t0 ? std::chrono::duration<double>(clock_type::now() - *t0).count() : 0.0;
-  write_summary((dir / "summary.json").string(), sc, rec.statistics(),
-                {std::min<std::int64_t>(k, K + 1), wall, std::string("dds-") + to_string(sc.mode)});
+  run_info info{std::min<std::int64_t>(k, K + 1), wall, std::string("dds-") + to_string(sc.mode), {}, {}};
+  if (!lockstep) {
+    // The leader, every plant and every follower report once they have run their last
+    // tick, which is right after the last step recorded here: wait a little for them.
+    const std::size_t paced = 1 + 2 * N;
+    const auto until = clock_type::now() + 2s;
+    for (drain_timing(); timing_by_service.size() < paced && clock_type::now() < until && !ctx.stopping(); drain_timing())
+      std::this_thread::sleep_for(10ms);
+    if (timing_by_service.size() < paced)
+      spdlog::warn("loop timing from {} of {} paced services", timing_by_service.size(), paced);
+    std::uint64_t missed = ctx.deadline_missed();
+    for (auto& [service, t] : timing_by_service) {
+      missed += t.deadline_missed;
+      info.timing.push_back(t);
+    }
+    info.deadline_missed = missed;
+  }
+  write_summary((dir / "summary.json").string(), sc, rec.statistics(), info);
   ctx.event(armada_EVENT_STOPPED, fmt::format("logger wrote {} steps in {:.3f} s", k, wall), 0, wall, static_cast<std::uint64_t>(k));
   return k > K ? 0 : 3;
 }

@@ -1,6 +1,7 @@
 #pragma once
 /// Run outputs shared by `armada simulate` and the distributed run: trajectory.csv
 /// (tidy, one row per follower per sample) and summary.json.
+#include <optional>
 #include <Eigen/Core>
 #include <cstdio>
 #include <memory>
@@ -41,10 +42,23 @@ private:
 };
 
 /// What a run measured, besides the per-follower statistics.
+/// One paced service's loop timing (realtime runs).
+struct loop_timing {
+  std::string service;
+  std::uint64_t ticks = 0;
+  double lateness_p50_us = 0, lateness_p99_us = 0, lateness_max_us = 0;
+  std::uint64_t late_inputs = 0;
+  std::uint64_t deadline_missed = 0;
+};
+
 struct run_info {
   std::int64_t steps = 0;
   double wall_seconds = 0.0;
   std::string mode = "in-process";
+  /// Realtime over DDS: every paced service's timing, and the deadline misses that every
+  /// service (the logger too) was told of. Written as run.timing / run.deadline_missed.
+  std::vector<loop_timing> timing;
+  std::optional<std::uint64_t> deadline_missed;
 };
 
 /// One follower at one exchange step, as any transport delivers it.

@@ -32,6 +32,8 @@ struct scenario {
   std::uint64_t seed = 1;  ///< seeds every random draw
   time_mode mode = time_mode::lockstep;
   double realtime_factor = 1.0;
+  /// Realtime: deadline QoS of the state topics, in exchange periods (wall time).
+  double deadline_periods = 5.0;
   simulation_config sim;   ///< with every initial value resolved (random draws done)
   Eigen::MatrixXd P;       ///< Lyapunov weight: given in graph.P or computed
   bool P_given = false;

@@ -66,11 +66,25 @@ struct status_event {
   std::chrono::steady_clock::time_point raised_at{};
 };
 
+/// Where `status_listener` runs its data handler.
+enum class data_delivery {
+  /// Posted to the executor, coalesced: at most one call is pending.
+  posted,
+  /// Called on the Cyclone thread that delivered the data, before the listener
+  /// returns: one thread hop less, for latency-critical loops (lockstep). The
+  /// handler must be short, must not delete DDS entities and must guard its own
+  /// state (Cyclone may call it from more than one thread). An exception it throws
+  /// is caught there: it is logged, kept (see `rethrow_data_error`) and no further
+  /// data calls are made.
+  inline_on_cyclone_thread,
+};
+
 /// Attaches a DDS listener to one reader or writer and posts what it reports to an
 /// Asio executor:
 ///  - each status in `mask` as a `status_event` to `on_status`;
-///  - data arrival (readers, only if `on_data` is set) to `on_data`, coalesced: at
-///    most one call is pending; the handler should take everything available.
+///  - data arrival (readers, only if `on_data` is set) to `on_data`, posted and
+///    coalesced (at most one call is pending; the handler should take everything
+///    available), or inline on Cyclone's thread (see `data_delivery`).
 /// Statuses already raised before the listener was attached (e.g. a match made
 /// during reader creation) are reported once at attach time.
 ///
@@ -89,12 +103,16 @@ public:
   /// Throws `armada::dds::error` (e.g. BAD_PARAMETER for an empty entity).
   status_listener(const entity& target, boost::asio::any_io_executor executor,
                   status_handler on_status, data_handler on_data = {},
-                  std::uint32_t mask = all_statuses);
+                  std::uint32_t mask = all_statuses, data_delivery delivery = data_delivery::posted);
   status_listener(const status_listener&) = delete;
   status_listener& operator=(const status_listener&) = delete;
   status_listener(status_listener&& other) noexcept;
   status_listener& operator=(status_listener&& other) noexcept;
   ~status_listener();
+
+  /// Rethrows, on the calling thread, the first exception an inline data handler
+  /// threw (no-op if none did).
+  void rethrow_data_error() const;
 
 private:
   void detach() noexcept;

@@ -22,6 +22,7 @@ ARMADA_DDS_TOPIC_TRAITS(TorqueCommand);
 ARMADA_DDS_TOPIC_TRAITS(NeighbourList);
 ARMADA_DDS_TOPIC_TRAITS(ControllerDiagnostics);
 ARMADA_DDS_TOPIC_TRAITS(ServiceEvent);
+ARMADA_DDS_TOPIC_TRAITS(LoopTiming);
 
 }  // namespace armada::dds
 

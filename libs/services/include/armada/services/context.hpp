@@ -5,6 +5,7 @@
 /// is used by the math libraries.
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <string>
 #include <thread>
@@ -87,6 +88,7 @@ public:
   dds::topic<armada_LeaderState> leader_topic;
   dds::topic<armada_NeighbourList> neighbours_topic;
   dds::topic<armada_ServiceEvent> events_topic;
+  dds::topic<armada_LoopTiming> timing_topic;
   dds::topic<armada_EndEffectorState>& ee_topic(int id) { return ee_topics_.at(static_cast<std::size_t>(id - 1)); }
   dds::topic<armada_JointState>& joint_topic(int id) { return joint_topics_.at(static_cast<std::size_t>(id - 1)); }
   dds::topic<armada_TorqueCommand>& torque_topic(int id) { return torque_topics_.at(static_cast<std::size_t>(id - 1)); }
@@ -110,8 +112,24 @@ public:
 
   /// Reports the communication incidents of a reader or writer (liveliness changes,
   /// missed deadlines, lost or rejected samples) as events and in the log, from the
-  /// context's Asio thread. `what` names the stream in the messages.
-  void watch(const dds::entity& e, const std::string& what);
+  /// context's Asio thread. `what` names the stream in the messages. If `on_data` is
+  /// set, it is called on Cyclone's delivery thread whenever the reader gets data
+  /// (`dds::data_delivery::inline_on_cyclone_thread`).
+  void watch(const dds::entity& e, const std::string& what, dds::status_listener::data_handler on_data = {});
+  /// Rethrows the first exception an inline data handler (see `watch`) threw.
+  void rethrow_listener_errors() const;
+
+  /// Publishes this service's loop timing (durable, for the logger's summary), adding
+  /// the deadline misses its watched readers and writers reported.
+  void publish_timing(const std::string& service, std::uint64_t ticks, double p50_us, double p99_us, double max_us,
+                      std::uint64_t late_inputs);
+  /// The service has run its last step: its streams end, so missed deadlines are no
+  /// longer counted or reported from here on.
+  void streams_ended() { streams_ended_.store(true); }
+  /// DEADLINE_MISSED (requested or offered) reported so far on watched entities.
+  std::uint64_t deadline_missed() const { return deadline_missed_.load(); }
+  /// QoS of LoopTiming: reliable, TRANSIENT_LOCAL, one per service.
+  static dds::qos timing_qos();
 
   /// Fills a sample header for step k.
   armada_SampleHeader header(std::int64_t k) const;
@@ -122,11 +140,14 @@ private:
   std::vector<dds::topic<armada_TorqueCommand>> torque_topics_;
   std::vector<dds::topic<armada_ControllerDiagnostics>> diagnostics_topics_;
   std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> deadline_missed_{0};
+  std::atomic<bool> streams_ended_{false};
   boost::asio::io_context io_;
   boost::asio::signal_set signals_;
   std::thread io_thread_;
   std::optional<dds::writer<armada_ServiceEvent>> events_;
-  std::vector<dds::status_listener> listeners_;
+  std::optional<dds::writer<armada_LoopTiming>> timing_writer_;
+  std::deque<dds::status_listener> listeners_;
 };
 
 /// Partition name of a run.
