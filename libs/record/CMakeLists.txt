@@ -1,0 +1,1 @@
+# armada_record: MCAP writer and reader (owned by the MCAP work; placeholder).

@@ -1,0 +1,1 @@
+# armada_report: self-contained HTML report with SVG plots (placeholder).
