@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstddef>
 #include <map>
 #include <vector>
 
@@ -65,6 +66,40 @@ TYPED_TEST(roundtrip_test, write_then_take_gives_back_every_field) {
   EXPECT_EQ(rd.take(buf), 0u);
 }
 
+TYPED_TEST(roundtrip_test, take_serialized_gives_the_sample_and_its_wire_bytes) {
+  topic<TypeParam> tp(this->participant_);
+  publisher pub(this->participant_, this->partition_);
+  subscriber sub(this->participant_, this->partition_);
+  writer<TypeParam> wr(pub, tp, reliable_keep_all());
+  reader<TypeParam> rd(sub, tp, reliable_keep_all());
+  ASSERT_TRUE(wr.wait_for_matched(1, 5s));
+  example<TypeParam> ex;
+  const TypeParam a = ex.make(3, 41);
+  wr.write(a);
+  wr.write(a);  // the same sample twice: the same bytes twice
+  sample_buffer<TypeParam> buf(8);
+  ASSERT_EQ(rd.take_serialized(buf), 2u);  // same-process delivery is synchronous
+  std::vector<std::vector<std::byte>> bytes;
+  for (std::size_t i = 0; i < 2; ++i) {
+    ASSERT_TRUE(buf.valid(i));
+    example<TypeParam>::expect_same(buf[i], a);
+    const auto cdr = buf.serialized(i);
+    ASSERT_GT(cdr.size(), 4u);
+    // Encapsulation header: the types are @appendable, so XCDR2 delimited, little-endian
+    // (D_CDR2_LE = 0x0009), options 0.
+    EXPECT_EQ(std::to_integer<int>(cdr[0]), 0x00);
+    EXPECT_EQ(std::to_integer<int>(cdr[1]), 0x09);
+    // After the header, the DHEADER: the byte length of the rest.
+    std::uint32_t dheader = 0;
+    for (int b = 3; b >= 0; --b) dheader = (dheader << 8) | std::to_integer<std::uint32_t>(cdr[4 + static_cast<std::size_t>(b)]);
+    EXPECT_LE(dheader + 8, cdr.size());
+    EXPECT_GE(dheader + 8 + 3, cdr.size());  // at most 3 bytes of padding at the end
+    bytes.emplace_back(cdr.begin(), cdr.end());
+  }
+  EXPECT_EQ(bytes[0], bytes[1]);
+  EXPECT_EQ(rd.take(buf), 0u);
+}
+
 class readwrite_test : public dds_test {
 protected:
   topic<armada_JointState> tp_{participant_};
@@ -121,6 +156,31 @@ TEST_F(readwrite_test, steady_state_take_reuses_storage_and_does_not_allocate) {
     for (std::size_t i = 0; i < per_round; ++i) {
       ASSERT_EQ(buf[i].q._buffer, buffers[2 * i]) << "round " << round;
       ASSERT_EQ(buf[i].q_dot._buffer, buffers[2 * i + 1]) << "round " << round;
+    }
+  }
+}
+
+TEST_F(readwrite_test, steady_state_take_serialized_does_not_allocate) {
+  writer<armada_JointState> wr(pub_, tp_, reliable_keep_all());
+  reader<armada_JointState> rd(sub_, tp_, reliable_keep_all());
+  ASSERT_TRUE(wr.wait_for_matched(1, 5s));
+  example<armada_JointState> ex;
+  constexpr std::size_t per_round = 4;
+  sample_buffer<armada_JointState> buf(per_round);
+  for (int round = 0; round < 100; ++round) {
+    for (std::size_t k = 0; k < per_round; ++k)
+      wr.write(ex.make(static_cast<std::uint32_t>(k + 1), static_cast<std::uint64_t>(round)));
+    std::size_t n = 0;
+    std::uint64_t allocations = 0;
+    {
+      armada::test::allocation_counter counter;
+      n = rd.take_serialized(buf);
+      allocations = counter.count();
+    }
+    ASSERT_EQ(n, per_round) << "round " << round;
+    for (std::size_t i = 0; i < n; ++i) ASSERT_GT(buf.serialized(i).size(), 4u);
+    if (round > 0) {
+      ASSERT_EQ(allocations, 0u) << "round " << round;  // round 0 sizes the buffers
     }
   }
 }

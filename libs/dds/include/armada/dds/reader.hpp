@@ -21,8 +21,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <utility>
 #include <vector>
+
+struct ddsi_serdata;
 
 namespace armada::dds {
 
@@ -59,6 +62,7 @@ public:
       : samples_(std::move(other.samples_)),
         infos_(std::move(other.infos_)),
         ptrs_(std::move(other.ptrs_)),
+        cdr_(std::move(other.cdr_)),
         size_(std::exchange(other.size_, 0)) {}
   sample_buffer& operator=(sample_buffer&& other) noexcept {
     if (this != &other) {
@@ -66,6 +70,7 @@ public:
       samples_ = std::move(other.samples_);
       infos_ = std::move(other.infos_);
       ptrs_ = std::move(other.ptrs_);
+      cdr_ = std::move(other.cdr_);
       size_ = std::exchange(other.size_, 0);
     }
     return *this;
@@ -88,6 +93,14 @@ public:
   /// that no take allocates. Do not touch while a take is in progress.
   [[nodiscard]] T& slot(std::size_t i) noexcept { return samples_[i]; }
 
+  /// After `reader<T>::take_serialized`: sample `i`'s serialized form exactly as it
+  /// travelled (CDR with its 4-byte encapsulation header); empty for invalid samples
+  /// (dispose/unregister). Meaningful only right after a `take_serialized`, until the
+  /// next take into this buffer.
+  [[nodiscard]] std::span<const std::byte> serialized(std::size_t i) const noexcept {
+    return i < cdr_.size() ? std::span<const std::byte>(cdr_[i]) : std::span<const std::byte>{};
+  }
+
 private:
   friend class reader<T>;
 
@@ -99,6 +112,7 @@ private:
   std::vector<T> samples_;
   std::vector<dds_sample_info_t> infos_;
   std::vector<void*> ptrs_;
+  std::vector<std::vector<std::byte>> cdr_;  // serialized forms (take_serialized only)
   std::size_t size_ = 0;
 };
 
@@ -119,8 +133,14 @@ protected:
   /// dds_take_mask / dds_read_mask into `n` caller samples; returns the count.
   std::size_t fill(void** samples, dds_sample_info_t* infos, std::size_t n, std::uint32_t mask,
                    bool take);
+  /// dds_takecdr into `n` slots: each valid sample's serialized bytes into `cdr[i]`
+  /// (grown as needed, so steady state allocates nothing) and deserialised into
+  /// `samples[i]`. A sample that fails to deserialise is reported as not valid.
+  std::size_t fill_serialized(void** samples, dds_sample_info_t* infos, std::vector<std::byte>* cdr,
+                              std::size_t n, std::uint32_t mask);
 
 private:
+  std::vector<ddsi_serdata*> serdata_;  // scratch for fill_serialized
   // A waitset on a read condition (not-read samples) backs the *_for calls.
   entity waitset_;
   entity not_read_;
@@ -138,6 +158,12 @@ public:
   /// and returns how many (also `buf.size()`); 0 when none. Throws `armada::dds::error`.
   std::size_t take(sample_buffer<T>& buf, std::uint32_t mask = any_state) {
     return buf.size_ = fill(buf.ptrs_.data(), buf.infos_.data(), buf.capacity(), mask, true);
+  }
+  /// As `take`, and keeps each sample's serialized form (`buf.serialized(i)`), for
+  /// recorders that store what travelled on the wire.
+  std::size_t take_serialized(sample_buffer<T>& buf, std::uint32_t mask = any_state) {
+    buf.cdr_.resize(buf.capacity());
+    return buf.size_ = fill_serialized(buf.ptrs_.data(), buf.infos_.data(), buf.cdr_.data(), buf.capacity(), mask);
   }
   /// As `take`, but leaves the samples in the reader (marked read).
   std::size_t read(sample_buffer<T>& buf, std::uint32_t mask = any_state) {
