@@ -1,6 +1,7 @@
 # armada_dds: RAII handles, QoS, typed readers/writers and Asio-posted status
 # events over Cyclone DDS's C API.
 add_library(armada_dds STATIC
+  src/cdr.cpp
   src/config.cpp
   src/entity.cpp
   src/error.cpp

@@ -100,6 +100,40 @@ TYPED_TEST(roundtrip_test, take_serialized_gives_the_sample_and_its_wire_bytes) 
   EXPECT_EQ(rd.take(buf), 0u);
 }
 
+TYPED_TEST(roundtrip_test, cdr_decoder_reads_back_what_travelled_and_refuses_damage) {
+  topic<TypeParam> tp(this->participant_);
+  publisher pub(this->participant_, this->partition_);
+  subscriber sub(this->participant_, this->partition_);
+  writer<TypeParam> wr(pub, tp, reliable_keep_all());
+  reader<TypeParam> rd(sub, tp, reliable_keep_all());
+  ASSERT_TRUE(wr.wait_for_matched(1, 5s));
+  example<TypeParam> ex;
+  const TypeParam a = ex.make(5, 77);
+  wr.write(a);
+  sample_buffer<TypeParam> buf(2);
+  ASSERT_EQ(rd.take_serialized(buf), 1u);
+  const std::vector<std::byte> bytes(buf.serialized(0).begin(), buf.serialized(0).end());
+
+  cdr_decoder<TypeParam> dec;
+  TypeParam out{};
+  ASSERT_TRUE(dec.decode(bytes, out)) << dec.error();
+  example<TypeParam>::expect_same(out, a);
+  ASSERT_TRUE(dec.decode(bytes, out)) << "decoding again into the same storage";
+  example<TypeParam>::expect_same(out, a);
+
+  EXPECT_FALSE(dec.decode(std::span<const std::byte>(bytes).first(3), out));
+  EXPECT_NE(dec.error().find("header"), std::string::npos) << dec.error();
+  // Cut anywhere inside the payload (short of the up to 3 bytes of final padding):
+  // refused, never read past the end.
+  for (std::size_t cut = 5; cut + 3 < bytes.size(); cut += 3)
+    EXPECT_FALSE(dec.decode(std::span<const std::byte>(bytes).first(cut), out)) << "cut at " << cut;
+  std::vector<std::byte> bad = bytes;
+  bad[1] = std::byte{0x42};
+  EXPECT_FALSE(dec.decode(bad, out));
+  EXPECT_NE(dec.error().find("0x0042"), std::string::npos) << dec.error();
+  dds_sample_free(&out, topic_traits<TypeParam>::descriptor, DDS_FREE_CONTENTS);
+}
+
 class readwrite_test : public dds_test {
 protected:
   topic<armada_JointState> tp_{participant_};

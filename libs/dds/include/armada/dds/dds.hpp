@@ -4,6 +4,7 @@
 /// Call order: `domain` (configuration) -> `participant` -> `topic<T>`,
 /// `publisher`/`subscriber` (partition) -> `writer<T>`/`reader<T>` (QoS) ->
 /// `status_listener` / `waitset`. Every failing DDS call throws `armada::dds::error`.
+#include "armada/dds/cdr.hpp"
 #include "armada/dds/config.hpp"
 #include "armada/dds/entity.hpp"
 #include "armada/dds/error.hpp"

@@ -1,0 +1,52 @@
+#include "armada/dds/cdr.hpp"
+
+#include <dds/ddsi/ddsi_cdrstream.h>
+
+#include <cstdio>
+#include <cstring>
+
+namespace armada::dds::detail {
+
+bool decode_cdr(std::span<const std::byte> bytes, void* sample, const dds_topic_descriptor_t* desc,
+                std::vector<unsigned char>& scratch, std::string& why) {
+  if (bytes.size() < 4) {
+    why = "shorter than the 4-byte encapsulation header (" + std::to_string(bytes.size()) + " bytes)";
+    return false;
+  }
+  // Encapsulation identifier, big-endian: CDR_BE 0, CDR_LE 1, CDR2_BE 6, CDR2_LE 7,
+  // D_CDR2_BE 8, D_CDR2_LE 9 (PL_* are not used by these types).
+  const unsigned id = (std::to_integer<unsigned>(bytes[0]) << 8) | std::to_integer<unsigned>(bytes[1]);
+  std::uint32_t xcdr = 0;
+  bool big_endian = false;
+  switch (id) {
+    case 0x0000: xcdr = 1; big_endian = true; break;
+    case 0x0001: xcdr = 1; break;
+    case 0x0006: case 0x0008: xcdr = 2; big_endian = true; break;
+    case 0x0007: case 0x0009: xcdr = 2; break;
+    default:
+      char hex[16];
+      std::snprintf(hex, sizeof hex, "0x%04x", id);
+      why = std::string("unsupported encapsulation ") + hex;
+      return false;
+  }
+  const bool host_big_endian = DDSRT_ENDIAN == DDSRT_BIG_ENDIAN;
+  const auto size = static_cast<std::uint32_t>(bytes.size() - 4);
+  scratch.resize(size);
+  if (size > 0) std::memcpy(scratch.data(), bytes.data() + 4, size);
+  std::uint32_t off = 0;
+  // Checks every length and bound against the type before anything is read (and swaps
+  // the byte order if needed), so malformed input cannot make the reader overrun.
+  if (dds_stream_normalize_data(reinterpret_cast<char*>(scratch.data()), &off, size, big_endian != host_big_endian, xcdr,
+                                desc->m_ops) == nullptr) {
+    why = "malformed or truncated XCDR" + std::to_string(xcdr) + " data (" + std::to_string(size) + " bytes)";
+    return false;
+  }
+  dds_istream_t is;
+  dds_istream_init(&is, size, scratch.data(), xcdr);
+  dds_stream_read(&is, static_cast<char*>(sample), desc->m_ops);
+  dds_istream_fini(&is);
+  why.clear();
+  return true;
+}
+
+}  // namespace armada::dds::detail
