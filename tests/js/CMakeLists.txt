@@ -1,1 +1,35 @@
-# tests for js (placeholder)
+# Independent-reader tests: armada's run.mcap and report.html checked with the official MCAP and
+# OMG IDL readers from npm and with Debian's headless Chromium (see record_e2e.py). npm packages
+# are test-only: js.npm_ci installs them from the committed package-lock.json into
+# ${CMAKE_BINARY_DIR}/js (never into the source tree). Tools: deploy/install-test-deps.sh.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+# The build-tree copy the node scripts run from (node_modules lands next to them). configure_file
+# makes CMake re-run, and re-copy, whenever one of these changes.
+set(ARMADA_JS_DIR ${CMAKE_BINARY_DIR}/js)
+foreach(f package.json package-lock.json check_mcap.mjs check_report.mjs make_fixture.mjs)
+  configure_file(${CMAKE_CURRENT_SOURCE_DIR}/${f} ${ARMADA_JS_DIR}/${f} COPYONLY)
+endforeach()
+
+set(driver ${CMAKE_CURRENT_SOURCE_DIR}/record_e2e.py)
+set(driver_args ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
+
+add_test(NAME js.npm_ci
+  COMMAND ${Python3_EXECUTABLE} ${driver} npm_ci ${driver_args} ${CMAKE_CURRENT_BINARY_DIR}/npm_ci ${ARMADA_JS_DIR})
+set_tests_properties(js.npm_ci PROPERTIES FIXTURES_SETUP js_deps LABELS "e2e;browser" TIMEOUT 300)
+
+# Checkers against fixtures they make themselves (no armada binary involved).
+add_test(NAME js.self_test
+  COMMAND ${Python3_EXECUTABLE} ${driver} self_test ${driver_args} ${CMAKE_CURRENT_BINARY_DIR}/self_test ${ARMADA_JS_DIR})
+set_tests_properties(js.self_test PROPERTIES FIXTURES_REQUIRED js_deps LABELS e2e TIMEOUT 300)
+
+# With the product: each runs `armada run` (a dozen processes; CPU-heavy on small machines).
+foreach(spec "e2e.record.readers|readers|e2e" "e2e.record.killed_logger|killed_logger|e2e;faults" "browser.report|report|browser")
+  string(REPLACE "|" ";" spec "${spec}")
+  list(GET spec 0 name)
+  list(GET spec 1 case)
+  list(SUBLIST spec 2 -1 labels)
+  add_test(NAME ${name}
+    COMMAND ${Python3_EXECUTABLE} ${driver} ${case} ${driver_args} ${CMAKE_CURRENT_BINARY_DIR}/${case} ${ARMADA_JS_DIR})
+  set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED js_deps LABELS "${labels}" TIMEOUT 300 RUN_SERIAL TRUE)
+endforeach()
