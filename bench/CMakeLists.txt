@@ -7,3 +7,7 @@ target_compile_definitions(armada_bench PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOU
 # The host's pacing floor for bench/dds_realtime.py.
 add_executable(armada_timer_floor timer_floor.cpp)
 target_link_libraries(armada_timer_floor PRIVATE armada_warnings)
+
+# Stands in for a run's services to measure the logger (bench/logger_throughput.py).
+add_executable(armada_logger_blast logger_blast.cpp)
+target_link_libraries(armada_logger_blast PRIVATE armada_services CLI11::CLI11 armada_warnings)

@@ -14,3 +14,16 @@ set_target_properties(armada_idl PROPERTIES
   C_STANDARD_REQUIRED ON)
 target_include_directories(armada_idl PUBLIC ${_armada_idl_include})
 target_link_libraries(armada_idl PUBLIC CycloneDDS::ddsc)
+
+# The IDL text itself, for recordings (MCAP `omgidl` schemas carry it verbatim).
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS armada.idl)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/armada.idl ARMADA_IDL_TEXT)
+# As C string literals, one per line: escape backslashes and quotes, end lines with \n.
+string(REPLACE "\\" "\\\\" _t "${ARMADA_IDL_TEXT}")
+string(REPLACE "\"" "\\\"" _t "${_t}")
+string(REPLACE "\n" "\\n\"\n\"" _t "${_t}")
+set(ARMADA_IDL_C_LITERAL "\"${_t}\"")
+configure_file(idl_text.c.in ${CMAKE_CURRENT_BINARY_DIR}/armada_idl_text.c @ONLY)
+add_library(armada_idl_text STATIC ${CMAKE_CURRENT_BINARY_DIR}/armada_idl_text.c)
+set_target_properties(armada_idl_text PROPERTIES C_STANDARD 99)
+target_include_directories(armada_idl_text PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

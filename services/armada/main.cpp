@@ -1,10 +1,12 @@
-// armada: validate scenarios and run the paper's system in-process.
+// armada: validate scenarios, run the paper's system (in-process or over DDS), read recordings.
 #include <CLI/CLI.hpp>
 
 #include <exception>
+#include <filesystem>
 #include <iostream>
 
 #include "armada/commands.hpp"
+#include "armada/replay.hpp"
 #include "armada/services/orchestrator.hpp"
 #include "armada/error.hpp"
 
@@ -43,6 +45,19 @@ int main(int argc, char** argv) {
   runc->add_option("--seed", run.seed, "Override the scenario's seed");
   runc->add_option("--lease", run.lease, "DDS participant lease [s]")->check(CLI::PositiveNumber);
   runc->add_flag("!--no-progress", run.progress, "Do not print progress");
+  runc->add_flag("!--no-mcap", run.record, "Do not record run.mcap (and so no report.html)");
+  bool with_report = true;
+  runc->add_flag("!--no-report", with_report, "Do not write report.html from run.mcap at the end");
+
+  std::string export_mcap, export_dir;
+  auto* exportc = app.add_subcommand("export", "Write one tidy CSV per topic of a recording (run.mcap)");
+  exportc->add_option("recording", export_mcap, "The run's MCAP file")->required()->check(CLI::ExistingFile);
+  exportc->add_option("--csv", export_dir, "Output folder for the CSV files")->required();
+
+  std::string report_mcap, report_html;
+  auto* reportc = app.add_subcommand("report", "Write a self-contained HTML report (the paper's figures) of a recording");
+  reportc->add_option("recording", report_mcap, "The run's MCAP file")->required()->check(CLI::ExistingFile);
+  reportc->add_option("-o,--out", report_html, "The HTML file to write")->required();
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -51,7 +66,18 @@ int main(int argc, char** argv) {
       if (*seed_opt) sim.seed = seed;
       return armada::simulate_command(sim, std::cout);
     }
-    if (*runc) return armada::svc::run_command(run, std::cout);
+    if (*runc) {
+      const int rc = armada::svc::run_command(run, std::cout);
+      const auto mcap = std::filesystem::path(run.out_dir) / "run.mcap";
+      // Also after a failed run: the report shows what was recorded up to the failure.
+      if (with_report && std::filesystem::exists(mcap)) {
+        const int report_rc = armada::report_command(mcap.string(), (std::filesystem::path(run.out_dir) / "report.html").string(), std::cout);
+        if (rc == 0 && report_rc != 0) return report_rc;
+      }
+      return rc;
+    }
+    if (*exportc) return armada::export_command(export_mcap, export_dir, std::cout);
+    if (*reportc) return armada::report_command(report_mcap, report_html, std::cout);
     if (*compare) {
       const auto dash = seeds.find('-');
       if (dash == std::string::npos) throw armada::input_error("--seeds must look like A-B, got '" + seeds + "'");

@@ -30,12 +30,7 @@ void expect_same(const S& a, const S& b) {
   const auto vb = view(b);
   ASSERT_EQ(va.size(), vb.size());
   for (std::size_t i = 0; i < va.size(); ++i) {
-    if constexpr (std::is_same_v<sequence_element_t<S>, armada_NeighbourWeight>) {
-      EXPECT_EQ(va[i].id, vb[i].id);
-      EXPECT_EQ(va[i].weight, vb[i].weight);
-    } else {
-      EXPECT_EQ(va[i], vb[i]) << "element " << i;
-    }
+    EXPECT_EQ(va[i], vb[i]) << "element " << i;
   }
 }
 
@@ -119,12 +114,14 @@ struct example<armada_TorqueCommand> {
 
 template <>
 struct example<armada_NeighbourList> {
-  std::vector<armada_NeighbourWeight> nb{{2, 0.5}, {3, 1.0}, {5, 0.25}};
+  std::vector<std::uint32_t> ids{2, 3, 5};
+  std::vector<double> weights{0.5, 1.0, 0.25};
   armada_NeighbourList make(std::uint32_t id, std::uint64_t step) {
     armada_NeighbourList s{};
     s.header = make_header(armada_TOPOLOGY_ID, step);
     s.id = id;
-    borrow(s.neighbours, std::span<const armada_NeighbourWeight>(nb));
+    borrow(s.neighbour_ids, std::span<const std::uint32_t>(ids));
+    borrow(s.neighbour_weights, std::span<const double>(weights));
     s.leader_weight = 2.5;
     s.topology_version = 17;
     return s;
@@ -132,7 +129,8 @@ struct example<armada_NeighbourList> {
   static void expect_same(const armada_NeighbourList& p, const armada_NeighbourList& q) {
     test::expect_same(p.header, q.header);
     EXPECT_EQ(p.id, q.id);
-    test::expect_same(p.neighbours, q.neighbours);
+    test::expect_same(p.neighbour_ids, q.neighbour_ids);
+    test::expect_same(p.neighbour_weights, q.neighbour_weights);
     EXPECT_EQ(p.leader_weight, q.leader_weight);
     EXPECT_EQ(p.topology_version, q.topology_version);
   }

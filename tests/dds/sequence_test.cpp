@@ -10,7 +10,7 @@ namespace armada::dds {
 namespace {
 
 static_assert(dds_sequence<armada_Vector>);
-static_assert(dds_sequence<dds_sequence_armada_NeighbourWeight>);
+static_assert(dds_sequence<dds_sequence_unsigned_long>);
 static_assert(!dds_sequence<armada_SampleHeader>);
 
 TEST(sequence_test, borrow_points_at_caller_storage_without_owning) {
@@ -70,12 +70,12 @@ TEST(sequence_test, assign_over_a_borrowed_buffer_copies_into_owned_storage) {
   dds_free(v._buffer);
 }
 
-TEST(sequence_test, struct_sequences_work_too) {
-  const std::array<armada_NeighbourWeight, 2> nb{{{2, 0.5}, {3, 1.5}}};
+TEST(sequence_test, integer_sequences_work_too) {
+  const std::array<std::uint32_t, 2> ids{2, 3};
   armada_NeighbourList msg{};
-  assign(msg.neighbours, std::span(nb));
-  ASSERT_EQ(view(msg.neighbours).size(), 2u);
-  EXPECT_EQ(view(msg.neighbours)[1].id, 3u);
+  assign(msg.neighbour_ids, std::span(ids));
+  ASSERT_EQ(view(msg.neighbour_ids).size(), 2u);
+  EXPECT_EQ(view(msg.neighbour_ids)[1], 3u);
   dds_sample_free(&msg, topic_traits<armada_NeighbourList>::descriptor, DDS_FREE_CONTENTS);
 }
 

@@ -146,6 +146,17 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
               {"run", {{"mode", run.mode}, {"steps", run.steps}, {"wall_seconds", run.wall_seconds},
                        {"real_time_factor", run.wall_seconds > 0 ? json(sim_s / run.wall_seconds) : json(nullptr)}}}};
   if (run.deadline_missed) doc["run"]["deadline_missed"] = *run.deadline_missed;
+  if (run.recording) {
+    json streams = json::array();
+    std::uint64_t total = 0, gaps = 0;
+    for (const recorded_stream& r : run.recording->streams) {
+      streams.push_back({{"topic", r.topic}, {"sender_id", r.sender_id}, {"received", r.received}, {"recorded", r.recorded},
+                         {"gaps", r.gaps}, {"first_step", r.first_step}, {"last_step", r.last_step}});
+      total += r.recorded;
+      gaps += r.gaps;
+    }
+    doc["recording"] = {{"file", run.recording->file}, {"messages", total}, {"gaps", gaps}, {"topics", streams}};
+  }
   if (!run.timing.empty()) {
     json timing = json::array();
     for (const loop_timing& t : run.timing)

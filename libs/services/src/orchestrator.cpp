@@ -174,7 +174,8 @@ int run_command(const run_command_options& o, std::ostream& out) {
     kids.push_back({name, spawn(bin + "/armada-" + name.substr(0, name.find('-')), args, dir / "logs" / (name + ".log")), {}});
   };
   start("topology", {});
-  start("logger", {"--out", o.out_dir});
+  if (o.record) start("logger", {"--out", o.out_dir});
+  else start("logger", {"--out", o.out_dir, "--no-mcap"});
   const std::size_t N = sc.sim.followers.size();
   for (std::size_t i = 1; i <= N; ++i) {
     start("plant-" + std::to_string(i), {"--id", std::to_string(i)});

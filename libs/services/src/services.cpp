@@ -13,6 +13,7 @@
 
 #include "armada/recorder.hpp"
 #include "armada/services/wire.hpp"
+#include "recording.hpp"
 #include "armada/simulator.hpp"
 
 namespace armada::svc {
@@ -249,18 +250,22 @@ int run_topology(const service_options& o) {
   for (const graph_change& c : sim.graph_changes)
     versions.emplace_back(static_cast<std::uint64_t>(c.at / sim.step), network_graph(c.adjacency, c.leader_weights));
   dds::writer<armada_NeighbourList> w(ctx.pub(), ctx.neighbours_topic, ctx.durable_qos());
-  std::vector<armada_NeighbourWeight> nbs;
+  std::vector<std::uint32_t> nb_ids;
+  std::vector<double> nb_weights;
   for (std::size_t v = 0; v < versions.size(); ++v) {
     const auto& [from, g] = versions[v];
     for (int i = 0; i < g.size(); ++i) {
-      nbs.clear();
-      for (const auto& nb : g.neighbours(i)) nbs.push_back({static_cast<std::uint32_t>(nb.index + 1), nb.weight});
+      nb_ids.clear();
+      nb_weights.clear();
+      for (const auto& nb : g.neighbours(i)) {
+        nb_ids.push_back(static_cast<std::uint32_t>(nb.index + 1));
+        nb_weights.push_back(nb.weight);
+      }
       armada_NeighbourList s{};
       s.header = ctx.header(static_cast<std::int64_t>(from));
       s.id = static_cast<std::uint32_t>(i + 1);
-      s.neighbours._buffer = nbs.data();
-      s.neighbours._length = s.neighbours._maximum = static_cast<std::uint32_t>(nbs.size());
-      s.neighbours._release = false;
+      dds::borrow(s.neighbour_ids, std::span<const std::uint32_t>(nb_ids));
+      dds::borrow(s.neighbour_weights, std::span<const double>(nb_weights));
       s.leader_weight = g.leader_weights()[i];
       s.topology_version = static_cast<std::uint32_t>(v + 1);
       s.from_step = from;
@@ -469,9 +474,13 @@ int run_follower(const service_options& o) {
       if (s.header.sender_id != topology_sender) return reject::unknown_sender;
       if (s.id != id) return std::nullopt;
       list_version v{s.from_step, {}, s.leader_weight};
-      for (const auto& nb : dds::view(s.neighbours)) {
-        if (nb.id < 1 || nb.id > N || nb.id == id || !(nb.weight >= 0) || !std::isfinite(nb.weight)) return reject::unknown_sender;
-        v.nbs.push_back({static_cast<int>(nb.id) - 1, nb.weight});
+      const auto ids = dds::view(s.neighbour_ids);
+      const auto weights = dds::view(s.neighbour_weights);
+      if (ids.size() != weights.size()) return reject::wrong_dimension;
+      for (std::size_t m = 0; m < ids.size(); ++m) {
+        if (ids[m] < 1 || ids[m] > N || ids[m] == id) return reject::unknown_sender;
+        if (!(weights[m] >= 0) || !std::isfinite(weights[m])) return reject::not_finite;
+        v.nbs.push_back({static_cast<int>(ids[m]) - 1, weights[m]});
       }
       if (!(s.leader_weight >= 0) || !std::isfinite(s.leader_weight)) return reject::not_finite;
       version_count = std::max(version_count, s.version_count);
@@ -653,7 +662,30 @@ int run_logger(const service_options& o) {
     robots[i].ws = std::make_unique<arm_workspace>(*robots[i].model);
     robots[i].J.setZero(2, dof[i]);
   }
+  // Everything of the run goes into run.mcap, as it travelled: the state streams, the
+  // neighbour lists, the events and the loop timing.
+  std::optional<run_recording> mcap;
+  if (o.record) mcap.emplace(dir / "run.mcap", ctx);
+  inbox<armada_NeighbourList> lists(ctx, ctx.neighbours_topic, ctx.durable_qos(), "neighbours", 64, false);
+  auto tap = [&mcap]<class T>(inbox<T>& in, const std::string& topic, bool stepped) {
+    if (!mcap) return;
+    const std::uint16_t ch = mcap->channel<T>(topic, stepped);
+    in.record_to([&mcap, ch](const T& s, std::span<const std::byte> cdr) { mcap->record(ch, s.header, cdr); });
+  };
+  tap(leaders, "LeaderState", true);
+  tap(lists, "NeighbourList", false);
+  tap(events, "ServiceEvent", false);
+  tap(timings, "LoopTiming", false);
+  for (std::size_t i = 0; i < N; ++i) {
+    const std::string n = "_" + std::to_string(i + 1);
+    tap(*robots[i].joint, "JointState" + n, true);
+    tap(*robots[i].ee, "EndEffectorState" + n, true);
+    tap(*robots[i].torque, "TorqueCommand" + n, true);
+    tap(*robots[i].diag, "ControllerDiagnostics" + n, false);
+  }
   auto drain = [&] {
+    lists.drain([](const armada_NeighbourList&) -> std::optional<reject> { return std::nullopt; });
+    drain_timing();
     leaders.drain(queue_leader(lq));
     for (std::size_t i = 0; i < N; ++i) {
       robot& r = robots[i];
@@ -762,6 +794,7 @@ int run_logger(const service_options& o) {
       continue;
     }
     stall.waiting(k, [&] { return std::string("samples of every service"); });
+    if (mcap) mcap->flush_if_due();
     std::this_thread::sleep_for(2ms);
   }
   if (k <= K) spdlog::warn("stopped at step {} of {}: outputs cover the steps recorded so far", k, K);
@@ -771,13 +804,13 @@ int run_logger(const service_options& o) {
   ctx.streams_ended();
   rec.finish();
   const double wall = t0 ? std::chrono::duration<double>(clock_type::now() - *t0).count() : 0.0;
-  run_info info{std::min<std::int64_t>(k, K + 1), wall, std::string("dds-") + to_string(sc.mode), {}, {}};
+  run_info info{std::min<std::int64_t>(k, K + 1), wall, std::string("dds-") + to_string(sc.mode), {}, {}, {}};
   if (!lockstep) {
     // The leader, every plant and every follower report once they have run their last
     // tick, which is right after the last step recorded here: wait a little for them.
     const std::size_t paced = 1 + 2 * N;
     const auto until = clock_type::now() + 2s;
-    for (drain_timing(); timing_by_service.size() < paced && clock_type::now() < until && !ctx.stopping(); drain_timing())
+    for (drain(); timing_by_service.size() < paced && clock_type::now() < until && !ctx.stopping(); drain())
       std::this_thread::sleep_for(10ms);
     if (timing_by_service.size() < paced)
       spdlog::warn("loop timing from {} of {} paced services", timing_by_service.size(), paced);
@@ -787,6 +820,11 @@ int run_logger(const service_options& o) {
       info.timing.push_back(t);
     }
     info.deadline_missed = missed;
+  }
+  drain();  // what came in after the last step (stop events, timing)
+  if (mcap) {
+    mcap->finish();
+    info.recording = mcap->info();
   }
   write_summary((dir / "summary.json").string(), sc, rec.statistics(), info);
   ctx.event(armada_EVENT_STOPPED, fmt::format("logger wrote {} steps in {:.3f} s", k, wall), 0, wall, static_cast<std::uint64_t>(k));

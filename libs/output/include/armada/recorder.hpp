@@ -51,6 +51,20 @@ struct loop_timing {
   std::uint64_t deadline_missed = 0;
 };
 
+/// One recorded stream (a topic's samples from one sender) of a run's MCAP file.
+struct recorded_stream {
+  std::string topic;
+  std::uint32_t sender_id = 0;
+  std::uint64_t received = 0;  ///< valid samples the logger took from DDS
+  std::uint64_t recorded = 0;  ///< messages written to the file
+  std::uint64_t gaps = 0;      ///< steps missing between consecutive samples (per-step streams)
+  std::uint64_t first_step = 0, last_step = 0;
+};
+struct recording_info {
+  std::string file;  ///< relative to the output directory
+  std::vector<recorded_stream> streams;
+};
+
 struct run_info {
   std::int64_t steps = 0;
   double wall_seconds = 0.0;
@@ -59,6 +73,8 @@ struct run_info {
   /// service (the logger too) was told of. Written as run.timing / run.deadline_missed.
   std::vector<loop_timing> timing;
   std::optional<std::uint64_t> deadline_missed;
+  /// Over DDS: what the logger recorded (summary.json "recording").
+  std::optional<recording_info> recording;
 };
 
 /// One follower at one exchange step, as any transport delivers it.

@@ -32,6 +32,7 @@ struct service_options {
   std::optional<double> duration;    ///< overrides time.duration [s]
   int id = 0;                        ///< follower/plant id (1..N)
   std::string out_dir;               ///< logger: where outputs go
+  bool record = true;                ///< logger: write DIR/run.mcap
   std::string dds_config;            ///< Cyclone XML or file URI; empty: isolated loopback
   double lease = 2.0;                ///< participant lease [s] (how soon a dead peer is noticed)
 };

@@ -19,6 +19,7 @@ struct run_command_options {
   std::string bin_dir;        ///< where the armada-* executables are (default: next to this one)
   bool progress = true;       ///< print progress on stderr
   double lease = 2.0;         ///< participant lease [s]
+  bool record = true;         ///< the logger writes run.mcap
 };
 
 /// Starts topology, logger, plants, followers and leader in an isolated DDS domain and

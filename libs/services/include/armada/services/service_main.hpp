@@ -29,7 +29,10 @@ inline void add_service_options(CLI::App& app, service_options& o, needs what) {
   app.add_option("--dds-config", o.dds_config, "Cyclone DDS XML or file URI (default: isolated loopback)");
   app.add_option("--lease", o.lease, "Participant lease [s]")->check(CLI::PositiveNumber)->capture_default_str();
   if (what == needs::id) app.add_option("--id", o.id, "Follower/plant id (1..N)")->required();
-  if (what == needs::out) app.add_option("--out", o.out_dir, "Output folder")->required();
+  if (what == needs::out) {
+    app.add_option("--out", o.out_dir, "Output folder")->required();
+    app.add_flag("!--no-mcap", o.record, "Do not record run.mcap (for benchmarks)");
+  }
 }
 
 /// Runs `fn(options)` as the service `name`. Exit codes: fn's result; 2 for bad input;

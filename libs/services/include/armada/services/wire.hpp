@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <optional>
 #include <span>
@@ -64,15 +65,21 @@ public:
         bool ordered = true)
       : ctx_(&ctx), name_(std::move(name)), reader_(ctx.sub(), tp, q), buf_(capacity), ordered_(ordered) {}
 
+  /// Called with every valid sample and its wire bytes before any check (a recorder
+  /// keeps everything, rejected samples too). Set it before the first drain.
+  using tap_fn = std::function<void(const T&, std::span<const std::byte>)>;
+  void record_to(tap_fn tap) { tap_ = std::move(tap); }
+
   template <class Handler>
   std::size_t drain(Handler&& handler) {
     std::size_t accepted = 0;
     while (true) {
-      const std::size_t got = reader_.take(buf_);
+      const std::size_t got = tap_ ? reader_.take_serialized(buf_) : reader_.take(buf_);
       for (std::size_t i = 0; i < got; ++i) {
         if (!buf_.valid(i)) continue;
         const T& s = buf_[i];
         ++received_;
+        if (tap_) tap_(s, buf_.serialized(i));
         std::optional<reject> why;
         const std::uint64_t instance = (std::uint64_t{s.header.sender_id} << 32) | key_of(s);
         if (s.header.run_id != ctx_->run_id()) why = reject::other_run;
@@ -117,6 +124,7 @@ private:
   dds::reader<T> reader_;
   dds::sample_buffer<T> buf_;
   std::map<std::uint64_t, std::uint64_t> last_;  // (sender << 32 | key) -> last step
+  tap_fn tap_;
   bool ordered_;
   reject_counts rejected_;
   std::uint64_t received_ = 0;

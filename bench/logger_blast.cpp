@@ -1,0 +1,113 @@
+// Benchmark tool: stands in for every service of a lockstep run and publishes the run's
+// per-step streams (leader, and per robot joint state, end-effector state, torque; the
+// diagnostics at the output sample period) as fast as reliable KEEP_ALL delivery to the
+// logger allows. Reliable flow control makes the writer wait when the logger lags, so
+// the rate reached is what the logger sustains without loss.
+//   armada_logger_blast --scenario F --run-id R --domain D --partition P [--duration S]
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <optional>
+#include <vector>
+
+#include "armada/dds/dds.hpp"
+#include "armada/services/context.hpp"
+#include "armada/services/wire.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"publish a run's streams to its logger as fast as it takes them"};
+  armada::svc::service_options o;
+  double duration = 0;
+  app.add_option("--scenario", o.scenario_path)->required();
+  app.add_option("--run-id", o.run_id)->required();
+  app.add_option("--domain", o.domain)->required();
+  app.add_option("--partition", o.partition)->required();
+  app.add_option("--duration", duration);
+  CLI11_PARSE(app, argc, argv);
+  if (duration > 0) o.duration = duration;
+  o.mode = armada::time_mode::lockstep;
+  try {
+    using namespace armada;
+    svc::run_context ctx(o, 0);
+    const std::size_t N = ctx.sc().sim.followers.size();
+    const std::int64_t K = ctx.steps();
+    const auto q = ctx.state_qos();
+    dds::writer<armada_LeaderState> wl(ctx.pub(), ctx.leader_topic, q);
+    std::vector<dds::writer<armada_JointState>> wj;
+    std::vector<dds::writer<armada_EndEffectorState>> we;
+    std::vector<dds::writer<armada_TorqueCommand>> wt;
+    std::vector<dds::writer<armada_ControllerDiagnostics>> wd;
+    for (std::size_t i = 1; i <= N; ++i) {
+      wj.emplace_back(ctx.pub(), ctx.joint_topic(static_cast<int>(i)), q);
+      we.emplace_back(ctx.pub(), ctx.ee_topic(static_cast<int>(i)), q);
+      wt.emplace_back(ctx.pub(), ctx.torque_topic(static_cast<int>(i)), q);
+      wd.emplace_back(ctx.pub(), ctx.diagnostics_topic(static_cast<int>(i)), q);
+    }
+    auto matched = [](auto& w) { return w.wait_for_matched(1, std::chrono::seconds(30)); };
+    bool ok = matched(wl);
+    for (std::size_t i = 0; i < N; ++i) ok = ok && matched(wj[i]) && matched(we[i]) && matched(wt[i]) && matched(wd[i]);
+    if (!ok) {
+      std::fprintf(stderr, "armada_logger_blast: the logger's readers were not found\n");
+      return 1;
+    }
+    const std::int64_t sample_every = ctx.sc().output.sample_period / ctx.sc().sim.step;
+    std::vector<double> x{1.0, 2.0}, v{0.1, 0.2};
+    std::uint64_t sent = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::int64_t k = 0; k <= K; ++k) {
+      const auto h = [&](std::uint32_t sender) {
+        armada_SampleHeader hd = ctx.header(k);
+        hd.sender_id = sender;
+        return hd;
+      };
+      armada_LeaderState ls{};
+      ls.header = h(0);
+      dds::borrow(ls.x_d, std::span<const double>(x));
+      dds::borrow(ls.xd_dot, std::span<const double>(v));
+      dds::borrow(ls.xd_ddot, std::span<const double>(v));
+      wl.write(ls);
+      ++sent;
+      for (std::size_t i = 0; i < N; ++i) {
+        const auto id = static_cast<std::uint32_t>(i + 1);
+        const std::vector<double> qv(ctx.sc().sim.followers[i].arm.links.size(), 0.3);
+        armada_JointState js{};
+        js.header = h(id);
+        js.id = id;
+        dds::borrow(js.q, std::span<const double>(qv));
+        dds::borrow(js.q_dot, std::span<const double>(qv));
+        wj[i].write(js);
+        armada_EndEffectorState es{};
+        es.header = h(id);
+        es.id = id;
+        dds::borrow(es.x, std::span<const double>(x));
+        dds::borrow(es.x_dot, std::span<const double>(v));
+        we[i].write(es);
+        armada_TorqueCommand tc{};
+        tc.header = h(id);
+        tc.id = id;
+        dds::borrow(tc.tau, std::span<const double>(qv));
+        wt[i].write(tc);
+        sent += 3;
+        if (k % sample_every == 0 || k == K) {
+          armada_ControllerDiagnostics d{};
+          d.header = h(id);
+          d.id = id;
+          dds::borrow(d.e, std::span<const double>(x));
+          wd[i].write(d);
+          ++sent;
+        }
+      }
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("sent %llu samples in %.3f s: %.0f samples/s\n", static_cast<unsigned long long>(sent), wall,
+                static_cast<double>(sent) / wall);
+    std::fflush(stdout);
+    // Keep the writers until the logger has everything (it exits when it recorded step K).
+    for (int i = 0; i < 600 && !ctx.stopping(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "armada_logger_blast: %s\n", e.what());
+    return 2;
+  }
+}

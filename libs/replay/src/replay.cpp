@@ -1,0 +1,408 @@
+#include "armada/replay.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <ostream>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "armada/dds/cdr.hpp"
+#include "armada/dds/sequence.hpp"
+#include "armada/dds/types.hpp"
+#include "armada/record/mcap.hpp"
+#include "armada/recorder.hpp"
+#include "armada/report/report.hpp"
+
+namespace armada {
+
+namespace {
+
+/// A decoded sample of T, freed on destruction.
+template <dds::topic_type T>
+struct decoded {
+  T sample{};
+  dds::cdr_decoder<T> decoder;
+  decoded() = default;
+  decoded(const decoded&) = delete;
+  decoded& operator=(const decoded&) = delete;
+  ~decoded() { dds_sample_free(&sample, dds::topic_traits<T>::descriptor, DDS_FREE_CONTENTS); }
+};
+
+/// Every message of a recording, decoded by its schema name, handed to `f(message, sample)`
+/// (f is called with each wire type). Counts what could not be decoded.
+class decoding_reader {
+public:
+  explicit decoding_reader(const std::string& path) : path_(path), reader_(path) {}
+
+  template <class F>
+  record::read_result visit(F&& f) {
+    decoded<armada_LeaderState> leader;
+    decoded<armada_EndEffectorState> ee;
+    decoded<armada_JointState> joint;
+    decoded<armada_TorqueCommand> torque;
+    decoded<armada_NeighbourList> lists;
+    decoded<armada_ControllerDiagnostics> diag;
+    decoded<armada_ServiceEvent> event;
+    decoded<armada_LoopTiming> timing;
+    return reader_.for_each_message([&](const record::message_view& m) {
+      const std::string& type = reader_.schemas().at(m.channel->schema_id).name;
+      auto go = [&](auto& d) {
+        if (d.decoder.decode(m.data, d.sample)) {
+          f(m, d.sample);
+        } else {
+          ++undecodable_;
+          if (first_error_.empty()) first_error_ = m.channel->topic + ": " + d.decoder.error();
+        }
+      };
+      if (type == "armada::LeaderState") go(leader);
+      else if (type == "armada::EndEffectorState") go(ee);
+      else if (type == "armada::JointState") go(joint);
+      else if (type == "armada::TorqueCommand") go(torque);
+      else if (type == "armada::NeighbourList") go(lists);
+      else if (type == "armada::ControllerDiagnostics") go(diag);
+      else if (type == "armada::ServiceEvent") go(event);
+      else if (type == "armada::LoopTiming") go(timing);
+      else ++unknown_;
+    });
+  }
+  record::mcap_reader& reader() { return reader_; }
+  std::uint64_t undecodable() const { return undecodable_; }
+  std::uint64_t unknown() const { return unknown_; }
+  const std::string& first_error() const { return first_error_; }
+  const std::string& path() const { return path_; }
+
+private:
+  std::string path_;
+  record::mcap_reader reader_;
+  std::uint64_t undecodable_ = 0, unknown_ = 0;
+  std::string first_error_;
+};
+
+/// Says how reading ended (a file cut short by a killed logger is read up to its last
+/// complete chunk) and what could not be decoded.
+void report_reading(std::ostream& out, const decoding_reader& r, const record::read_result& res) {
+  if (!res.complete)
+    out << r.path() << ": the file ends early (" << res.stopped_because << "); read " << res.messages
+        << " messages up to there\n";
+  if (r.undecodable() > 0)
+    out << r.path() << ": " << r.undecodable() << " messages could not be decoded (first: " << r.first_error() << ")\n";
+  if (r.unknown() > 0) out << r.path() << ": " << r.unknown() << " messages of unknown schemas skipped\n";
+}
+
+// ---------------------------------------------------------------------------------------
+// CSV export
+
+/// One CSV row, built field by field; a header is built alongside from the first sample.
+class csv_row {
+public:
+  void num(double v) {
+    sep();
+    append_number(line_, v);
+  }
+  void integer(std::uint64_t v) {
+    sep();
+    line_ += std::to_string(v);
+  }
+  void sinteger(std::int64_t v) {
+    sep();
+    line_ += std::to_string(v);
+  }
+  void text(const std::string& s) {
+    sep();
+    line_ += '"';
+    for (char c : s) {
+      if (c == '"') line_ += '"';
+      line_ += c;
+    }
+    line_ += '"';
+  }
+  void empty() { sep(); }
+  std::string& line() { return line_; }
+  void clear() { line_.clear(); first_ = true; }
+
+private:
+  void sep() {
+    if (!first_) line_ += ',';
+    first_ = false;
+  }
+  std::string line_;
+  bool first_ = true;
+};
+
+/// Column names and values of each wire type. Vectors have the width fixed by the topic's
+/// first sample; later samples with other widths are padded or cut (and counted).
+struct csv_topic {
+  std::ofstream file;
+  std::vector<std::size_t> widths;  // per vector field, from the first sample
+  bool header_done = false;
+  std::uint64_t rows = 0, reshaped = 0;
+};
+
+struct csv_builder {
+  csv_topic& t;
+  csv_row& row;
+  std::vector<std::string>* names;  // set while building the header
+  std::size_t vec_index = 0;
+
+  void col(const char* name) {
+    if (names) names->emplace_back(name);
+  }
+  void vec(const char* name, std::span<const double> v) {
+    if (names) {
+      t.widths.push_back(v.size());
+      for (std::size_t i = 1; i <= v.size(); ++i) names->push_back(std::string(name) + "_" + std::to_string(i));
+    }
+    const std::size_t w = t.widths.at(vec_index++);
+    if (v.size() != w) ++t.reshaped;
+    for (std::size_t i = 0; i < w; ++i) {
+      if (i < v.size()) row.num(v[i]);
+      else row.empty();
+    }
+  }
+};
+
+void fields(csv_builder& b, const armada_SampleHeader& h) {
+  b.col("run_id"), b.row.integer(h.run_id);
+  b.col("sender_id"), b.row.integer(h.sender_id);
+  b.col("step"), b.row.integer(h.step);
+  b.col("t_ns"), b.row.sinteger(h.t_ns);
+}
+void fields(csv_builder& b, const armada_LeaderState& s) {
+  fields(b, s.header);
+  b.vec("x_d", dds::view(s.x_d));
+  b.vec("xd_dot", dds::view(s.xd_dot));
+  b.vec("xd_ddot", dds::view(s.xd_ddot));
+}
+void fields(csv_builder& b, const armada_EndEffectorState& s) {
+  fields(b, s.header);
+  b.col("id"), b.row.integer(s.id);
+  b.vec("x", dds::view(s.x));
+  b.vec("x_dot", dds::view(s.x_dot));
+}
+void fields(csv_builder& b, const armada_JointState& s) {
+  fields(b, s.header);
+  b.col("id"), b.row.integer(s.id);
+  b.vec("q", dds::view(s.q));
+  b.vec("q_dot", dds::view(s.q_dot));
+  b.col("diverged"), b.row.integer(s.diverged ? 1 : 0);
+}
+void fields(csv_builder& b, const armada_TorqueCommand& s) {
+  fields(b, s.header);
+  b.col("id"), b.row.integer(s.id);
+  b.vec("tau", dds::view(s.tau));
+  b.col("diverged"), b.row.integer(s.diverged ? 1 : 0);
+}
+void fields(csv_builder& b, const armada_NeighbourList& s) {
+  fields(b, s.header);
+  b.col("id"), b.row.integer(s.id);
+  b.col("topology_version"), b.row.integer(s.topology_version);
+  b.col("from_step"), b.row.integer(s.from_step);
+  b.col("version_count"), b.row.integer(s.version_count);
+  b.col("leader_weight"), b.row.num(s.leader_weight);
+  std::string nbs;
+  const auto ids = dds::view(s.neighbour_ids);
+  const auto weights = dds::view(s.neighbour_weights);
+  for (std::size_t m = 0; m < ids.size(); ++m) {
+    if (!nbs.empty()) nbs += ';';
+    nbs += std::to_string(ids[m]) + ':';
+    if (m < weights.size()) append_number(nbs, weights[m]);
+  }
+  b.col("neighbours"), b.row.text(nbs);
+}
+void fields(csv_builder& b, const armada_ControllerDiagnostics& s) {
+  fields(b, s.header);
+  b.col("id"), b.row.integer(s.id);
+  b.col("s_norm"), b.row.num(s.s_norm);
+  b.col("sigma_min_J"), b.row.num(s.sigma_min_J);
+  b.col("subtask_error_norm"), b.row.num(s.subtask_error_norm);
+  b.col("singular"), b.row.integer(s.singular ? 1 : 0);
+  b.vec("e", dds::view(s.e));
+  b.vec("theta_hat", dds::view(s.theta_hat));
+}
+const char* kind_name(armada_ServiceEventKind k) {
+  switch (k) {
+    case armada_EVENT_INFO: return "info";
+    case armada_EVENT_WARNING: return "warning";
+    case armada_EVENT_ERROR: return "error";
+    case armada_EVENT_STARTED: return "started";
+    case armada_EVENT_STOPPED: return "stopped";
+    case armada_EVENT_DEADLINE_MISSED: return "deadline_missed";
+    case armada_EVENT_LIVELINESS_CHANGED: return "liveliness_changed";
+    case armada_EVENT_TOPOLOGY_CHANGED: return "topology_changed";
+    case armada_EVENT_FAULT_INJECTED: return "fault_injected";
+    case armada_EVENT_FAULT_CLEARED: return "fault_cleared";
+  }
+  return "unknown";
+}
+void fields(csv_builder& b, const armada_ServiceEvent& s) {
+  fields(b, s.header);
+  b.col("id"), b.row.integer(s.id);
+  b.col("kind"), b.row.text(kind_name(s.kind));
+  b.col("related_id"), b.row.integer(s.related_id);
+  b.col("value"), b.row.num(s.value);
+  b.col("text"), b.row.text(s.text);
+}
+void fields(csv_builder& b, const armada_LoopTiming& s) {
+  fields(b, s.header);
+  b.col("id"), b.row.integer(s.id);
+  b.col("service"), b.row.text(s.service);
+  b.col("ticks"), b.row.integer(s.ticks);
+  b.col("lateness_p50_us"), b.row.num(s.lateness_p50_us);
+  b.col("lateness_p99_us"), b.row.num(s.lateness_p99_us);
+  b.col("lateness_max_us"), b.row.num(s.lateness_max_us);
+  b.col("late_inputs"), b.row.integer(s.late_inputs);
+  b.col("deadline_missed"), b.row.integer(s.deadline_missed);
+}
+
+/// Topic names become file names: keep them to a safe alphabet.
+std::string file_name_of(const std::string& topic) {
+  std::string f;
+  for (char c : topic) f += (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-') ? c : '_';
+  return f.empty() ? std::string("unnamed") : f;
+}
+
+}  // namespace
+
+int export_command(const std::string& mcap_path, const std::string& csv_dir, std::ostream& out) {
+  decoding_reader r(mcap_path);
+  std::filesystem::create_directories(csv_dir);
+  std::map<std::string, csv_topic> topics;
+  csv_row row;
+  const auto res = r.visit([&](const record::message_view& m, const auto& sample) {
+    csv_topic& t = topics[m.channel->topic];
+    if (!t.file.is_open()) {
+      const auto p = std::filesystem::path(csv_dir) / (file_name_of(m.channel->topic) + ".csv");
+      t.file.open(p);
+      if (!t.file) throw std::runtime_error(p.string() + ": cannot open for writing");
+    }
+    row.clear();
+    std::vector<std::string> names;
+    const bool first = !t.header_done;
+    csv_builder b{t, row, first ? &names : nullptr};
+    b.col("log_time_ns"), row.integer(m.log_time);
+    b.col("publish_time_ns"), row.integer(m.publish_time);
+    fields(b, sample);
+    if (first) {
+      for (std::size_t i = 0; i < names.size(); ++i) t.file << (i ? "," : "") << names[i];
+      t.file << '\n';
+      t.header_done = true;
+    }
+    row.line() += '\n';
+    t.file << row.line();
+    ++t.rows;
+  });
+  for (auto& [topic, t] : topics) {
+    t.file.close();
+    if (!t.file) throw std::runtime_error(csv_dir + ": writing " + file_name_of(topic) + ".csv failed");
+    if (t.reshaped > 0)
+      out << topic << ": " << t.reshaped << " rows had vectors of another length than the first (padded or cut)\n";
+  }
+  report_reading(out, r, res);
+  out << "exported " << res.messages << " messages of " << topics.size() << " topics to " << csv_dir << "\n";
+  return r.undecodable() > 0 ? 1 : 0;
+}
+
+// ---------------------------------------------------------------------------------------
+// Report
+
+int report_command(const std::string& mcap_path, const std::string& html_path, std::ostream& out) {
+  decoding_reader r(mcap_path);
+  report::report_data d;
+  std::map<std::uint64_t, std::array<double, 4>> leader;  // step -> x_d, xd_dot
+  struct robot {
+    std::map<std::uint64_t, std::array<double, 5>> ee;  // step -> t, x, x_dot
+    std::map<std::uint64_t, std::vector<double>> tau;   // step -> tau
+    report::follower_data f;
+  };
+  std::map<std::uint32_t, robot> robots;
+  std::map<std::string, std::string> run_meta;
+  std::uint64_t messages_by_events = 0;
+  auto seconds = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-9; };
+  const auto res = r.visit([&]<class T>(const record::message_view&, const T& s) {
+    if constexpr (std::is_same_v<T, armada_LeaderState>) {
+      const auto x = dds::view(s.x_d);
+      const auto v = dds::view(s.xd_dot);
+      if (x.size() >= 2 && v.size() >= 2) {
+        leader[s.header.step] = {x[0], x[1], v[0], v[1]};
+        d.leader_t.push_back(seconds(s.header.t_ns));
+        d.leader_x1.push_back(x[0]);
+        d.leader_x2.push_back(x[1]);
+      }
+    } else if constexpr (std::is_same_v<T, armada_EndEffectorState>) {
+      const auto x = dds::view(s.x);
+      const auto v = dds::view(s.x_dot);
+      if (x.size() >= 2 && v.size() >= 2) robots[s.id].ee[s.header.step] = {seconds(s.header.t_ns), x[0], x[1], v[0], v[1]};
+    } else if constexpr (std::is_same_v<T, armada_TorqueCommand>) {
+      const auto t = dds::view(s.tau);
+      robots[s.id].tau[s.header.step].assign(t.begin(), t.end());
+    } else if constexpr (std::is_same_v<T, armada_ControllerDiagnostics>) {
+      report::follower_data& f = robots[s.id].f;
+      f.t_diag.push_back(seconds(s.header.t_ns));
+      const auto th = dds::view(s.theta_hat);
+      if (f.theta_hat.size() < th.size()) f.theta_hat.resize(th.size());
+      for (std::size_t i = 0; i < th.size(); ++i) f.theta_hat[i].push_back(th[i]);
+      f.sigma_min.push_back(s.sigma_min_J);
+    } else if constexpr (std::is_same_v<T, armada_ServiceEvent>) {
+      ++messages_by_events;
+      const std::string text = s.text;
+      if (s.kind == armada_EVENT_INFO && text == "progress") return;  // the logger's pacing ticks
+      d.events.push_back({seconds(s.header.t_ns), s.header.sender_id == 0 ? std::string("leader")
+                                                  : s.header.sender_id < 1000 ? "robot " + std::to_string(s.header.sender_id)
+                                                  : s.header.sender_id == 1000 ? std::string("topology")
+                                                  : s.header.sender_id == 1001 ? std::string("logger")
+                                                                               : "service " + std::to_string(s.header.sender_id),
+                          kind_name(s.kind), text});
+    }
+  });
+  for (const auto& [name, values] : r.reader().metadata())
+    if (name == "armada.run") run_meta = values;
+  d.title = run_meta.count("scenario_name") ? run_meta["scenario_name"] : std::filesystem::path(mcap_path).stem().string();
+  d.subtitle = (run_meta.count("mode") ? run_meta["mode"] + " over DDS" : std::string("recording")) +
+               (run_meta.count("seed") ? ", seed " + run_meta["seed"] : std::string()) +
+               (run_meta.count("run_id") ? ", run " + run_meta["run_id"] : std::string());
+  for (const char* key : {"scenario_file", "mode", "seed", "realtime_factor", "followers", "partition"})
+    if (run_meta.count(key)) d.facts.emplace_back(key, run_meta[key]);
+  d.facts.emplace_back("messages recorded", std::to_string(res.messages));
+  d.facts.emplace_back("file", std::filesystem::path(mcap_path).filename().string());
+  if (!res.complete) d.notes.push_back("The recording ends early (" + res.stopped_because + "): the figures stop there.");
+  if (r.undecodable() > 0) d.notes.push_back(std::to_string(r.undecodable()) + " messages could not be decoded.");
+  for (auto& [id, rb] : robots) {
+    report::follower_data& f = rb.f;
+    f.id = static_cast<int>(id);
+    for (const auto& [k, e] : rb.ee) {
+      const auto L = leader.find(k);
+      if (L == leader.end()) continue;
+      f.t.push_back(e[0]);
+      f.x1.push_back(e[1]);
+      f.x2.push_back(e[2]);
+      f.v1.push_back(e[3]);
+      f.v2.push_back(e[4]);
+      f.xd1.push_back(L->second[0]);
+      f.xd2.push_back(L->second[1]);
+      f.vd1.push_back(L->second[2]);
+      f.vd2.push_back(L->second[3]);
+      f.e_norm.push_back(std::hypot(e[1] - L->second[0], e[2] - L->second[1]));
+      const auto t = rb.tau.find(k);
+      if (t != rb.tau.end()) {
+        if (f.tau.size() < t->second.size()) f.tau.resize(t->second.size());
+        for (std::size_t j = 0; j < t->second.size(); ++j) f.tau[j].push_back(t->second[j]);
+      } else {
+        for (auto& col : f.tau) col.push_back(std::nan(""));
+      }
+    }
+    if (!f.t.empty() || !f.t_diag.empty()) d.followers.push_back(std::move(f));
+  }
+  report::write_html_file(d, html_path);
+  report_reading(out, r, res);
+  out << "report of " << d.followers.size() << " followers, " << d.events.size() << " events written to " << html_path
+      << "\n";
+  return r.undecodable() > 0 ? 1 : 0;
+}
+
+}  // namespace armada
