@@ -1,1 +1,9 @@
-# armada_report: self-contained HTML report with SVG plots (placeholder).
+# armada_report: one self-contained HTML report (inline CSS, inline SVG plots, optional inline
+# hover script) from plain data. Standard library only.
+add_library(armada_report STATIC
+  src/axis.cpp
+  src/plot.cpp
+  src/html.cpp
+  src/synthetic.cpp)
+target_include_directories(armada_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(armada_report PRIVATE armada_warnings)
