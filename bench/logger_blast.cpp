@@ -24,8 +24,17 @@ int main(int argc, char** argv) {
   app.add_option("--domain", o.domain)->required();
   app.add_option("--partition", o.partition)->required();
   app.add_option("--duration", duration);
+  bool batch = false;
+  app.add_flag("--batch", batch, "Cyclone write batching: each writer sends 16 steps per datagram");
   CLI11_PARSE(app, argc, argv);
   if (duration > 0) o.duration = duration;
+  if (batch) {
+    armada::dds::loopback_options lo;
+    lo.max_auto_participant_index = 60;
+    lo.lease_duration = std::chrono::milliseconds(2000);
+    lo.write_batch = true;
+    o.dds_config = armada::dds::loopback_config_xml(lo);
+  }
   o.mode = armada::time_mode::lockstep;
   try {
     using namespace armada;
@@ -97,6 +106,10 @@ int main(int argc, char** argv) {
           wd[i].write(d);
           ++sent;
         }
+      }
+      if (batch && (k % 16 == 15 || k == K)) {  // one datagram per writer every 16 steps
+        wl.flush();
+        for (std::size_t i = 0; i < N; ++i) wj[i].flush(), we[i].flush(), wt[i].flush(), wd[i].flush();
       }
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

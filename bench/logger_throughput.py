@@ -25,19 +25,19 @@ scenario = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
 work = tempfile.mkdtemp(prefix="armada-bench-log-")
 
 
-def blast(record):
+def blast(record, batch=False):
     run_id = random.randrange(1, 2**62)
     domain, partition = str(150 + run_id % 50), f"bench-{run_id}"
-    out = os.path.join(work, f"blast-{'mcap' if record else 'nomcap'}")
+    out = os.path.join(work, f"blast-{'mcap' if record else 'nomcap'}-{'batch' if batch else 'single'}")
     common = ["--scenario", scenario, "--run-id", str(run_id), "--domain", domain, "--partition", partition]
     logger = subprocess.Popen([os.path.join(bindir, "armada-logger"), *common, "--out", out, "--mode", "lockstep",
                                "--duration", str(blast_s)] + ([] if record else ["--no-mcap"]),
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    blaster = subprocess.Popen([os.path.join(bindir, "armada_logger_blast"), *common, "--duration", str(blast_s)],
+    blaster = subprocess.Popen([os.path.join(bindir, "armada_logger_blast"), *common, "--duration", str(blast_s)] + (["--batch"] if batch else []),
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     logger.wait(timeout=600)
     blaster.terminate()
-    sent_line = blaster.communicate(timeout=30)[0].strip()
+    sent_line = blaster.communicate(timeout=30)[0].strip().splitlines()[0]
     s = json.load(open(os.path.join(out, "summary.json")))
     steps = s["run"]["steps"]
     wall = s["run"]["wall_seconds"]
@@ -64,13 +64,15 @@ def lockstep(record):
 
 
 print(f"Logger throughput: Example 4.1's streams ({blast_s:g} s of steps) from one stand-in process, {os.cpu_count()} cores")
-with_mcap, without = blast(True), blast(False)
-for name, r in (("with run.mcap", with_mcap), ("without run.mcap", without)):
+runs = [("one sample per datagram, with run.mcap", blast(True)), ("one sample per datagram, no run.mcap", blast(False)),
+        ("16 per datagram (batched), with run.mcap", blast(True, True)), ("16 per datagram (batched), no run.mcap", blast(False, True))]
+for name, r in runs:
     rate = r["stream_samples"] / r["wall"]
-    print(f"  {name:<17} {r['stream_samples']:8d} per-step samples in {r['wall']:6.2f} s: {rate:9.0f} samples/s  ({r['sent']})")
-print(f"  recorded in run.mcap: {with_mcap['recorded']} of {with_mcap['stream_samples']} per-step samples "
-      f"({with_mcap['all_recorded']} messages in all), gaps {with_mcap['gaps']}, file {with_mcap['mcap_bytes'] / 1e6:.1f} MB")
-print(f"  missing: {with_mcap['stream_samples'] - with_mcap['recorded']}")
+    print(f"  {name:<42} {r['stream_samples']:8d} samples in {r['wall']:6.2f} s: {rate:9.0f} samples/s")
+for name, r in runs:
+    if "recorded" in r:
+        print(f"  {name}: recorded {r['recorded']} of {r['stream_samples']} per-step samples, missing "
+              f"{r['stream_samples'] - r['recorded']}, gaps {r['gaps']} ({r['all_recorded']} messages, {r['mcap_bytes'] / 1e6:.1f} MB)")
 print(f"Lockstep Example 4.1, {lock_s:g} s, every service its own process")
 a, b = lockstep(True), lockstep(False)
 print(f"  step with run.mcap: {a:7.1f} us   without: {b:7.1f} us   ratio {a / b:5.3f}")

@@ -43,7 +43,9 @@ std::string loopback_config_xml(const loopback_options& options) {
     xml += std::to_string(options.lease_duration->count());
     xml += "ms</LeaseDuration>";
   }
-  xml += "</Discovery></Domain></CycloneDDS>";
+  xml += "</Discovery>";
+  if (options.write_batch) xml += "<Internal><WriteBatch>true</WriteBatch></Internal>";
+  xml += "</Domain></CycloneDDS>";
   return xml;
 }
 

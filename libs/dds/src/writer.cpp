@@ -7,6 +7,8 @@ namespace armada::dds {
 writer_base::writer_base(const publisher& pub, const entity& tp, const dds_qos_t* q)
     : entity(dds_create_writer(pub.get(), tp.get(), q, nullptr), "dds_create_writer") {}
 
+void writer_base::flush() { dds_write_flush(get()); }
+
 void writer_base::assert_liveliness() {
   check(dds_assert_liveliness(get()), "dds_assert_liveliness");
 }

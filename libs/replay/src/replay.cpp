@@ -396,6 +396,7 @@ int report_command(const std::string& mcap_path, const std::string& html_path, s
         for (auto& col : f.tau) col.push_back(std::nan(""));
       }
     }
+    f.t_sigma = f.t_diag;  // sigma_min comes with the diagnostics
     if (!f.t.empty() || !f.t_diag.empty()) d.followers.push_back(std::move(f));
   }
   report::write_html_file(d, html_path);

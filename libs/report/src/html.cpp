@@ -287,7 +287,8 @@ void check_lengths(const follower_data& f, std::vector<std::string>& notes) {
   chk(f.vd1, "vd1", n, "t");
   chk(f.vd2, "vd2", n, "t");
   chk(f.e_norm, "e_norm", n, "t");
-  chk(f.sigma_min, "sigma_min", n, "t");
+  if (f.t_sigma.empty()) chk(f.sigma_min, "sigma_min", n, "t");
+  else chk(f.sigma_min, "sigma_min", f.t_sigma.size(), "t_sigma");
   for (std::size_t j = 0; j < f.tau.size(); ++j) {
     std::string name = "tau[" + std::to_string(j) + "]";
     chk(f.tau[j], name.c_str(), n, "t");
@@ -363,7 +364,7 @@ void follower_section(page& pg, const follower_data& f, const std::vector<event_
   }
   {
     time_plot p = base("smallest singular value of J", "\xCF\x83_min(J) [m]");
-    p.lines = {make("\xCF\x83_min", f.t, f.sigma_min)};
+    p.lines = {make("\xCF\x83_min", f.t_sigma.empty() ? f.t : f.t_sigma, f.sigma_min)};
     p.styles = {{"#009E73", "", 1.3}};
     emit(p);
   }

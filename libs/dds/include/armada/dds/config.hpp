@@ -19,6 +19,10 @@ struct loopback_options {
   /// Participant lease (Discovery/LeaseDuration): how soon a killed peer process is
   /// noticed. Unset: Cyclone's default (10 s).
   std::optional<std::chrono::milliseconds> lease_duration;
+  /// Internal/WriteBatch: writes are queued and sent together (several samples per
+  /// datagram) on `writer_base::flush` or when the queue is full. For bulk publishers;
+  /// it delays every sample until the flush.
+  bool write_batch = false;
 };
 
 /// A Cyclone XML configuration for local runs: interface 127.0.0.1, no multicast,

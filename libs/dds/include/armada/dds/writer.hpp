@@ -21,6 +21,9 @@ public:
   /// again only on the next write, not on this call (measured). Throws
   /// `armada::dds::error`.
   void assert_liveliness();
+  /// Sends what write batching (`loopback_options::write_batch`) holds back
+  /// (dds_write_flush reports no errors in 0.10).
+  void flush();
   /// Number of currently matched readers. Throws `armada::dds::error`.
   [[nodiscard]] std::size_t matched_count() const;
   /// Polls (1 ms period) until at least `n` readers are matched; false on timeout.

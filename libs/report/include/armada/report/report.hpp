@@ -41,7 +41,8 @@ struct follower_data {
   std::vector<double> t_diag;                  // times of the diagnostics samples [s]
   std::vector<std::vector<double>> theta_hat;  // [component][sample], parameter estimates at t_diag
   std::vector<std::vector<double>> tau;        // [joint][sample at t], torques [N m]
-  std::vector<double> sigma_min;               // smallest singular value of J at t
+  std::vector<double> sigma_min;               // smallest singular value of J at t_sigma (or t)
+  std::vector<double> t_sigma;                 // times of sigma_min [s]; empty: sigma_min is at t
 };
 
 struct report_data {
