@@ -336,7 +336,7 @@ int run_leader(const service_options& o) {
     }
     p.report(ctx, "leader", 0, 0, "late inputs (none: the leader has no inputs)");
   }
-  ctx.event(armada_EVENT_STOPPED, "leader finished its trajectory");
+  ctx.event(armada_EVENT_STOPPED, "leader finished its trajectory", 0, 0.0, static_cast<std::uint64_t>(K));
   serve_until_stopped(ctx, drain);
   return 0;
 }
@@ -435,7 +435,7 @@ int run_plant(const service_options& o) {
     }
     pc.report(ctx, fmt::format("plant-{}", id), id, static_cast<std::uint64_t>(stale), "steps with a late torque");
   }
-  ctx.event(armada_EVENT_STOPPED, fmt::format("plant {} finished", id), id);
+  ctx.event(armada_EVENT_STOPPED, fmt::format("plant {} finished", id), id, 0.0, static_cast<std::uint64_t>(K));
   serve_until_stopped(ctx, drain);
   return 0;
 }
@@ -602,7 +602,7 @@ int run_follower(const service_options& o) {
     }
     pc.report(ctx, fmt::format("follower-{}", id), id, static_cast<std::uint64_t>(missed), "steps without inputs");
   }
-  ctx.event(armada_EVENT_STOPPED, fmt::format("follower {} finished", id), id);
+  ctx.event(armada_EVENT_STOPPED, fmt::format("follower {} finished", id), id, 0.0, static_cast<std::uint64_t>(K));
   serve_until_stopped(ctx, drain);
   return 0;
 }
