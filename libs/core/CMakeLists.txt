@@ -3,6 +3,7 @@
 add_library(armada_core STATIC
   src/planar_arm.cpp
   src/graph.cpp
+  src/faults.cpp
   src/leader.cpp
   src/subtask.cpp
   src/controller.cpp

@@ -36,6 +36,7 @@ struct simulator::follower {
   std::vector<neighbour> neighbours;
   std::vector<neighbour_state> inbox;
   std::optional<sim_time> diverged;
+  std::optional<follower_links> links;  // with faults only
 };
 
 simulator::simulator(const simulation_config& cfg)
@@ -53,7 +54,10 @@ simulator::simulator(const simulation_config& cfg)
     const network_graph g(c.adjacency, c.leader_weights);
     if (g.size() != graph_.size()) throw input_error("a graph change must keep the number of followers");
   }
-  for (std::size_t i = 0; i < cfg.followers.size(); ++i) f_.push_back(std::make_unique<follower>(cfg.followers[i], cfg.gravity));
+  for (std::size_t i = 0; i < cfg.followers.size(); ++i) {
+    f_.push_back(std::make_unique<follower>(cfg.followers[i], cfg.gravity));
+    if (cfg.faults.any()) f_.back()->links.emplace(cfg.followers[i].id, cfg_.faults, cfg.followers[i].missing, cfg.step);
+  }
   apply_graph(graph_);
   for (const auto& f : f_)
     views_.push_back({f->id, &f->model, &f->plant_.q(), &f->plant_.qd(), &f->x, &f->xdot, &f->ctrl.last(), &f->ctrl.theta_hat(), {}});
@@ -81,12 +85,26 @@ bool simulator::advance(step_observer* obs) {
   for (std::size_t i = 0; i < f_.size(); ++i) {
     follower& f = *f_[i];
     if (f.diverged) continue;
-    for (std::size_t m = 0; m < f.neighbours.size(); ++m) {
-      const follower& src = *f_[static_cast<std::size_t>(f.neighbours[m].index)];
-      f.inbox[m] = {f.neighbours[m].weight, src.x, src.xdot};
+    double b = leader_weights_[static_cast<Eigen::Index>(i)];
+    leader_sample Li = L;
+    if (f.links) {
+      // Through the faulty links: every sample is offered as it is sent, the controller
+      // gets what arrived (README, "Faults").
+      f.links->offer_leader(k_, L);
+      for (const neighbour& nb : f.neighbours) {
+        const follower& src = *f_[static_cast<std::size_t>(nb.index)];
+        f.links->offer_neighbour(nb.index + 1, k_, src.x, src.xdot);
+      }
+      const auto in = f.links->inputs(k_, f.neighbours, f.inbox);
+      Li = in.sample;
+      if (!in.present) b = 0.0;
+    } else {
+      for (std::size_t m = 0; m < f.neighbours.size(); ++m) {
+        const follower& src = *f_[static_cast<std::size_t>(f.neighbours[m].index)];
+        f.inbox[m] = {f.neighbours[m].weight, src.x, src.xdot};
+      }
     }
-    const controller_output& o =
-        f.ctrl.compute({f.plant_.q(), f.plant_.qd(), f.inbox, L, leader_weights_[static_cast<Eigen::Index>(i)]});
+    const controller_output& o = f.ctrl.compute({f.plant_.q(), f.plant_.qd(), f.inbox, Li, b});
     if (!o.tau.allFinite() || !o.theta_hat_dot.allFinite()) f.diverged = t;
   }
   for (std::size_t i = 0; i < f_.size(); ++i) views_[i].diverged = f_[i]->diverged;
@@ -102,6 +120,14 @@ bool simulator::advance(step_observer* obs) {
   }
   ++k_;
   return true;
+}
+
+std::vector<std::pair<std::string, link_stats>> simulator::link_statistics() const {
+  std::vector<std::pair<std::string, link_stats>> all;
+  for (const auto& f : f_)
+    if (f->links)
+      for (auto& s : f->links->stats()) all.push_back(std::move(s));
+  return all;
 }
 
 void simulator::run(step_observer* obs) {

@@ -333,7 +333,7 @@ controller_config parse_controller(const field& f, Eigen::Index n, int np, doubl
 }
 
 follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::Vector2d& gravity, double kp, int expected_id) {
-  f.allow_keys({"id", "links", "friction", "controller", "initial"});
+  f.allow_keys({"id", "links", "friction", "controller", "initial", "missing_data"});
   follower_setup s;
   const field idf = f["id"];
   const std::int64_t id = idf.as_int();
@@ -371,7 +371,95 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
   const field th = init["theta_hat"];
   if (th.is_scalar() && th.node().Scalar() == "true_parameters") s.theta_hat0 = theta;
   else s.theta_hat0 = parse_initial_vector(th, model.num_params(), stream_seed(seed, uid, 3));
+  if (auto m = f.optional("missing_data")) {
+    m->allow_keys({"policy", "max_age"});
+    s.missing.policy = static_cast<missing_policy>((*m)["policy"].as_choice({"hold", "age_limit", "drop"}));
+    if (s.missing.policy == missing_policy::age_limit) s.missing.max_age = (*m)["max_age"].as_duration();
+    else if (m->has("max_age")) (*m)["max_age"].fail("only with policy: age_limit");
+  }
   return s;
+}
+
+/// A list of [from, to] windows in seconds (from < to).
+std::vector<time_window> parse_windows(const field& f) {
+  if (!f.is_seq()) f.fail_value("must be a list of [from, to] windows in seconds");
+  std::vector<time_window> ws;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const Eigen::VectorXd w = f.at(i).as_vector(2);
+    if (!(w[0] >= 0) || !(w[1] > w[0])) f.at(i).fail_value("must be [from, to] with 0 <= from < to");
+    ws.push_back({sim_time::from_ns(sim_duration::from_seconds(w[0]).ns()), sim_time::from_ns(sim_duration::from_seconds(w[1]).ns())});
+  }
+  return ws;
+}
+
+link_fault parse_link_fault(const field& f) {
+  link_fault lf;
+  if (auto d = f.optional("delay")) lf.delay = sim_duration::from_seconds(d->as_nonnegative());
+  if (auto j = f.optional("jitter")) {
+    j->allow_keys({"kind", "amount", "reorder"});
+    lf.jitter = static_cast<jitter_kind>(1 + (*j)["kind"].as_choice({"uniform", "normal"}));
+    lf.jitter_amount = (*j)["amount"].as_duration();
+    if (auto r = j->optional("reorder")) lf.reorder = r->as_bool();
+  }
+  if (auto l = f.optional("loss")) {
+    lf.loss = l->as_nonnegative();
+    if (lf.loss > 1) l->fail_value("must be a probability in [0, 1]");
+  }
+  if (auto g = f.optional("gilbert_elliott")) {
+    g->allow_keys({"p_good_bad", "p_bad_good", "loss_good", "loss_bad"});
+    lf.gilbert_elliott = true;
+    auto prob = [&](const char* key, double def) {
+      if (!g->has(key)) return def;
+      const field v = (*g)[key];
+      const double p = v.as_nonnegative();
+      if (p > 1) v.fail_value("must be a probability in [0, 1]");
+      return p;
+    };
+    lf.p_good_bad = prob("p_good_bad", 0.0);
+    lf.p_bad_good = prob("p_bad_good", 1.0);
+    lf.loss_good = prob("loss_good", 0.0);
+    lf.loss_bad = prob("loss_bad", 1.0);
+  }
+  if (auto d = f.optional("down")) lf.down = parse_windows(*d);
+  return lf;
+}
+
+fault_config parse_faults(const field& f, std::uint64_t seed, int n_followers, const Eigen::MatrixXd& adjacency) {
+  f.allow_keys({"seed", "links", "leader_silent"});
+  fault_config fc;
+  fc.seed = seed;
+  if (auto s = f.optional("seed")) {
+    const std::int64_t v = s->as_int();
+    if (v < 0) s->fail_value("must be >= 0");
+    fc.seed = static_cast<std::uint64_t>(v);
+  }
+  if (auto ls = f.optional("leader_silent")) fc.leader_silent = parse_windows(*ls);
+  if (auto links = f.optional("links")) {
+    if (!links->is_seq()) links->fail_value("must be a list of link rules");
+    for (std::size_t i = 0; i < links->size(); ++i) {
+      const field r = links->at(i);
+      r.allow_keys({"links", "from", "to", "delay", "jitter", "loss", "gilbert_elliott", "down"});
+      fault_rule rule;
+      if (r.has("links")) {
+        if (r.has("from") || r.has("to")) r["links"].fail("give either links: (a group) or from: + to: (one link)");
+        rule.links.which = static_cast<link_selector::group>(r["links"].as_choice({"all", "neighbours", "leader"}));
+      } else {
+        rule.links.which = link_selector::group::one;
+        const std::int64_t from = r["from"].as_int(), to = r["to"].as_int();
+        if (from < 0 || from > n_followers) r["from"].fail_value("must be 0 (the leader) or a follower id 1.." + std::to_string(n_followers));
+        if (to < 1 || to > n_followers) r["to"].fail_value("must be a follower id 1.." + std::to_string(n_followers));
+        if (from == to) r["to"].fail_value("a link goes from one follower to another");
+        if (from > 0 && !(adjacency(to - 1, from - 1) > 0))
+          r.fail("follower " + std::to_string(to) + " does not receive follower " + std::to_string(from) +
+                 " in the initial graph (a_ij = 0): the rule would only matter after a topology change");
+        rule.links.from = static_cast<int>(from);
+        rule.links.to = static_cast<int>(to);
+      }
+      rule.fault = parse_link_fault(r);
+      fc.rules.push_back(std::move(rule));
+    }
+  }
+  return fc;
 }
 
 }  // namespace
@@ -390,7 +478,8 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   }
   const field top(root, "", &sc.file);
   if (!root.IsMap()) top.fail("the scenario must be a YAML mapping");
-  top.allow_keys({"name", "description", "seed", "time", "gravity", "leader", "graph", "follower_defaults", "followers", "output"});
+  top.allow_keys({"name", "description", "seed", "time", "gravity", "leader", "graph", "follower_defaults", "followers", "output",
+                  "faults"});
   sc.name = top["name"].as_string();
   if (auto d = top.optional("description")) sc.description = d->as_string();
   if (auto s = top.optional("seed")) {
@@ -480,6 +569,9 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
     sc.sim.followers.push_back(parse_follower(one, sc.seed, sc.sim.gravity, sc.P(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i)),
                                               static_cast<int>(i) + 1));
   }
+
+  if (auto fs = top.optional("faults"))
+    sc.sim.faults = parse_faults(*fs, stream_seed(sc.seed, 0xFA0175), static_cast<int>(N), sc.sim.adjacency);
 
   if (auto o = top.optional("output")) {
     o->allow_keys({"sample_period"});

@@ -506,6 +506,11 @@ int run_follower(const service_options& o) {
   };
 
   std::vector<neighbour_state> inbox_states;
+  // Faults (scenario `faults`) are applied here, on the receiving side of each link, in
+  // simulated time: the same model and random streams as `armada simulate`.
+  std::optional<follower_links> links;
+  if (ctx.sc().sim.faults.any()) links.emplace(static_cast<int>(id), ctx.sc().sim.faults, f.missing, ctx.sc().sim.step);
+  std::vector<std::int64_t> offered(N + 1, -1);  // last step offered per link (0: the leader)
   bool diverged = false;
   const std::int64_t sample_every = ctx.sc().output.sample_period / ctx.sc().sim.step;
   auto publish = [&](std::int64_t k, const controller_output& out) {
@@ -549,7 +554,27 @@ int run_follower(const service_options& o) {
       if (!e) return false;
       inbox_states.push_back({nb.weight, e->x, e->xd});
     }
-    const controller_output& out = ctrl.compute({js->q, js->qd, inbox_states, *L, lv->b});
+    leader_sample L_used = *L;
+    double b = lv->b;
+    if (links) {
+      // Offer each link's new sample (every step's in lockstep), then take what arrived.
+      const auto offer_step = [&](std::size_t link, std::optional<std::uint64_t> s) -> std::optional<std::int64_t> {
+        const auto st = static_cast<std::int64_t>(exact ? uk : s.value_or(0));
+        if (st <= offered[link]) return std::nullopt;
+        offered[link] = st;
+        return st;
+      };
+      if (auto s = offer_step(0, leader_q.newest_step())) links->offer_leader(*s, *L);
+      for (std::size_t m = 0; m < lv->nbs.size(); ++m) {
+        const int j = lv->nbs[m].index + 1;
+        if (auto s = offer_step(static_cast<std::size_t>(j), from[static_cast<std::size_t>(j - 1)].newest_step()))
+          links->offer_neighbour(j, *s, inbox_states[m].x, inbox_states[m].xd);
+      }
+      const auto in = links->inputs(k, lv->nbs, inbox_states);
+      L_used = in.sample;
+      if (!in.present) b = 0.0;
+    }
+    const controller_output& out = ctrl.compute({js->q, js->qd, inbox_states, L_used, b});
     if (!out.tau.allFinite() || !out.theta_hat_dot.allFinite()) {
       diverged = true;
       ctx.event(armada_EVENT_ERROR, fmt::format("follower {} diverged at t = {} s", id, sim_time::at_step(k, ctx.sc().sim.step).seconds()),

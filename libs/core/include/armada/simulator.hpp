@@ -12,6 +12,7 @@
 #include <span>
 #include <vector>
 
+#include "armada/faults.hpp"
 #include "armada/controller.hpp"
 #include "armada/graph.hpp"
 #include "armada/leader.hpp"
@@ -26,6 +27,7 @@ struct follower_setup {
   arm_params arm;
   controller_config controller;
   Eigen::VectorXd q0, qd0, theta_hat0;
+  missing_data missing;  ///< what the controller does when an input is missing (faults)
 };
 
 /// A new graph from simulated time `at` on (a multiple of the exchange step).
@@ -45,6 +47,7 @@ struct simulation_config {
   Eigen::VectorXd leader_weights; ///< N, b_i
   std::vector<follower_setup> followers;
   std::vector<graph_change> graph_changes;  ///< in increasing `at`; each keeps a spanning tree
+  fault_config faults;                      ///< communication faults on the links (none by default)
 };
 
 /// x = f(q), xdot = J(q) qd. The one function every transport uses for the end-effector
@@ -84,6 +87,8 @@ public:
   /// Runs one exchange step; returns false once k = steps() has been observed.
   bool advance(step_observer* obs);
   const network_graph& graph() const { return graph_; }
+  /// With faults: every link's counts so far, "leader->i" / "j->i" (empty without faults).
+  std::vector<std::pair<std::string, link_stats>> link_statistics() const;
   /// Sets every follower's neighbours from `g` (topology version change).
   void apply_graph(const network_graph& g);
 
