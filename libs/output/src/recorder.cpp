@@ -146,6 +146,20 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
               {"run", {{"mode", run.mode}, {"steps", run.steps}, {"wall_seconds", run.wall_seconds},
                        {"real_time_factor", run.wall_seconds > 0 ? json(sim_s / run.wall_seconds) : json(nullptr)}}}};
   if (run.deadline_missed) doc["run"]["deadline_missed"] = *run.deadline_missed;
+  if (!run.links.empty()) {
+    json links = json::array();
+    std::uint64_t sent = 0, dropped = 0;
+    for (const auto& [name, s] : run.links) {
+      links.push_back({{"link", name}, {"sent", s.sent}, {"dropped", s.dropped}, {"cut", s.cut},
+                       {"mean_delay_steps", s.sent > s.dropped ? json(static_cast<double>(s.delay_steps_total) /
+                                                                      static_cast<double>(s.sent - s.dropped))
+                                                               : json(nullptr)},
+                       {"max_delay_steps", s.delay_steps_max}, {"missing_steps", s.missing_steps}});
+      sent += s.sent;
+      dropped += s.dropped;
+    }
+    doc["faults"] = {{"seed", sc.sim.faults.seed}, {"sent", sent}, {"dropped", dropped}, {"links", links}};
+  }
   if (run.recording) {
     json streams = json::array();
     std::uint64_t total = 0, gaps = 0;

@@ -50,6 +50,7 @@ public:
     decoded<armada_ControllerDiagnostics> diag;
     decoded<armada_ServiceEvent> event;
     decoded<armada_LoopTiming> timing;
+    decoded<armada_LinkStats> link;
     return reader_.for_each_message([&](const record::message_view& m) {
       const std::string& type = reader_.schemas().at(m.channel->schema_id).name;
       auto go = [&](auto& d) {
@@ -68,6 +69,7 @@ public:
       else if (type == "armada::ControllerDiagnostics") go(diag);
       else if (type == "armada::ServiceEvent") go(event);
       else if (type == "armada::LoopTiming") go(timing);
+      else if (type == "armada::LinkStats") go(link);
       else ++unknown_;
     });
   }
@@ -258,6 +260,18 @@ void fields(csv_builder& b, const armada_LoopTiming& s) {
   b.col("lateness_max_us"), b.row.num(s.lateness_max_us);
   b.col("late_inputs"), b.row.integer(s.late_inputs);
   b.col("deadline_missed"), b.row.integer(s.deadline_missed);
+}
+
+void fields(csv_builder& b, const armada_LinkStats& s) {
+  fields(b, s.header);
+  b.col("id"), b.row.integer(s.id);
+  b.col("link"), b.row.text(s.link);
+  b.col("sent"), b.row.integer(s.sent);
+  b.col("dropped"), b.row.integer(s.dropped);
+  b.col("cut"), b.row.integer(s.cut);
+  b.col("delay_steps_total"), b.row.sinteger(s.delay_steps_total);
+  b.col("delay_steps_max"), b.row.sinteger(s.delay_steps_max);
+  b.col("missing_steps"), b.row.integer(s.missing_steps);
 }
 
 /// Topic names become file names: keep them to a safe alphabet.

@@ -45,6 +45,7 @@ run_context::run_context(const service_options& o, std::uint32_t sender_id)
       neighbours_topic(pp_),
       events_topic(pp_),
       timing_topic(pp_),
+      link_stats_topic(pp_),
       signals_(io_, SIGINT, SIGTERM) {
   for (std::size_t i = 1; i <= sc_.sim.followers.size(); ++i) {
     const std::string suffix = "_" + std::to_string(i);

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <functional>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #include "armada/recorder.hpp"
@@ -627,6 +628,31 @@ int run_follower(const service_options& o) {
     }
     pc.report(ctx, fmt::format("follower-{}", id), id, static_cast<std::uint64_t>(missed), "steps without inputs");
   }
+  if (links) {
+    // What the fault model did on each incoming link, for the run's summary (durable: the
+    // logger may read it after its last step).
+    dds::writer<armada_LinkStats> ws(ctx.pub(), ctx.link_stats_topic, run_context::timing_qos().keep_last(32).durable_depth(32));
+    std::uint64_t dropped = 0;
+    for (const auto& [name, st] : links->stats()) {
+      armada_LinkStats s{};
+      s.header = ctx.header(K);
+      s.id = id;
+      std::snprintf(s.link, sizeof s.link, "%s", name.c_str());
+      s.sent = st.sent;
+      s.dropped = st.dropped;
+      s.cut = st.cut;
+      s.delay_steps_total = st.delay_steps_total;
+      s.delay_steps_max = st.delay_steps_max;
+      s.missing_steps = st.missing_steps;
+      ws.write(s);
+      dropped += st.dropped;
+    }
+    ctx.event(armada_EVENT_FAULT_INJECTED, fmt::format("follower {}: the fault model dropped {} samples on its links", id, dropped),
+              id, static_cast<double>(dropped), static_cast<std::uint64_t>(K));
+    ctx.event(armada_EVENT_STOPPED, fmt::format("follower {} finished", id), id, 0.0, static_cast<std::uint64_t>(K));
+    serve_until_stopped(ctx, drain);  // keeps the durable writer alive
+    return 0;
+  }
   ctx.event(armada_EVENT_STOPPED, fmt::format("follower {} finished", id), id, 0.0, static_cast<std::uint64_t>(K));
   serve_until_stopped(ctx, drain);
   return 0;
@@ -676,6 +702,21 @@ int run_logger(const service_options& o) {
       return std::nullopt;
     });
   };
+  inbox<armada_LinkStats> link_inbox(ctx, ctx.link_stats_topic, run_context::timing_qos().keep_all(), "link stats", 64, false);
+  std::map<std::string, link_stats> link_by_name;
+  auto drain_links = [&] {
+    link_inbox.drain([&](const armada_LinkStats& s) -> std::optional<reject> {
+      link_stats st;
+      st.sent = s.sent;
+      st.dropped = s.dropped;
+      st.cut = s.cut;
+      st.delay_steps_total = s.delay_steps_total;
+      st.delay_steps_max = s.delay_steps_max;
+      st.missing_steps = s.missing_steps;
+      link_by_name[s.link] = st;
+      return std::nullopt;
+    });
+  };
   std::vector<robot> robots(N);
   for (std::size_t i = 0; i < N; ++i) {
     const int id = static_cast<int>(i + 1);
@@ -701,6 +742,7 @@ int run_logger(const service_options& o) {
   tap(lists, "NeighbourList", false);
   tap(events, "ServiceEvent", false);
   tap(timings, "LoopTiming", false);
+  tap(link_inbox, "LinkStats", false);
   for (std::size_t i = 0; i < N; ++i) {
     const std::string n = "_" + std::to_string(i + 1);
     tap(*robots[i].joint, "JointState" + n, true);
@@ -711,6 +753,7 @@ int run_logger(const service_options& o) {
   auto drain = [&] {
     lists.drain([](const armada_NeighbourList&) -> std::optional<reject> { return std::nullopt; });
     drain_timing();
+    drain_links();
     leaders.drain(queue_leader(lq));
     for (std::size_t i = 0; i < N; ++i) {
       robot& r = robots[i];
@@ -829,7 +872,7 @@ int run_logger(const service_options& o) {
   ctx.streams_ended();
   rec.finish();
   const double wall = t0 ? std::chrono::duration<double>(clock_type::now() - *t0).count() : 0.0;
-  run_info info{std::min<std::int64_t>(k, K + 1), wall, std::string("dds-") + to_string(sc.mode), {}, {}, {}};
+  run_info info{std::min<std::int64_t>(k, K + 1), wall, std::string("dds-") + to_string(sc.mode), {}, {}, {}, {}};
   if (!lockstep) {
     // The leader, every plant and every follower report once they have run their last
     // tick, which is right after the last step recorded here: wait a little for them.
@@ -845,6 +888,25 @@ int run_logger(const service_options& o) {
       info.timing.push_back(t);
     }
     info.deadline_missed = missed;
+  }
+  if (sc.sim.faults.any()) {
+    // Every follower reports its links once it has run its last step.
+    const auto until = clock_type::now() + 2s;
+    auto followers_reported = [&] {
+      std::set<std::string> to;
+      for (const auto& [name, st] : link_by_name) to.insert(name.substr(name.find("->") + 2));
+      return to.size();
+    };
+    for (drain(); followers_reported() < N && clock_type::now() < until && !ctx.stopping(); drain())
+      std::this_thread::sleep_for(10ms);
+    if (followers_reported() < N) spdlog::warn("link statistics from {} of {} followers", followers_reported(), N);
+    // In the order simulate lists them: per follower, the leader link, then by neighbour.
+    for (std::size_t i = 1; i <= N; ++i) {
+      const std::string suffix = "->" + std::to_string(i);
+      if (auto it = link_by_name.find("leader" + suffix); it != link_by_name.end()) info.links.push_back(*it);
+      for (std::size_t j = 1; j <= N; ++j)
+        if (auto it = link_by_name.find(std::to_string(j) + suffix); it != link_by_name.end()) info.links.push_back(*it);
+    }
   }
   drain();  // what came in after the last step (stop events, timing)
   if (mcap) {

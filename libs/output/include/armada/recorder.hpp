@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "armada/faults.hpp"
 #include "armada/scenario.hpp"
 #include "armada/simulator.hpp"
 #include "armada/statistics.hpp"
@@ -75,6 +76,9 @@ struct run_info {
   std::optional<std::uint64_t> deadline_missed;
   /// Over DDS: what the logger recorded (summary.json "recording").
   std::optional<recording_info> recording;
+  /// With faults: per link ("leader->i", "j->i") what the fault model did (summary.json
+  /// "faults.links").
+  std::vector<std::pair<std::string, link_stats>> links;
 };
 
 /// One follower at one exchange step, as any transport delivers it.

@@ -23,6 +23,7 @@ ARMADA_DDS_TOPIC_TRAITS(NeighbourList);
 ARMADA_DDS_TOPIC_TRAITS(ControllerDiagnostics);
 ARMADA_DDS_TOPIC_TRAITS(ServiceEvent);
 ARMADA_DDS_TOPIC_TRAITS(LoopTiming);
+ARMADA_DDS_TOPIC_TRAITS(LinkStats);
 
 }  // namespace armada::dds
 

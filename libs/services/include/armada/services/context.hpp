@@ -90,6 +90,7 @@ public:
   dds::topic<armada_NeighbourList> neighbours_topic;
   dds::topic<armada_ServiceEvent> events_topic;
   dds::topic<armada_LoopTiming> timing_topic;
+  dds::topic<armada_LinkStats> link_stats_topic;
   dds::topic<armada_EndEffectorState>& ee_topic(int id) { return ee_topics_.at(static_cast<std::size_t>(id - 1)); }
   dds::topic<armada_JointState>& joint_topic(int id) { return joint_topics_.at(static_cast<std::size_t>(id - 1)); }
   dds::topic<armada_TorqueCommand>& torque_topic(int id) { return torque_topics_.at(static_cast<std::size_t>(id - 1)); }
