@@ -13,5 +13,9 @@ foreach(case lockstep_equals_simulate topology_change two_runs late_follower kil
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_${case})
   set_tests_properties(e2e.dds.${case} PROPERTIES LABELS e2e TIMEOUT 600)
 endforeach()
+add_test(NAME e2e.faults.lossy_lockstep
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_run.py faults $<TARGET_FILE_DIR:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_faults)
+set_tests_properties(e2e.faults.lossy_lockstep PROPERTIES LABELS "e2e;faults" TIMEOUT 600)
 # Wall-clock pacing is judged against simulate: keep other heavy tests off the cores meanwhile.
 set_tests_properties(e2e.dds.realtime PROPERTIES RUN_SERIAL TRUE)

@@ -2,7 +2,7 @@
 """End-to-end tests of the DDS services with the real binaries on localhost.
 
 usage: dds_run.py CASE BIN_DIR SOURCE_DIR WORK_DIR
-CASE: lockstep_equals_simulate | topology_change | two_runs | late_follower | killed_service | bad_samples | realtime
+CASE: lockstep_equals_simulate | topology_change | two_runs | late_follower | killed_service | bad_samples | realtime | faults
 """
 import csv
 import json
@@ -171,6 +171,37 @@ elif case == "bad_samples":
             check(f"rejected joint sample" in log and reason in log, f"{who} rejected and reported a {reason} sample")
     check(open(os.path.join(s.dir, "trajectory.csv")).read() == ref, "bad samples change nothing: the run equals simulate")
 
+elif case == "faults":
+    # Example 4.1 with 50 ms delay and 30% Bernoulli loss on every neighbour link: two
+    # lockstep runs over DDS are identical, identical to simulate with the same faults, and
+    # drop what the seed says; another fault seed gives another run.
+    lossy = os.path.join(src, "deploy/scenarios/paper-example-4.1-lossy.yaml")
+    T = 5
+    sim = simulate(T, os.path.join(work, "sim"), scenario=lossy)
+    outs = []
+    for name in ("a", "b"):
+        out = os.path.join(work, name)
+        r = run(out, "--mode", "lockstep", "--duration", str(T), "--no-report", scenario=lossy)
+        check(r.returncode == 0, f"lossy lockstep run {name} exits 0: " + r.stderr[-500:])
+        outs.append(out)
+    a, b = (open(os.path.join(o, "trajectory.csv")).read() for o in outs)
+    check(a == b, "two lockstep runs with the same faults are byte-identical")
+    check(a == sim, "lockstep over DDS equals simulate with the same faults, byte for byte")
+    sa = json.load(open(os.path.join(outs[0], "summary.json")))["faults"]
+    ss = json.load(open(os.path.join(work, "sim", "summary.json")))["faults"]
+    check(sa["links"] == ss["links"], "per-link fault counts over DDS equal simulate's")
+    nb = [l for l in sa["links"] if not l["link"].startswith("leader")]
+    sent, dropped = sum(l["sent"] for l in nb), sum(l["dropped"] for l in nb)
+    sigma = (sent * 0.3 * 0.7) ** 0.5
+    check(abs(dropped - 0.3 * sent) < 5 * sigma, f"dropped {dropped} of {sent} neighbour samples: 30% within 5 sigma")
+    check(all(l["max_delay_steps"] == 50 and l["mean_delay_steps"] == 50.0 for l in nb), "every delivered sample is 50 steps late")
+    check(all(l["dropped"] == 0 for l in sa["links"] if l["link"].startswith("leader")), "leader links untouched")
+    clean = simulate(T, os.path.join(work, "clean"))
+    check(clean != sim, "the faults change the run")
+    # Another fault seed: another run.
+    other = os.path.join(work, "other.yaml")
+    open(other, "w").write(open(lossy).read().replace("\nfaults:\n  links:", "\nfaults:\n  seed: 12345\n  links:"))
+    check(simulate(T, os.path.join(work, "sim-other"), scenario=other) != sim, "another fault seed gives another run")
 elif case == "realtime":
     # The known-parameters preset converges, so a late torque now and then shows as a small
     # deviation instead of being amplified as in the adaptive run (see README).
