@@ -3,6 +3,7 @@
 
 #include <exception>
 #include <filesystem>
+#include <sstream>
 #include <iostream>
 
 #include "armada/commands.hpp"
@@ -49,6 +50,16 @@ int main(int argc, char** argv) {
   bool with_report = true;
   runc->add_flag("!--no-report", with_report, "Do not write report.html from run.mcap at the end");
 
+  armada::sweep_options sw;
+  std::string sweep_delays, sweep_losses;
+  auto* sweepc = app.add_subcommand("sweep", "Run a delay x loss grid of faults on every neighbour link (in-process)");
+  sweepc->add_option("scenario", sw.scenario_path, "Scenario file (YAML)")->required();
+  sweepc->add_option("--delay", sweep_delays, "Delays [s], comma-separated, e.g. 0,0.01,0.05")->required();
+  sweepc->add_option("--loss", sweep_losses, "Loss fractions, comma-separated, e.g. 0,0.1,0.3")->required();
+  sweepc->add_option("--out", sw.out_dir, "Output folder (sweep.csv, sweep.html)")->required();
+  sweepc->add_option("--jobs", sw.jobs, "Runs in parallel")->check(CLI::PositiveNumber);
+  sweepc->add_option("--duration", sw.duration, "Override time.duration [s]")->check(CLI::PositiveNumber);
+
   std::string export_mcap, export_dir;
   auto* exportc = app.add_subcommand("export", "Write one tidy CSV per topic of a recording (run.mcap)");
   exportc->add_option("recording", export_mcap, "The run's MCAP file")->required()->check(CLI::ExistingFile);
@@ -77,6 +88,28 @@ int main(int argc, char** argv) {
       return rc;
     }
     if (*exportc) return armada::export_command(export_mcap, export_dir, std::cout);
+    if (*sweepc) {
+      auto parse_list = [](const std::string& text, const char* flag) {
+        std::vector<double> v;
+        std::stringstream ss(text);
+        for (std::string item; std::getline(ss, item, ',');) {
+          std::size_t used = 0;
+          double x = 0;
+          try {
+            x = std::stod(item, &used);
+          } catch (const std::exception&) {
+            used = 0;
+          }
+          if (used == 0 || used != item.size())
+            throw armada::input_error(std::string(flag) + ": '" + item + "' is not a number (in '" + text + "')");
+          v.push_back(x);
+        }
+        return v;
+      };
+      sw.delays = parse_list(sweep_delays, "--delay");
+      sw.losses = parse_list(sweep_losses, "--loss");
+      return armada::sweep_command(sw, std::cout);
+    }
     if (*reportc) return armada::report_command(report_mcap, report_html, std::cout);
     if (*compare) {
       const auto dash = seeds.find('-');

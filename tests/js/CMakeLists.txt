@@ -24,7 +24,8 @@ add_test(NAME js.self_test
 set_tests_properties(js.self_test PROPERTIES FIXTURES_REQUIRED js_deps LABELS e2e TIMEOUT 300)
 
 # With the product: each runs `armada run` (a dozen processes; CPU-heavy on small machines).
-foreach(spec "e2e.record.readers|readers|e2e" "e2e.record.killed_logger|killed_logger|e2e;faults" "browser.report|report|browser")
+foreach(spec "e2e.record.readers|readers|e2e" "e2e.record.killed_logger|killed_logger|e2e;faults" "browser.report|report|browser"
+             "browser.sweep|sweep|browser;faults")
   string(REPLACE "|" ";" spec "${spec}")
   list(GET spec 0 name)
   list(GET spec 1 case)

@@ -409,6 +409,31 @@ elif case == "report":
     rc, _ = check_report(report, "--min-svg", "5")
     check(rc == 0, "report.html renders in headless Chromium: no console errors, self-contained, >= 5 non-empty <svg>")
 
+elif case == "sweep":
+    # armada sweep over a 4 x 4 delay x loss grid of Example 4.1: the table has every cell,
+    # losses show in the drop counts, and the heatmap page renders in headless Chromium.
+    require_js_deps()
+    require_chromium()
+    require_armada()
+    out_dir = os.path.join(work, "sweep")
+    shutil.rmtree(out_dir, ignore_errors=True)
+    scenario = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
+    r = subprocess.run([os.path.join(bindir, "armada"), "sweep", scenario, "--delay", "0,0.01,0.05,0.1", "--loss", "0,0.1,0.3,0.5",
+                        "--out", out_dir, "--jobs", "2", "--duration", "5"], capture_output=True, text=True, timeout=600)
+    check(r.returncode == 0, "armada sweep exits 0: " + tail(r.stderr))
+    import csv as _csv
+    rows = list(_csv.DictReader(open(os.path.join(out_dir, "sweep.csv"))))
+    check(len(rows) == 16 * 4, f"sweep.csv has 16 cells x 4 followers ({len(rows)} rows)")
+    cells = {(row["delay_s"], row["loss"]): row for row in rows}
+    check(len(cells) == 16, "16 distinct (delay, loss) cells")
+    for (d, l), row in cells.items():
+        sent, dropped = int(row["neighbour_samples_sent"]), int(row["neighbour_samples_dropped"])
+        p = float(l)
+        sigma = (sent * p * (1 - p)) ** 0.5
+        check(abs(dropped - p * sent) <= 5 * sigma + 1, f"cell delay {d} loss {l}: dropped {dropped} of {sent}")
+    rc, _ = check_report(os.path.join(out_dir, "sweep.html"), "--min-svg", "0")
+    check(rc == 0, "sweep.html renders in headless Chromium without console errors")
+
 else:
     die(f"unknown case {case!r}")
 

@@ -34,4 +34,19 @@ struct compare_options {
 /// last 10 s among runs that did not diverge, and how many runs diverged.
 int compare_command(const compare_options& o, std::ostream& out);
 
+struct sweep_options {
+  std::string scenario_path;
+  std::vector<double> delays;  ///< [s], on every neighbour link
+  std::vector<double> losses;  ///< Bernoulli loss fractions, on every neighbour link
+  std::string out_dir;
+  int jobs = 1;
+  double duration = 0.0;  ///< > 0 overrides time.duration [s]
+};
+
+/// `armada sweep SCENARIO --delay LIST --loss LIST --out DIR [--jobs N]`: one in-process
+/// run per (delay, loss) cell; writes DIR/sweep.csv (delay_s, loss, follower, rms_e_last10,
+/// diverged, neighbour_samples_sent, neighbour_samples_dropped) and DIR/sweep.html
+/// (heatmaps of each follower's tracking RMS and of divergence). Returns the exit code.
+int sweep_command(const sweep_options& o, std::ostream& out);
+
 }  // namespace armada

@@ -1,0 +1,168 @@
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <mutex>
+#include <ostream>
+#include <sstream>
+#include <thread>
+
+#include "armada/commands.hpp"
+#include "armada/error.hpp"
+#include "armada/recorder.hpp"
+#include "armada/report/report.hpp"
+#include "armada/scenario.hpp"
+#include "armada/simulator.hpp"
+
+namespace armada {
+
+namespace {
+
+struct cell_result {
+  double delay = 0, loss = 0;
+  std::vector<std::optional<double>> rms;  // per follower; null if diverged
+  std::vector<bool> diverged;
+  std::uint64_t dropped = 0, sent = 0;
+};
+
+/// Background colour of a cell: log10 RMS from 1 mm (green) to 10 m (red); grey = diverged.
+std::string cell_colour(const std::optional<double>& rms) {
+  if (!rms) return "#9e9e9e";
+  const double u = std::clamp((std::log10(std::max(*rms, 1e-12)) + 3.0) / 4.0, 0.0, 1.0);
+  const int r = static_cast<int>(std::lround(40 + 200 * u)), g = static_cast<int>(std::lround(180 - 130 * u));
+  std::ostringstream o;
+  o << "rgb(" << r << "," << g << ",60)";
+  return o.str();
+}
+
+std::string num(double v) {
+  std::ostringstream o;
+  o << std::setprecision(4) << v;
+  return o.str();
+}
+
+}  // namespace
+
+int sweep_command(const sweep_options& o, std::ostream& out) {
+  if (o.delays.empty() || o.losses.empty()) throw input_error("--delay and --loss need at least one value each");
+  for (double d : o.delays)
+    if (!(d >= 0) || !std::isfinite(d)) throw input_error("--delay: delays are seconds >= 0, got " + num(d));
+  for (double l : o.losses)
+    if (!(l >= 0 && l <= 1)) throw input_error("--loss: losses are fractions in [0, 1], got " + num(l));
+  if (o.jobs < 1) throw input_error("--jobs must be >= 1");
+  const scenario base = load_scenario(o.scenario_path);  // errors name the file before any run
+  std::vector<cell_result> cells;
+  for (double d : o.delays)
+    for (double l : o.losses) cells.push_back({d, l, {}, {}, 0, 0});
+
+  // Each cell is one in-process run of the scenario with `delay` and `loss` on every
+  // neighbour link (replacing the scenario's own link faults for them). Cells run on
+  // `jobs` threads; each run is deterministic, so the table does not depend on jobs.
+  std::mutex m;
+  std::size_t next = 0, done = 0;
+  auto worker = [&] {
+    while (true) {
+      std::size_t c;
+      {
+        std::lock_guard lock(m);
+        if (next == cells.size()) return;
+        c = next++;
+      }
+      scenario sc = base;
+      if (o.duration > 0) {
+        sc.sim.duration = sim_duration::from_seconds(o.duration);
+        validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration);
+      }
+      fault_rule r;
+      r.links.which = link_selector::group::neighbours;
+      r.fault.delay = sim_duration::from_seconds(cells[c].delay);
+      r.fault.loss = cells[c].loss;
+      sc.sim.faults.rules.push_back(r);
+      simulator sim(sc.sim);
+      run_recorder rec(sc, "");
+      sim.run(&rec);
+      cell_result& res = cells[c];
+      for (const auto& st : rec.statistics()) {
+        res.diverged.push_back(st.diverged().has_value());
+        res.rms.push_back(st.diverged() ? std::nullopt : std::optional<double>(st.rms_tail()));
+      }
+      for (const auto& [name, ls] : sim.link_statistics())
+        if (name.rfind("leader", 0) != 0) {
+          res.sent += ls.sent;
+          res.dropped += ls.dropped;
+        }
+      std::lock_guard lock(m);
+      ++done;
+      out << "cell " << done << "/" << cells.size() << ": delay " << num(res.delay) << " s, loss " << num(res.loss) << "\n"
+          << std::flush;
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int j = 0; j < std::min<int>(o.jobs, static_cast<int>(cells.size())); ++j) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+
+  const std::filesystem::path dir(o.out_dir);
+  std::filesystem::create_directories(dir);
+  const std::size_t N = base.sim.followers.size();
+  {
+    std::ofstream csv(dir / "sweep.csv");
+    if (!csv) throw std::runtime_error((dir / "sweep.csv").string() + ": cannot open for writing");
+    csv << "delay_s,loss,follower,rms_e_last10,diverged,neighbour_samples_sent,neighbour_samples_dropped\n";
+    for (const cell_result& c : cells)
+      for (std::size_t i = 0; i < N; ++i) {
+        csv << num(c.delay) << "," << num(c.loss) << "," << i + 1 << ",";
+        if (c.rms[i]) {
+          std::string v;
+          append_number(v, *c.rms[i]);
+          csv << v;
+        }
+        csv << "," << (c.diverged[i] ? 1 : 0) << "," << c.sent << "," << c.dropped << "\n";
+      }
+  }
+  {
+    std::ofstream html(dir / "sweep.html");
+    if (!html) throw std::runtime_error((dir / "sweep.html").string() + ": cannot open for writing");
+    html << "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>sweep: "
+         << report::html_escape(base.name) << "</title><style>"
+         << "body{font-family:sans-serif;margin:2em;color:#222}table{border-collapse:collapse;margin:0 2em 2em 0;display:inline-table}"
+         << "td,th{border:1px solid #fff;padding:.4em .6em;text-align:center;font-size:.9em}td{color:#fff;min-width:4.5em}"
+         << "caption{font-weight:bold;margin-bottom:.4em}</style></head><body>";
+    html << "<h1>Delay × loss sweep: " << report::html_escape(base.name) << "</h1><p>"
+         << report::html_escape(o.scenario_path) << "; every neighbour link delayed and lossy (Bernoulli), in-process, "
+         << cells.size() << " runs. Cell: RMS |e| over the last 10 s [m] (green 1 mm … red 10 m); grey ✕: diverged.</p>";
+    for (std::size_t i = 0; i < N; ++i) {
+      html << "<table><caption>follower " << i + 1 << "</caption><tr><th>delay [s] \\ loss</th>";
+      for (double l : o.losses) html << "<th>" << num(l) << "</th>";
+      html << "</tr>";
+      std::size_t c = 0;
+      for (double d : o.delays) {
+        html << "<tr><th>" << num(d) << "</th>";
+        for (std::size_t li = 0; li < o.losses.size(); ++li, ++c) {
+          const auto& r = cells[c].rms[i];
+          html << "<td style=\"background:" << cell_colour(r) << "\">" << (r ? num(*r) : std::string("✕")) << "</td>";
+        }
+        html << "</tr>";
+      }
+      html << "</table>";
+    }
+    html << "<table><caption>diverged followers</caption><tr><th>delay [s] \\ loss</th>";
+    for (double l : o.losses) html << "<th>" << num(l) << "</th>";
+    html << "</tr>";
+    std::size_t c = 0;
+    for (double d : o.delays) {
+      html << "<tr><th>" << num(d) << "</th>";
+      for (std::size_t li = 0; li < o.losses.size(); ++li, ++c) {
+        const auto k = static_cast<std::size_t>(std::count(cells[c].diverged.begin(), cells[c].diverged.end(), true));
+        html << "<td style=\"background:" << (k == 0 ? "#2e7d32" : k == N ? "#b71c1c" : "#ef6c00") << "\">" << k << "/" << N
+             << "</td>";
+      }
+      html << "</tr>";
+    }
+    html << "</table></body></html>\n";
+  }
+  out << "wrote " << (dir / "sweep.csv").string() << " and " << (dir / "sweep.html").string() << "\n";
+  return 0;
+}
+
+}  // namespace armada
