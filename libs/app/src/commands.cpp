@@ -56,10 +56,7 @@ int validate_command(const std::string& path, std::ostream& out) {
 
 int simulate_command(const simulate_options& o, std::ostream& out) {
   scenario sc = load_scenario(o.scenario_path, o.seed);
-  if (o.duration > 0) {
-    sc.sim.duration = sim_duration::from_seconds(o.duration);
-    validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration);
-  }
+  if (o.duration > 0) override_duration(sc, o.duration);
   std::filesystem::create_directories(o.out_dir);
   const auto dir = std::filesystem::path(o.out_dir);
   simulator sim(sc.sim);

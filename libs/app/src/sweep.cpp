@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -51,7 +52,8 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
   for (double l : o.losses)
     if (!(l >= 0 && l <= 1)) throw input_error("--loss: losses are fractions in [0, 1], got " + num(l));
   if (o.jobs < 1) throw input_error("--jobs must be >= 1");
-  const scenario base = load_scenario(o.scenario_path);  // errors name the file before any run
+  scenario base = load_scenario(o.scenario_path);  // bad input fails here, before any run
+  if (o.duration > 0) override_duration(base, o.duration);
   std::vector<cell_result> cells;
   for (double d : o.delays)
     for (double l : o.losses) cells.push_back({d, l, {}, {}, 0, 0});
@@ -61,19 +63,16 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
   // `jobs` threads; each run is deterministic, so the table does not depend on jobs.
   std::mutex m;
   std::size_t next = 0, done = 0;
-  auto worker = [&] {
+  std::exception_ptr failure;
+  auto run_cells = [&] {
     while (true) {
       std::size_t c;
       {
         std::lock_guard lock(m);
-        if (next == cells.size()) return;
+        if (next == cells.size() || failure) return;
         c = next++;
       }
       scenario sc = base;
-      if (o.duration > 0) {
-        sc.sim.duration = sim_duration::from_seconds(o.duration);
-        validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration);
-      }
       fault_rule r;
       r.links.which = link_selector::group::neighbours;
       r.fault.delay = sim_duration::from_seconds(cells[c].delay);
@@ -98,9 +97,19 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
           << std::flush;
     }
   };
+  // An exception must not leave a thread (std::terminate): keep the first, rethrow here.
+  auto worker = [&] {
+    try {
+      run_cells();
+    } catch (...) {
+      std::lock_guard lock(m);
+      if (!failure) failure = std::current_exception();
+    }
+  };
   std::vector<std::thread> pool;
   for (int j = 0; j < std::min<int>(o.jobs, static_cast<int>(cells.size())); ++j) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
 
   const std::filesystem::path dir(o.out_dir);
   std::filesystem::create_directories(dir);

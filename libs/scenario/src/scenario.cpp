@@ -583,6 +583,11 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   return sc;
 }
 
+void override_duration(scenario& sc, double seconds) {
+  sc.sim.duration = sim_duration::from_seconds(seconds);
+  validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration);
+}
+
 scenario load_scenario(const std::string& path, std::optional<std::uint64_t> seed) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw scenario_error(path + ": cannot open scenario file");

@@ -14,10 +14,7 @@ scenario load_for_service(const service_options& o) {
     if (!(*o.rtf > 0)) throw input_error("--rtf must be > 0");
     sc.realtime_factor = *o.rtf;
   }
-  if (o.duration) {
-    sc.sim.duration = sim_duration::from_seconds(*o.duration);
-    validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration);
-  }
+  if (o.duration) override_duration(sc, *o.duration);
   return sc;
 }
 

@@ -46,6 +46,10 @@ scenario load_scenario(const std::string& path, std::optional<std::uint64_t> see
 /// Parses scenario text; `file` names it in errors. Throws scenario_error.
 scenario parse_scenario(const std::string& text, const std::string& file, std::optional<std::uint64_t> seed = std::nullopt);
 
+/// Replaces time.duration (a command-line override) and checks it against the step.
+/// Throws input_error.
+void override_duration(scenario& sc, double seconds);
+
 const char* to_string(time_mode m);
 const char* to_string(torque_term t);
 
