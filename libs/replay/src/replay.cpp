@@ -336,7 +336,6 @@ int report_command(const std::string& mcap_path, const std::string& html_path, s
   };
   std::map<std::uint32_t, robot> robots;
   std::map<std::string, std::string> run_meta;
-  std::uint64_t messages_by_events = 0;
   auto seconds = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-9; };
   const auto res = r.visit([&]<class T>(const record::message_view&, const T& s) {
     if constexpr (std::is_same_v<T, armada_LeaderState>) {
@@ -363,7 +362,6 @@ int report_command(const std::string& mcap_path, const std::string& html_path, s
       for (std::size_t i = 0; i < th.size(); ++i) f.theta_hat[i].push_back(th[i]);
       f.sigma_min.push_back(s.sigma_min_J);
     } else if constexpr (std::is_same_v<T, armada_ServiceEvent>) {
-      ++messages_by_events;
       const std::string text = s.text;
       if (s.kind == armada_EVENT_INFO && text == "progress") return;  // the logger's pacing ticks
       d.events.push_back({seconds(s.header.t_ns), s.header.sender_id == 0 ? std::string("leader")
@@ -402,13 +400,13 @@ int report_command(const std::string& mcap_path, const std::string& html_path, s
       f.vd1.push_back(L->second[2]);
       f.vd2.push_back(L->second[3]);
       f.e_norm.push_back(std::hypot(e[1] - L->second[0], e[2] - L->second[1]));
+      // One torque column per joint, aligned with f.t: NaN where a step has no torque
+      // (realtime), including the steps before a joint's first torque.
       const auto t = rb.tau.find(k);
-      if (t != rb.tau.end()) {
-        if (f.tau.size() < t->second.size()) f.tau.resize(t->second.size());
-        for (std::size_t j = 0; j < t->second.size(); ++j) f.tau[j].push_back(t->second[j]);
-      } else {
-        for (auto& col : f.tau) col.push_back(std::nan(""));
-      }
+      if (t != rb.tau.end() && f.tau.size() < t->second.size())
+        f.tau.resize(t->second.size(), std::vector<double>(f.t.size() - 1, std::nan("")));
+      for (std::size_t j = 0; j < f.tau.size(); ++j)
+        f.tau[j].push_back(t != rb.tau.end() && j < t->second.size() ? t->second[j] : std::nan(""));
     }
     f.t_sigma = f.t_diag;  // sigma_min comes with the diagnostics
     if (!f.t.empty() || !f.t_diag.empty()) d.followers.push_back(std::move(f));

@@ -93,14 +93,11 @@ std::uint16_t run_recording::channel_for(const std::string& topic, std::string_v
 
 void run_recording::record(std::uint16_t channel, const armada_SampleHeader& h, std::span<const std::byte> cdr) {
   channel_state& c = channels_.at(channel);
-  stream& st = c.by_sender[h.sender_id];
-  recorded_stream& r = st.counts;
-  ++r.received;
-  if (!st.any) {
+  recorded_stream& r = c.by_sender[h.sender_id];
+  if (r.received++ == 0) {
     r.topic = c.topic;
     r.sender_id = h.sender_id;
     r.first_step = r.last_step = h.step;
-    st.any = true;
   } else {
     if (c.stepped && h.step > r.last_step + 1) r.gaps += h.step - r.last_step - 1;
     r.last_step = std::max(r.last_step, h.step);
@@ -112,7 +109,7 @@ void run_recording::record(std::uint16_t channel, const armada_SampleHeader& h, 
 recording_info run_recording::info() const {
   recording_info info{file_name_, {}};
   for (const auto& [id, c] : channels_)
-    for (const auto& [sender, st] : c.by_sender) info.streams.push_back(st.counts);
+    for (const auto& [sender, r] : c.by_sender) info.streams.push_back(r);
   return info;
 }
 

@@ -44,15 +44,11 @@ public:
 
 private:
   std::uint16_t channel_for(const std::string& topic, std::string_view type, bool stepped);
-  struct stream {
-    recorded_stream counts;
-    bool any = false;
-  };
   struct channel_state {
     std::string topic;
     bool stepped = false;
     std::uint32_t sequence = 0;
-    std::map<std::uint32_t, stream> by_sender;
+    std::map<std::uint32_t, recorded_stream> by_sender;
   };
   std::string file_name_;
   record::mcap_writer writer_;

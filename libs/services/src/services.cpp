@@ -628,10 +628,11 @@ int run_follower(const service_options& o) {
     }
     pc.report(ctx, fmt::format("follower-{}", id), id, static_cast<std::uint64_t>(missed), "steps without inputs");
   }
+  std::optional<dds::writer<armada_LinkStats>> link_writer;
   if (links) {
     // What the fault model did on each incoming link, for the run's summary (durable: the
     // logger may read it after its last step).
-    dds::writer<armada_LinkStats> ws(ctx.pub(), ctx.link_stats_topic, run_context::timing_qos().keep_last(32).durable_depth(32));
+    link_writer.emplace(ctx.pub(), ctx.link_stats_topic, run_context::timing_qos().keep_last(32).durable_depth(32));
     std::uint64_t dropped = 0;
     for (const auto& [name, st] : links->stats()) {
       armada_LinkStats s{};
@@ -644,17 +645,14 @@ int run_follower(const service_options& o) {
       s.delay_steps_total = st.delay_steps_total;
       s.delay_steps_max = st.delay_steps_max;
       s.missing_steps = st.missing_steps;
-      ws.write(s);
+      link_writer->write(s);
       dropped += st.dropped;
     }
     ctx.event(armada_EVENT_FAULT_INJECTED, fmt::format("follower {}: the fault model dropped {} samples on its links", id, dropped),
               id, static_cast<double>(dropped), static_cast<std::uint64_t>(K));
-    ctx.event(armada_EVENT_STOPPED, fmt::format("follower {} finished", id), id, 0.0, static_cast<std::uint64_t>(K));
-    serve_until_stopped(ctx, drain);  // keeps the durable writer alive
-    return 0;
   }
   ctx.event(armada_EVENT_STOPPED, fmt::format("follower {} finished", id), id, 0.0, static_cast<std::uint64_t>(K));
-  serve_until_stopped(ctx, drain);
+  serve_until_stopped(ctx, drain);  // (also keeps the durable link-stats writer alive)
   return 0;
 }
 
@@ -704,6 +702,7 @@ int run_logger(const service_options& o) {
   };
   inbox<armada_LinkStats> link_inbox(ctx, ctx.link_stats_topic, run_context::timing_qos().keep_all(), "link stats", 64, false);
   std::map<std::string, link_stats> link_by_name;
+  std::set<std::uint32_t> link_reporters;  // followers whose link stats arrived
   auto drain_links = [&] {
     link_inbox.drain([&](const armada_LinkStats& s) -> std::optional<reject> {
       link_stats st;
@@ -714,6 +713,7 @@ int run_logger(const service_options& o) {
       st.delay_steps_max = s.delay_steps_max;
       st.missing_steps = s.missing_steps;
       link_by_name[s.link] = st;
+      link_reporters.insert(s.id);
       return std::nullopt;
     });
   };
@@ -873,15 +873,22 @@ int run_logger(const service_options& o) {
   rec.finish();
   const double wall = t0 ? std::chrono::duration<double>(clock_type::now() - *t0).count() : 0.0;
   run_info info{std::min<std::int64_t>(k, K + 1), wall, std::string("dds-") + to_string(sc.mode), {}, {}, {}, {}};
-  if (!lockstep) {
-    // The leader, every plant and every follower report once they have run their last
-    // tick, which is right after the last step recorded here: wait a little for them.
-    const std::size_t paced = 1 + 2 * N;
+  // End-of-run reports come once each, right after the senders' last step: in realtime the
+  // loop timing of the leader, every plant and every follower; with faults every
+  // follower's link statistics. Wait a little for them.
+  const std::size_t paced = lockstep ? 0 : 1 + 2 * N;
+  const std::size_t faulty = sc.sim.faults.any() ? N : 0;
+  {
     const auto until = clock_type::now() + 2s;
-    for (drain(); timing_by_service.size() < paced && clock_type::now() < until && !ctx.stopping(); drain())
+    for (drain(); (timing_by_service.size() < paced || link_reporters.size() < faulty) && clock_type::now() < until &&
+                  !ctx.stopping();
+         drain())
       std::this_thread::sleep_for(10ms);
-    if (timing_by_service.size() < paced)
-      spdlog::warn("loop timing from {} of {} paced services", timing_by_service.size(), paced);
+  }
+  if (timing_by_service.size() < paced)
+    spdlog::warn("loop timing from {} of {} paced services", timing_by_service.size(), paced);
+  if (link_reporters.size() < faulty) spdlog::warn("link statistics from {} of {} followers", link_reporters.size(), faulty);
+  if (!lockstep) {
     std::uint64_t missed = ctx.deadline_missed();
     for (auto& [service, t] : timing_by_service) {
       missed += t.deadline_missed;
@@ -889,24 +896,12 @@ int run_logger(const service_options& o) {
     }
     info.deadline_missed = missed;
   }
-  if (sc.sim.faults.any()) {
-    // Every follower reports its links once it has run its last step.
-    const auto until = clock_type::now() + 2s;
-    auto followers_reported = [&] {
-      std::set<std::string> to;
-      for (const auto& [name, st] : link_by_name) to.insert(name.substr(name.find("->") + 2));
-      return to.size();
-    };
-    for (drain(); followers_reported() < N && clock_type::now() < until && !ctx.stopping(); drain())
-      std::this_thread::sleep_for(10ms);
-    if (followers_reported() < N) spdlog::warn("link statistics from {} of {} followers", followers_reported(), N);
-    // In the order simulate lists them: per follower, the leader link, then by neighbour.
-    for (std::size_t i = 1; i <= N; ++i) {
-      const std::string suffix = "->" + std::to_string(i);
-      if (auto it = link_by_name.find("leader" + suffix); it != link_by_name.end()) info.links.push_back(*it);
-      for (std::size_t j = 1; j <= N; ++j)
-        if (auto it = link_by_name.find(std::to_string(j) + suffix); it != link_by_name.end()) info.links.push_back(*it);
-    }
+  // In the order simulate lists them: per follower, the leader link, then by neighbour.
+  for (std::size_t i = 1; i <= N; ++i) {
+    const std::string suffix = "->" + std::to_string(i);
+    if (auto it = link_by_name.find("leader" + suffix); it != link_by_name.end()) info.links.push_back(*it);
+    for (std::size_t j = 1; j <= N; ++j)
+      if (auto it = link_by_name.find(std::to_string(j) + suffix); it != link_by_name.end()) info.links.push_back(*it);
   }
   drain();  // what came in after the last step (stop events, timing)
   if (mcap) {
