@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
   o.mode = armada::time_mode::lockstep;
   try {
     using namespace armada;
-    svc::run_context ctx(o, 0);
+    svc::run_context ctx(o, 0, "leader");
     const std::size_t N = ctx.sc().sim.followers.size();
     const std::int64_t K = ctx.steps();
     const auto q = ctx.state_qos();

@@ -65,7 +65,11 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
   sim.run(&rec);
   rec.finish();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  write_summary((dir / "summary.json").string(), sc, rec.statistics(), {sim.steps(), wall, "in-process", {}, {}, {}, sim.link_statistics()});
+  run_info info;
+  info.steps = sim.steps();
+  info.wall_seconds = wall;
+  info.links = sim.link_statistics();
+  write_summary((dir / "summary.json").string(), sc, rec.statistics(), info);
   out << "simulated " << sc.sim.duration.seconds() << " s in " << std::setprecision(3) << wall << " s wall ("
       << sc.sim.duration.seconds() / wall << "x real time)\n";
   for (std::size_t i = 0; i < rec.statistics().size(); ++i) {

@@ -171,6 +171,32 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
     }
     doc["recording"] = {{"file", run.recording->file}, {"messages", total}, {"gaps", gaps}, {"topics", streams}};
   }
+  if (run.resumed_at_step) {
+    doc["recording"]["resumed_at_step"] = *run.resumed_at_step;
+    doc["recording"]["previous_files"] = run.previous_files;
+  }
+  if (!run.crashes.empty()) {
+    json crashes = json::array();
+    for (const crash_report& c : run.crashes) {
+      json det = json::array();
+      std::optional<double> first;
+      for (const auto& d : c.detections) {
+        det.push_back({{"by", d.by}, {"how", d.how}, {"after_s", d.after_s}});
+        if (!first || d.after_s < *first) first = d.after_s;
+      }
+      crashes.push_back({{"service", c.service},
+                         {"killed_at_s", c.at_s},
+                         {"restarted", c.down_s.has_value()},
+                         {"down_s", c.down_s ? json(*c.down_s) : json(nullptr)},
+                         {"detected", first.has_value()},
+                         {"detected_after_s", first ? json(*first) : json(nullptr)},
+                         {"limit_s", c.limit_s},
+                         {"detected_in_time", first.has_value() && *first <= c.limit_s},
+                         {"detections", det},
+                         {"notes", c.notes}});
+    }
+    doc["crashes"] = crashes;
+  }
   if (!run.timing.empty()) {
     json timing = json::array();
     for (const loop_timing& t : run.timing)

@@ -239,6 +239,11 @@ const char* kind_name(armada_ServiceEventKind k) {
     case armada_EVENT_TOPOLOGY_CHANGED: return "topology_changed";
     case armada_EVENT_FAULT_INJECTED: return "fault_injected";
     case armada_EVENT_FAULT_CLEARED: return "fault_cleared";
+    case armada_EVENT_CRASH_INJECTED: return "crash_injected";
+    case armada_EVENT_RESTARTED: return "restarted";
+    case armada_EVENT_INPUT_LOST: return "input_lost";
+    case armada_EVENT_INPUT_RESUMED: return "input_resumed";
+    case armada_EVENT_RESET: return "reset";
   }
   return "unknown";
 }
@@ -249,6 +254,9 @@ void fields(csv_builder& b, const armada_ServiceEvent& s) {
   b.col("related_id"), b.row.integer(s.related_id);
   b.col("value"), b.row.num(s.value);
   b.col("text"), b.row.text(s.text);
+  b.col("service"), b.row.text(s.service);
+  b.col("peer"), b.row.text(s.peer);
+  b.col("wall_time"), b.row.num(s.wall_time);
 }
 void fields(csv_builder& b, const armada_LoopTiming& s) {
   fields(b, s.header);

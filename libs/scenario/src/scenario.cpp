@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -424,8 +425,40 @@ link_fault parse_link_fault(const field& f) {
   return lf;
 }
 
+std::vector<crash_spec> parse_crashes(const field& f, int n_followers, sim_duration duration) {
+  if (!f.is_seq()) f.fail_value("must be a list of {service, at, restart_after}");
+  std::vector<crash_spec> out;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const field c = f.at(i);
+    c.allow_keys({"service", "at", "restart_after"});
+    crash_spec cs;
+    cs.service = c["service"].as_string();
+    const auto dash = cs.service.find('-');
+    const std::string kind = cs.service.substr(0, dash);
+    if (kind == "plant" || kind == "follower") {
+      int id = 0;
+      const std::string num = dash == std::string::npos ? "" : cs.service.substr(dash + 1);
+      const auto [p, ec] = std::from_chars(num.data(), num.data() + num.size(), id);
+      if (num.empty() || ec != std::errc() || p != num.data() + num.size() || id < 1 || id > n_followers)
+        c["service"].fail_value("must be " + kind + "-<i> with i a follower id 1.." + std::to_string(n_followers));
+    } else if (cs.service != "leader" && cs.service != "topology" && cs.service != "logger") {
+      c["service"].fail_value("must be leader, topology, logger, plant-<i> or follower-<i>");
+    }
+    cs.at = c["at"].as_duration();
+    if (cs.at >= duration) c["at"].fail_value("must be before the end of the run");
+    if (auto r = c.optional("restart_after")) cs.restart_after = r->as_positive();
+    else if (cs.service == "logger")
+      c.fail("the logger must restart (give restart_after): nothing else records the run");
+    for (const crash_spec& o : out)
+      if (o.service == cs.service) c["service"].fail_value("is already in faults.crashes (one crash per service)");
+    out.push_back(cs);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const crash_spec& a, const crash_spec& b) { return a.at < b.at; });
+  return out;
+}
+
 fault_config parse_faults(const field& f, std::uint64_t seed, int n_followers, const Eigen::MatrixXd& adjacency) {
-  f.allow_keys({"seed", "links", "leader_silent"});
+  f.allow_keys({"seed", "links", "leader_silent", "crashes"});
   fault_config fc;
   fc.seed = seed;
   if (auto s = f.optional("seed")) {
@@ -490,7 +523,7 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   if (seed) sc.seed = *seed;
 
   const field t = top["time"];
-  t.allow_keys({"step", "substep", "duration", "mode", "realtime_factor", "deadline_periods"});
+  t.allow_keys({"step", "substep", "duration", "mode", "realtime_factor", "deadline_periods", "lockstep_timeout"});
   sc.sim.step = t["step"].as_duration();
   sc.sim.substep = t.has("substep") ? t["substep"].as_duration() : sc.sim.step;
   sc.sim.duration = t["duration"].as_duration();
@@ -501,6 +534,7 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
     sc.deadline_periods = d->as_positive();
     if (sc.deadline_periods < 1) d->fail_value("must be >= 1 (a deadline shorter than one exchange period always misses)");
   }
+  if (auto lt = t.optional("lockstep_timeout")) sc.lockstep_timeout = lt->as_positive();
 
   if (auto g = top.optional("gravity")) sc.sim.gravity = g->as_vector(2);
   sc.sim.leader = parse_leader(top["leader"]);
@@ -570,8 +604,10 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
                                               static_cast<int>(i) + 1));
   }
 
-  if (auto fs = top.optional("faults"))
+  if (auto fs = top.optional("faults")) {
     sc.sim.faults = parse_faults(*fs, stream_seed(sc.seed, 0xFA0175), static_cast<int>(N), sc.sim.adjacency);
+    if (auto cr = fs->optional("crashes")) sc.crashes = parse_crashes(*cr, static_cast<int>(N), sc.sim.duration);
+  }
 
   if (auto o = top.optional("output")) {
     o->allow_keys({"sample_period"});

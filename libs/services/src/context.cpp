@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 
 namespace armada::svc {
@@ -30,10 +31,11 @@ std::string dds_config_of(const service_options& o) {
   return dds::loopback_config_xml(lo);
 }
 
-run_context::run_context(const service_options& o, std::uint32_t sender_id)
+run_context::run_context(const service_options& o, std::uint32_t sender_id, std::string name)
     : opt_(o),
       sc_(load_for_service(o)),
       sender_(sender_id),
+      name_(std::move(name)),
       domain_(o.domain, dds_config_of(o)),
       pp_(domain_),
       pub_(pp_, partition_of(o)),
@@ -43,6 +45,7 @@ run_context::run_context(const service_options& o, std::uint32_t sender_id)
       events_topic(pp_),
       timing_topic(pp_),
       link_stats_topic(pp_),
+      progress_topic(pp_, "RunProgress"),
       signals_(io_, SIGINT, SIGTERM) {
   for (std::size_t i = 1; i <= sc_.sim.followers.size(); ++i) {
     const std::string suffix = "_" + std::to_string(i);
@@ -61,33 +64,66 @@ run_context::run_context(const service_options& o, std::uint32_t sender_id)
   events_.emplace(pub_, events_topic, dds::qos().reliable().keep_last(256).transient_local().durable_depth(256));
 }
 
+namespace {
+double wall_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+dds::qos run_context::progress_qos() const {
+  return dds::qos().reliable().keep_last(1).transient_local().durable_depth(1).liveliness_automatic(
+      std::chrono::milliseconds(static_cast<std::int64_t>(opt_.lease * 1000)));
+}
+
 void run_context::progress(std::int64_t k, double t) {
   armada_ServiceEvent ev{};
   ev.header = header(k);
   ev.id = sender_;
   ev.kind = armada_EVENT_INFO;
   std::snprintf(ev.text, sizeof ev.text, "progress");
+  std::snprintf(ev.service, sizeof ev.service, "%s", name_.c_str());
   ev.value = t;
+  ev.wall_time = wall_now();
   try {
-    events_->write(ev);
+    if (!progress_writer_) progress_writer_.emplace(pub_, progress_topic, progress_qos());
+    progress_writer_->write(ev);
   } catch (const std::exception& e) {
     spdlog::warn("could not publish progress: {}", e.what());
   }
 }
 
-void run_context::watch(const dds::entity& e, const std::string& what, dds::status_listener::data_handler on_data) {
+bool run_context::peer_lost(const std::string& peer) const {
+  std::lock_guard lock(peers_mutex_);
+  for (const auto& w : peer_watches_)
+    if (w.peer == peer && w.seen_alive && w.alive == 0) return true;
+  return false;
+}
+
+void run_context::watch(const dds::entity& e, const std::string& what, dds::status_listener::data_handler on_data,
+                        const std::string& peer) {
+  peer_watch* pw = nullptr;
+  if (!peer.empty()) {
+    std::lock_guard lock(peers_mutex_);
+    pw = &peer_watches_.emplace_back(peer_watch{peer});
+  }
   constexpr std::uint32_t mask = DDS_LIVELINESS_CHANGED_STATUS | DDS_REQUESTED_DEADLINE_MISSED_STATUS |
                                  DDS_OFFERED_DEADLINE_MISSED_STATUS | DDS_SAMPLE_LOST_STATUS | DDS_SAMPLE_REJECTED_STATUS;
   listeners_.emplace_back(
       e, io_.get_executor(),
-      [this, what](const dds::status_event& ev) {
+      [this, what, pw, peer](const dds::status_event& ev) {
         switch (ev.kind) {
           case dds::status_kind::liveliness_changed:
+            if (pw) {
+              std::lock_guard lock(peers_mutex_);
+              pw->alive = ev.current_count;
+              pw->seen_alive = pw->seen_alive || ev.current_count > 0;
+            }
             // A writer whose process died goes "not alive", or vanishes with its participant's lease.
             if (ev.not_alive_count_change > 0 || ev.current_count_change < 0)
               event(armada_EVENT_LIVELINESS_CHANGED,
-                    fmt::format("{}: a writer lost liveliness ({} alive, {} not alive)", what, ev.current_count, ev.not_alive_count),
-                    0, static_cast<double>(ev.not_alive_count));
+                    fmt::format("{}: a writer{} lost liveliness ({} alive, {} not alive)", what,
+                                peer.empty() ? "" : " of " + peer, ev.current_count, ev.not_alive_count),
+                    0, static_cast<double>(ev.not_alive_count), 0, peer);
             else if (ev.current_count_change > 0)
               spdlog::debug("{}: writer alive ({} alive)", what, ev.current_count);
             break;
@@ -171,9 +207,10 @@ armada_SampleHeader run_context::header(std::int64_t k) const {
 }
 
 void run_context::event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related, double value,
-                        std::uint64_t step) {
+                        std::uint64_t step, const std::string& peer) {
   if (kind == armada_EVENT_ERROR) spdlog::error("{}", text);
-  else if (kind == armada_EVENT_WARNING || kind == armada_EVENT_DEADLINE_MISSED || kind == armada_EVENT_LIVELINESS_CHANGED)
+  else if (kind == armada_EVENT_WARNING || kind == armada_EVENT_DEADLINE_MISSED || kind == armada_EVENT_LIVELINESS_CHANGED ||
+           kind == armada_EVENT_INPUT_LOST || kind == armada_EVENT_CRASH_INJECTED || kind == armada_EVENT_RESET)
     spdlog::warn("{}", text);
   else spdlog::info("{}", text);
   armada_ServiceEvent ev{};
@@ -183,6 +220,9 @@ void run_context::event(armada_ServiceEventKind kind, const std::string& text, s
   std::snprintf(ev.text, sizeof ev.text, "%s", text.c_str());
   ev.related_id = related;
   ev.value = value;
+  std::snprintf(ev.service, sizeof ev.service, "%s", name_.c_str());
+  std::snprintf(ev.peer, sizeof ev.peer, "%s", peer.c_str());
+  ev.wall_time = wall_now();
   try {
     events_->write(ev);
   } catch (const std::exception& e) {

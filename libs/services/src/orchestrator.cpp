@@ -22,6 +22,7 @@
 
 #include "armada/services/context.hpp"
 #include "armada/services/wire.hpp"
+#include <spdlog/fmt/fmt.h>
 
 namespace armada::svc {
 
@@ -62,6 +63,9 @@ struct child {
   std::string name;
   pid_t pid = -1;
   std::optional<int> status;  // exit code, or 128 + signal
+  std::vector<std::string> args;
+  std::string exe;
+  int restarts = 0;
 };
 
 /// fork + exec with stdout/stderr into `log`; the child dies with its parent.
@@ -163,15 +167,31 @@ int run_command(const run_command_options& o, std::ostream& out) {
   sigaction(SIGTERM, &sa, nullptr);
 
   // The orchestrator watches the run on the events topic (progress, errors).
-  run_context ctx(so, orchestrator_sender);
+  run_context ctx(so, orchestrator_sender, "orchestrator");
   inbox<armada_ServiceEvent> events(ctx, ctx.events_topic, dds::qos().reliable().keep_all().transient_local(), "events",
                                     64, false);
+  inbox<armada_ServiceEvent> progress(ctx, ctx.progress_topic, ctx.progress_qos(), "progress", 8, false);
 
   std::vector<child> kids;
   auto start = [&](const std::string& name, std::vector<std::string> extra) {
     std::vector<std::string> args = common;
     args.insert(args.end(), extra.begin(), extra.end());
-    kids.push_back({name, spawn(bin + "/armada-" + name.substr(0, name.find('-')), args, dir / "logs" / (name + ".log")), {}});
+    const std::string exe = bin + "/armada-" + name.substr(0, name.find('-'));
+    kids.push_back({name, spawn(exe, args, dir / "logs" / (name + ".log")), {}, args, exe});
+  };
+  // Injected crashes (scenario faults.crashes): SIGKILL when the run reaches `at`, a
+  // restart (with --restart) `restart_after` wall seconds later.
+  struct pending_crash {
+    crash_spec spec;
+    bool killed = false, restarted = false;
+    clock_type::time_point killed_at{};
+  };
+  std::vector<pending_crash> crashes;
+  for (const crash_spec& c : sc.crashes) crashes.push_back({c});
+  auto find_child = [&](const std::string& name) -> child& {
+    for (auto& c : kids)
+      if (c.name == name) return c;
+    throw std::logic_error("no service " + name);
   };
   start("topology", {});
   if (o.record) start("logger", {"--out", o.out_dir});
@@ -193,23 +213,59 @@ int run_command(const run_command_options& o, std::ostream& out) {
   int rc = 0;
   const bool tty = isatty(2);
   child& logger = kids[1];
+  std::optional<double> start_epoch;  // realtime: the leader's announced start
+  auto crashed_on_purpose = [&](const child& c) {
+    return std::any_of(crashes.begin(), crashes.end(),
+                       [&](const pending_crash& p) { return p.spec.service == c.name && p.killed && !p.restarted; });
+  };
   while (true) {
     reap(kids);
-    events.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
-      if (e.header.sender_id == logger_sender && e.kind == armada_EVENT_INFO) sim_t = e.value;
-      if (e.kind == armada_EVENT_ERROR) std::cerr << (tty ? "\r" : "") << "service " << e.header.sender_id << ": " << e.text << "\n";
+    progress.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
+      if (e.header.sender_id == logger_sender) sim_t = e.value;
       return std::nullopt;
     });
+    events.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
+      if (e.header.sender_id == leader_sender && e.kind == armada_EVENT_STARTED && e.value > 0 && !start_epoch) start_epoch = e.value;
+      if (e.kind == armada_EVENT_ERROR) std::cerr << (tty ? "\r" : "") << "service " << e.service << ": " << e.text << "\n";
+      return std::nullopt;
+    });
+    for (pending_crash& p : crashes) {
+      child& c = find_child(p.spec.service);
+      if (!p.killed && sim_t >= p.spec.at.seconds() && !c.status) {
+        kill(c.pid, SIGKILL);
+        int st = 0;
+        waitpid(c.pid, &st, 0);
+        c.status = 128 + SIGKILL;
+        p.killed = true;
+        p.killed_at = clock_type::now();
+        ctx.event(armada_EVENT_CRASH_INJECTED, fmt::format("killed {} (SIGKILL) at t = {:.3f} s", c.name, sim_t), 0, sim_t, 0, c.name);
+        std::cerr << (tty ? "\r" : "") << "fault: killed " << c.name << " at t = " << std::fixed << std::setprecision(2) << sim_t
+                  << " s" << (p.spec.restart_after ? "" : " (no restart)") << "\n";
+      }
+      if (p.killed && !p.restarted && p.spec.restart_after &&
+          clock_type::now() - p.killed_at >= std::chrono::duration<double>(*p.spec.restart_after)) {
+        std::vector<std::string> args = c.args;
+        args.push_back("--restart");
+        if (start_epoch) args.insert(args.end(), {"--start-epoch", fmt::format("{:.6f}", *start_epoch)});
+        ++c.restarts;
+        c.pid = spawn(c.exe, args, dir / "logs" / (c.name + ".restart-" + std::to_string(c.restarts) + ".log"));
+        c.status.reset();
+        p.restarted = true;
+        const double down = std::chrono::duration<double>(clock_type::now() - p.killed_at).count();
+        ctx.event(armada_EVENT_RESTARTED, fmt::format("restarted {} after {:.3f} s", c.name, down), 0, down, 0, c.name);
+        std::cerr << (tty ? "\r" : "") << "fault: restarted " << c.name << " after " << std::setprecision(2) << down << " s\n";
+      }
+    }
     if (g_signal.load()) {
       std::cerr << "\ninterrupted: stopping every service\n";
       stop_all(kids, 5000ms);
       rc = 130;
       break;
     }
-    if (logger.status) break;
+    if (logger.status && !crashed_on_purpose(logger)) break;
     bool failed = false;
     for (auto& c : kids)
-      if (c.status && *c.status != 0) {
+      if (c.status && *c.status != 0 && !crashed_on_purpose(c)) {
         std::cerr << (tty ? "\n" : "") << "service " << c.name << " exited with status " << *c.status << " (see "
                   << (dir / "logs" / (c.name + ".log")).string() << ")\n";
         failed = true;
@@ -234,7 +290,7 @@ int run_command(const run_command_options& o, std::ostream& out) {
   if (rc == 0) {
     stop_all(kids, 5000ms);
     for (auto& c : kids)
-      if (c.status && *c.status != 0 && *c.status != 128 + SIGTERM) {
+      if (c.status && *c.status != 0 && *c.status != 128 + SIGTERM && !crashed_on_purpose(c)) {
         std::cerr << "service " << c.name << " exited with status " << *c.status << "\n";
         rc = 1;
       }

@@ -84,16 +84,83 @@ private:
   clock_type::time_point since_, last_{};
 };
 
+/// The inputs of a lockstep service that may stop coming: a crashed peer. An input
+/// waits for its sample of each step; once a step has waited `time.lockstep_timeout`, or
+/// DDS reports its writer's liveliness lost, the input counts as lost (an
+/// EVENT_INPUT_LOST) and the steps go on without it (the service's missing-data rule)
+/// until it sends a sample of a recent step again (EVENT_INPUT_RESUMED). Without
+/// crashes nothing is ever lost, and lockstep stays exact.
+class lockstep_inputs {
+public:
+  explicit lockstep_inputs(run_context& ctx)
+      : ctx_(&ctx),
+        timeout_(std::chrono::duration_cast<clock_type::duration>(std::chrono::duration<double>(ctx.sc().lockstep_timeout))) {}
+
+  /// `what` names the stream in events, `peer` the service that writes it.
+  std::size_t add(std::string what, std::string peer) {
+    inputs_.push_back({std::move(what), std::move(peer), false});
+    return inputs_.size() - 1;
+  }
+  bool lost(std::size_t i) const { return inputs_[i].lost; }
+  bool any_lost() const {
+    return std::any_of(inputs_.begin(), inputs_.end(), [](const input& in) { return in.lost; });
+  }
+  /// Step k runs now; `newest` is the newest step that input i has queued. A lost input
+  /// that sends from step k - 1 on again is waited for again.
+  void seen(std::size_t i, std::optional<std::uint64_t> newest, std::int64_t k) {
+    input& in = inputs_[i];
+    if (!in.lost || !newest || static_cast<std::int64_t>(*newest) + 1 < k) return;
+    in.lost = false;
+    ctx_->event(armada_EVENT_INPUT_RESUMED, fmt::format("{}: {} is back (its step {})", ctx_->name(), in.what, *newest), 0,
+                static_cast<double>(*newest), static_cast<std::uint64_t>(k), in.peer);
+  }
+  /// Step k has waited `stalled`; `missing(i)` tells whether input i lacks its sample of
+  /// step k. Marks as lost the missing inputs whose peer DDS reports dead, or every
+  /// missing input after the timeout. True if any input was newly lost.
+  template <class Missing>
+  bool give_up(std::int64_t k, clock_type::duration stalled, Missing&& missing) {
+    bool changed = false;
+    for (std::size_t i = 0; i < inputs_.size(); ++i) {
+      input& in = inputs_[i];
+      if (in.lost || !missing(i)) continue;
+      const bool dead = ctx_->peer_lost(in.peer);
+      if (!dead && stalled < timeout_) continue;
+      in.lost = true;
+      changed = true;
+      const double waited = std::chrono::duration<double>(stalled).count();
+      ctx_->event(armada_EVENT_INPUT_LOST,
+                  fmt::format("{}: {} counts as lost from step {} ({} after {:.3f} s)", ctx_->name(), in.what, k,
+                              dead ? "its writer lost liveliness" : "no sample", waited),
+                  0, waited, static_cast<std::uint64_t>(k), in.peer);
+    }
+    return changed;
+  }
+
+private:
+  struct input {
+    std::string what, peer;
+    bool lost;
+  };
+  run_context* ctx_;
+  clock_type::duration timeout_;
+  std::vector<input> inputs_;
+};
+
 /// Lockstep without a thread hop. `advance` takes what has arrived and runs every step
 /// whose inputs are complete; it is called on Cyclone's delivery thread whenever one of
 /// the inputs gets data (pass `trigger()` to `run_context::watch`), under a mutex, so
 /// a step's reply leaves from the thread that received its last input. The service's
-/// own thread only starts it, reports stalls and waits for the end.
+/// own thread only starts it, reports stalls, gives up on inputs that stopped coming
+/// (`idle`) and waits for the end.
 class inline_lockstep {
 public:
   /// `advance(k)`: runs steps from k on; returns the next step it still waits for.
   using advance_fn = std::function<std::int64_t(std::int64_t)>;
-  inline_lockstep(run_context& ctx, advance_fn advance) : ctx_(&ctx), advance_(std::move(advance)) {}
+  /// `idle(k, stalled)`: step k has waited `stalled`; true to run `advance` now (an input
+  /// was given up, or steps go on without one). Called under the same mutex.
+  using idle_fn = std::function<bool(std::int64_t, clock_type::duration)>;
+  inline_lockstep(run_context& ctx, advance_fn advance, idle_fn idle = {})
+      : ctx_(&ctx), advance_(std::move(advance)), idle_(std::move(idle)) {}
 
   dds::status_listener::data_handler trigger() {
     return [this] { pump(); };
@@ -111,21 +178,26 @@ public:
     pump();  // what arrived before the start
     stall_reporter stall(*ctx_);
     std::int64_t seen = first;
+    auto since = clock_type::now();
+    bool busy = false;
     while (!ctx_->stopping()) {
       ctx_->rethrow_listener_errors();
       std::int64_t k;
       {
         std::lock_guard lock(mutex_);
+        if (idle_) busy = idle_(next_, clock_type::now() - since);
+        if (busy) next_ = advance_(next_);
         k = next_;
       }
       if (k > last) break;
       if (k != seen) {
         seen = k;
+        since = clock_type::now();
         stall.progressed();
       } else {
         stall.waiting(k, describe);
       }
-      std::this_thread::sleep_for(20ms);
+      std::this_thread::sleep_for(busy ? 2ms : 20ms);
     }
     std::lock_guard lock(mutex_);
     started_ = false;  // stopped: late deliveries no longer step
@@ -139,9 +211,41 @@ private:
 
   run_context* ctx_;
   advance_fn advance_;
+  idle_fn idle_;
   std::mutex mutex_;
   bool started_ = false;
   std::int64_t next_ = 0;
+};
+
+/// Where the run is: the logger's newest progress (RunProgress, durable). Restarted
+/// services join there; a plant whose controller is gone paces by it.
+class run_progress {
+public:
+  explicit run_progress(run_context& ctx)
+      : in_(ctx, ctx.progress_topic, ctx.progress_qos(), "progress", 8, false) {}
+  /// The steps the logger has recorded (-1: no news yet).
+  std::int64_t recorded() {
+    in_.drain([this](const armada_ServiceEvent& e) -> std::optional<reject> {
+      if (e.header.sender_id != logger_sender) return reject::unknown_sender;
+      recorded_ = std::max(recorded_, static_cast<std::int64_t>(e.header.step));
+      last_news_ = clock_type::now();
+      return std::nullopt;
+    });
+    return recorded_;
+  }
+  /// Waits up to `patience` for the first news.
+  std::int64_t wait(run_context& ctx, clock_type::duration patience) {
+    const auto until = clock_type::now() + patience;
+    while (recorded() < 0 && clock_type::now() < until && !ctx.stopping()) std::this_thread::sleep_for(5ms);
+    return recorded_;
+  }
+  clock_type::duration since_news() const { return clock_type::now() - last_news_; }
+  dds::reader<armada_ServiceEvent>& reader() { return in_.reader(); }
+
+private:
+  inbox<armada_ServiceEvent> in_;
+  std::int64_t recorded_ = -1;
+  clock_type::time_point last_news_ = clock_type::now();
 };
 
 /// Wall-clock pacing for realtime mode: tick k happens at start + (k + phase) * step / rtf.
@@ -163,6 +267,12 @@ public:
     timer_.expires_at(at);
     timer_.wait();
     late_.push_back(std::chrono::duration<double, std::micro>(clock_type::now() - at).count());
+  }
+  /// The first tick that is not yet due (a restart joins there).
+  std::int64_t next_tick() const {
+    const auto now = clock_type::now();
+    if (now <= start_) return 0;
+    return (now - start_) / period_ + 1;
   }
   struct lateness {
     std::uint64_t ticks = 0;
@@ -202,6 +312,11 @@ private:
 /// (durable) events topic, and every service paces from it. Same host, or hosts with
 /// synchronised clocks (see README).
 clock_type::time_point announced_start(run_context& ctx) {
+  if (ctx.options().start_epoch) {
+    const auto at = std::chrono::system_clock::time_point(std::chrono::duration_cast<std::chrono::system_clock::duration>(
+        std::chrono::duration<double>(*ctx.options().start_epoch)));
+    return clock_type::now() + std::chrono::duration_cast<clock_type::duration>(at - std::chrono::system_clock::now());
+  }
   inbox<armada_ServiceEvent> ev(ctx, ctx.events_topic, dds::qos().reliable().keep_all().transient_local(), "events", 64, false);
   std::optional<double> epoch;
   auto since = clock_type::now();
@@ -241,7 +356,7 @@ std::size_t follower_count(const run_context& ctx) { return ctx.sc().sim.followe
 
 // ---------------------------------------------------------------------------------------
 int run_topology(const service_options& o) {
-  run_context ctx(o, topology_sender);
+  run_context ctx(o, topology_sender, "topology");
   const simulation_config& sim = ctx.sc().sim;
   // Version 1 is the scenario's graph from step 0; each graph change is a further version
   // from its step. All are published at once (durable), so every follower knows every
@@ -283,24 +398,16 @@ int run_topology(const service_options& o) {
 
 // ---------------------------------------------------------------------------------------
 int run_leader(const service_options& o) {
-  run_context ctx(o, leader_sender);
+  run_context ctx(o, leader_sender, "leader");
   const auto traj = make_leader(ctx.sc().sim.leader);
   const std::int64_t K = ctx.steps();
   const std::size_t N = follower_count(ctx);
   dds::writer<armada_LeaderState> w(ctx.pub(), ctx.leader_topic, ctx.state_qos());
-  // Lockstep pacing: the logger reports the steps it has recorded (a progress event every
+  // Lockstep pacing: the logger reports the steps it has recorded (RunProgress, every
   // few dozen steps); the leader stays at most `window` steps ahead of that. Reading the
   // torques instead would add a delivery per follower and step.
-  inbox<armada_ServiceEvent> events(ctx, ctx.events_topic, dds::qos().reliable().keep_all().transient_local(), "events", 64,
-                                    false);
-  std::int64_t recorded = -1;
-  auto drain = [&] {
-    events.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
-      if (e.header.sender_id == logger_sender && e.kind == armada_EVENT_INFO)
-        recorded = std::max(recorded, static_cast<std::int64_t>(e.header.step) - 1);
-      return std::nullopt;
-    });
-  };
+  run_progress progress(ctx);
+  ctx.watch(progress.reader(), "the logger's progress", {}, "logger");
   auto publish = [&](std::int64_t k) {
     const leader_sample L = traj->at(sim_time::at_step(k, ctx.sc().sim.step));
     armada_LeaderState s{};
@@ -311,40 +418,54 @@ int run_leader(const service_options& o) {
     w.write(s);
   };
   if (!wait_matched(ctx, w, N + 1, "LeaderState")) return 0;
+  // A restart joins where the run is (what the logger recorded last).
+  std::int64_t first = 0;
+  if (o.restart && ctx.lockstep()) first = std::max<std::int64_t>(0, progress.wait(ctx, 2s));
   // Realtime: everyone paces from a start time one second ahead (announced here), so
   // that every service is waiting, warm, when step 0 comes.
   const auto start_sys = std::chrono::system_clock::now() + 1s;
   const auto start = clock_type::now() + 1s;
-  ctx.event(armada_EVENT_STARTED, fmt::format("leader started ({} steps, {})", K, to_string(ctx.sc().mode)), 0,
-            ctx.lockstep() ? 0.0 : epoch_seconds(start_sys));
+  if (o.restart)
+    ctx.event(armada_EVENT_INFO, fmt::format("leader restarted: publishing from step {}", first), 0, 0.0,
+              static_cast<std::uint64_t>(first));
+  else
+    ctx.event(armada_EVENT_STARTED, fmt::format("leader started ({} steps, {})", K, to_string(ctx.sc().mode)), 0,
+              ctx.lockstep() ? 0.0 : epoch_seconds(start_sys));
   if (ctx.lockstep()) {
     // The leader needs no input, so it only bounds how far ahead it runs. It polls: it
-    // is off the critical path, and wake-ups cost the others CPU.
+    // is off the critical path, and wake-ups cost the others CPU. While the logger is
+    // gone (no progress for the lockstep timeout), it runs at five times real time.
     constexpr std::int64_t window = 128;
-    for (std::int64_t k = 0; k <= K && !ctx.stopping(); ++k) {
-      while (!ctx.stopping() && k > recorded + window) {
+    const auto timeout = std::chrono::duration_cast<clock_type::duration>(
+        std::chrono::duration<double>(ctx.sc().lockstep_timeout));
+    const auto step_wall = std::chrono::duration_cast<clock_type::duration>(
+        std::chrono::duration<double>(ctx.sc().sim.step.seconds() / 5));
+    for (std::int64_t k = first; k <= K && !ctx.stopping(); ++k) {
+      while (!ctx.stopping() && k > progress.recorded() + window) {
+        if (progress.since_news() > timeout || ctx.peer_lost("logger")) {
+          std::this_thread::sleep_for(step_wall);
+          break;
+        }
         std::this_thread::sleep_for(1ms);
-        drain();
       }
       publish(k);
     }
   } else {
-    pacer p(ctx, start, 0.0);
-    for (std::int64_t k = 0; k <= K && !ctx.stopping(); ++k) {
+    pacer p(ctx, o.restart ? announced_start(ctx) : start, 0.0);
+    for (std::int64_t k = o.restart ? p.next_tick() : 0; k <= K && !ctx.stopping(); ++k) {
       p.wait(k);
       publish(k);
-      drain();
     }
     p.report(ctx, "leader", 0, 0, "late inputs (none: the leader has no inputs)");
   }
   ctx.event(armada_EVENT_STOPPED, "leader finished its trajectory", 0, 0.0, static_cast<std::uint64_t>(K));
-  serve_until_stopped(ctx, drain);
+  serve_until_stopped(ctx, [] {});
   return 0;
 }
 
 // ---------------------------------------------------------------------------------------
 int run_plant(const service_options& o) {
-  run_context ctx(o, static_cast<std::uint32_t>(o.id));
+  run_context ctx(o, static_cast<std::uint32_t>(o.id), "plant-" + std::to_string(o.id));
   const follower_setup& f = follower_of(ctx, o.id);
   const planar_arm model(link_lengths(f.arm), ctx.sc().sim.gravity);
   plant p(model, model.theta(f.arm), f.q0, f.qd0);
@@ -398,30 +519,70 @@ int run_plant(const service_options& o) {
                 id, sim_time::at_step(k + 1, ctx.sc().sim.step).seconds(), static_cast<std::uint64_t>(k + 1));
     }
   };
-  inline_lockstep lockstep(ctx, [&](std::int64_t k) {
-    drain();
-    for (; k < K; ++k) {
-      const torque_payload* tau = mine.at(static_cast<std::uint64_t>(k));
-      if (!tau) break;
-      apply(k, *tau);
-      publish(k + 1);
-    }
-    return k;
-  });
+  // Lockstep: step k waits for the torque of step k. If the controller is gone (see
+  // lockstep_inputs), the plant holds the last torque and keeps stepping, at most
+  // `window` steps ahead of what the logger recorded.
+  lockstep_inputs inputs(ctx);
+  const std::size_t torque_in = inputs.add("the torque of follower " + std::to_string(id), "follower-" + std::to_string(id));
+  std::optional<run_progress> progress;
+  if (ctx.lockstep()) progress.emplace(ctx);
+  constexpr std::int64_t window = 64;
+  torque_payload held{small_vector::Zero(n), false};
+  std::uint64_t held_steps = 0;
+  inline_lockstep lockstep(
+      ctx,
+      [&](std::int64_t k) {
+        drain();
+        for (; k < K; ++k) {
+          const auto uk = static_cast<std::uint64_t>(k);
+          inputs.seen(torque_in, mine.newest_step(), k);
+          const torque_payload* tau = mine.at(uk);
+          if (tau) {
+            held = *tau;
+          } else {
+            const bool skipped = mine.oldest_step() && *mine.oldest_step() > uk;
+            if (!inputs.lost(torque_in) && !skipped) break;
+            if (k > progress->recorded() + window) break;
+            tau = &held;
+            ++held_steps;
+          }
+          apply(k, *tau);
+          publish(k + 1);
+        }
+        return k;
+      },
+      [&](std::int64_t k, clock_type::duration stalled) {
+        const bool gave_up = inputs.give_up(k, stalled, [&](std::size_t) { return mine.at(static_cast<std::uint64_t>(k)) == nullptr; });
+        return gave_up || inputs.lost(torque_in);
+      });
   ctx.watch(torques.reader(), "torque of follower " + std::to_string(id),
-            ctx.lockstep() ? lockstep.trigger() : dds::status_listener::data_handler{});
+            ctx.lockstep() ? lockstep.trigger() : dds::status_listener::data_handler{}, "follower-" + std::to_string(id));
   if (!wait_matched(ctx, wj, 2, "JointState") || !wait_matched(ctx, we, ee_readers, "EndEffectorState")) return 0;
+  // A restart begins again from the initial state (a reset), at the step the run is at.
+  std::int64_t first = 0;
+  if (o.restart && ctx.lockstep()) {
+    first = std::min<std::int64_t>(K - 1, std::max<std::int64_t>(0, progress->wait(ctx, 2s)));
+    ctx.event(armada_EVENT_RESET, fmt::format("plant {} restarted: reset to its initial state at step {}", id, first), id,
+              sim_time::at_step(first, ctx.sc().sim.step).seconds(), static_cast<std::uint64_t>(first));
+  }
   ctx.event(armada_EVENT_STARTED, fmt::format("plant {} started ({} joints)", id, n), id);
   if (ctx.lockstep()) {
-    publish(0);
-    lockstep.run(0, K - 1, [&] { return fmt::format("the torque of follower {}", id); });
+    publish(first);
+    lockstep.run(first, K - 1, [&] { return fmt::format("the torque of follower {}", id); });
+    if (held_steps > 0)
+      ctx.event(armada_EVENT_WARNING, fmt::format("plant {} held its last torque for {} steps (no controller)", id, held_steps), id,
+                static_cast<double>(held_steps));
   } else {
     pacer pc(ctx, announced_start(ctx), 0.0);
     torque_payload hold{small_vector::Zero(n), false};
     std::int64_t stale = 0;
-    pc.wait(0);
-    publish(0);
-    for (std::int64_t k = 0; k < K && !ctx.stopping(); ++k) {
+    const std::int64_t k0 = o.restart ? std::min(K, pc.next_tick()) : 0;
+    pc.wait(k0);
+    publish(k0);
+    if (o.restart)
+      ctx.event(armada_EVENT_RESET, fmt::format("plant {} restarted: reset to its initial state at step {}", id, k0), id,
+                sim_time::at_step(k0, ctx.sc().sim.step).seconds(), static_cast<std::uint64_t>(k0));
+    for (std::int64_t k = k0; k < K && !ctx.stopping(); ++k) {
       pc.wait(k + 1);
       drain();
       // The torque of step k should be here; if it is late, the last one is held.
@@ -443,7 +604,7 @@ int run_plant(const service_options& o) {
 
 // ---------------------------------------------------------------------------------------
 int run_follower(const service_options& o) {
-  run_context ctx(o, static_cast<std::uint32_t>(o.id));
+  run_context ctx(o, static_cast<std::uint32_t>(o.id), "follower-" + std::to_string(o.id));
   const follower_setup& f = follower_of(ctx, o.id);
   const planar_arm model(link_lengths(f.arm), ctx.sc().sim.gravity);
   adaptive_controller ctrl(model, f.controller, f.theta_hat0);
@@ -509,8 +670,19 @@ int run_follower(const service_options& o) {
   std::vector<neighbour_state> inbox_states;
   // Faults (scenario `faults`) are applied here, on the receiving side of each link, in
   // simulated time: the same model and random streams as `armada simulate`.
+  // In lockstep they are also what keeps the steps going when an input stops coming (a
+  // crashed peer, see lockstep_inputs): its term is missing, under the follower's
+  // missing-data policy. Without faults the links pass every sample through unchanged.
   std::optional<follower_links> links;
-  if (ctx.sc().sim.faults.any()) links.emplace(static_cast<int>(id), ctx.sc().sim.faults, f.missing, ctx.sc().sim.step);
+  const bool faulty = ctx.sc().sim.faults.any();
+  if (faulty || ctx.lockstep()) links.emplace(static_cast<int>(id), ctx.sc().sim.faults, f.missing, ctx.sc().sim.step);
+  lockstep_inputs inputs(ctx);
+  const std::size_t own_in = inputs.add("the joint state of plant " + std::to_string(id), "plant-" + std::to_string(id));
+  const std::size_t leader_in = inputs.add("the leader state", "leader");
+  std::vector<std::size_t> nb_in(N + 1, 0);  // by 1-based neighbour id
+  for (std::size_t j = 1; j <= N; ++j)
+    if (j != id) nb_in[j] = inputs.add("the end effector of plant " + std::to_string(j), "plant-" + std::to_string(j));
+  std::vector<bool> nb_present;
   std::vector<std::int64_t> offered(N + 1, -1);  // last step offered per link (0: the leader)
   bool diverged = false;
   const std::int64_t sample_every = ctx.sc().output.sample_period / ctx.sc().sim.step;
@@ -535,7 +707,12 @@ int run_follower(const service_options& o) {
     d.singular = out.singular;
     wd.write(d);
   };
-  // One exchange step with inputs for step k; returns false if an input is missing.
+  // In lockstep an input without its sample of step k is waited for, unless it counts as
+  // lost or its sender is already past step k (it restarted there).
+  auto may_skip = [&](std::size_t input, const auto& q, std::uint64_t uk) {
+    return inputs.lost(input) || (q.oldest_step() && *q.oldest_step() > uk);
+  };
+  // One exchange step with inputs for step k; returns false if it waits for an input.
   auto step = [&](std::int64_t k, bool exact) -> bool {
     const auto uk = static_cast<std::uint64_t>(k);
     const joint_payload* js = exact ? own.at(uk) : own.latest();
@@ -546,16 +723,19 @@ int run_follower(const service_options& o) {
       return true;
     }
     const list_version* lv = list_at(uk);
+    if (!lv) return false;
     const leader_sample* L = exact ? leader_q.at(uk) : leader_q.latest();
-    if (!lv || !L) return false;
+    if (!L && !(exact && may_skip(leader_in, leader_q, uk))) return false;
     inbox_states.clear();
+    nb_present.clear();
     for (const neighbour& nb : lv->nbs) {
       auto& q = from[static_cast<std::size_t>(nb.index)];
       const ee_payload* e = exact ? q.at(uk) : q.latest();
-      if (!e) return false;
-      inbox_states.push_back({nb.weight, e->x, e->xd});
+      if (!e && !(exact && may_skip(nb_in[static_cast<std::size_t>(nb.index + 1)], q, uk))) return false;
+      inbox_states.push_back(e ? neighbour_state{nb.weight, e->x, e->xd} : neighbour_state{nb.weight, {}, {}});
+      nb_present.push_back(e != nullptr);
     }
-    leader_sample L_used = *L;
+    leader_sample L_used = L ? *L : leader_sample{};
     double b = lv->b;
     if (links) {
       // Offer each link's new sample (every step's in lockstep), then take what arrived.
@@ -565,8 +745,10 @@ int run_follower(const service_options& o) {
         offered[link] = st;
         return st;
       };
-      if (auto s = offer_step(0, leader_q.newest_step())) links->offer_leader(*s, *L);
+      if (L)
+        if (auto s = offer_step(0, leader_q.newest_step())) links->offer_leader(*s, *L);
       for (std::size_t m = 0; m < lv->nbs.size(); ++m) {
+        if (!nb_present[m]) continue;
         const int j = lv->nbs[m].index + 1;
         if (auto s = offer_step(static_cast<std::size_t>(j), from[static_cast<std::size_t>(j - 1)].newest_step()))
           links->offer_neighbour(j, *s, inbox_states[m].x, inbox_states[m].xd);
@@ -604,24 +786,73 @@ int run_follower(const service_options& o) {
       wl.wait(100ms);
     }
   }
-  inline_lockstep lockstep(ctx, [&](std::int64_t k) {
-    drain();
-    while (k <= K && step(k, true)) ++k;
-    return k;
-  });
+  // Lockstep inputs that may stop coming: the own plant, the leader, the neighbours of
+  // the current list.
+  auto for_each_input = [&](std::int64_t k, auto&& fn) {
+    const auto uk = static_cast<std::uint64_t>(k);
+    fn(own_in, own, uk);
+    fn(leader_in, leader_q, uk);
+    if (const list_version* lv = list_at(uk))
+      for (const neighbour& nb : lv->nbs) fn(nb_in[static_cast<std::size_t>(nb.index + 1)], from[static_cast<std::size_t>(nb.index)], uk);
+  };
+  inline_lockstep lockstep(
+      ctx,
+      [&](std::int64_t k) {
+        drain();
+        while (k <= K) {
+          for_each_input(k, [&](std::size_t i, const auto& q, std::uint64_t) { inputs.seen(i, q.newest_step(), k); });
+          if (!own.at(static_cast<std::uint64_t>(k)) && own.oldest_step() && static_cast<std::int64_t>(*own.oldest_step()) > k) {
+            // The plant went on without this controller (or restarted): join it there.
+            const auto to = static_cast<std::int64_t>(*own.oldest_step());
+            ctx.event(armada_EVENT_INFO, fmt::format("follower {}: its plant is at step {}; going on from there (was at {})", id, to, k),
+                      id, static_cast<double>(to - k), static_cast<std::uint64_t>(to), "plant-" + std::to_string(id));
+            k = to;
+            continue;
+          }
+          if (!step(k, true)) break;
+          ++k;
+        }
+        return k;
+      },
+      [&](std::int64_t k, clock_type::duration stalled) {
+        std::vector<bool> missing(N + 2, false);
+        for_each_input(k, [&](std::size_t i, auto& q, std::uint64_t uk) { missing[i] = q.at(uk) == nullptr; });
+        const bool gave_up = inputs.give_up(k, stalled, [&](std::size_t i) { return missing[i]; });
+        return gave_up || inputs.any_lost();
+      });
   const auto trigger = ctx.lockstep() ? lockstep.trigger() : dds::status_listener::data_handler{};
-  ctx.watch(joints.reader(), "joint state of plant " + std::to_string(id), trigger);
-  ctx.watch(leaders.reader(), "leader state", trigger);
-  for (auto& [j, in] : ees) ctx.watch(in->reader(), "end effector of " + std::to_string(j), trigger);
+  ctx.watch(joints.reader(), "joint state of plant " + std::to_string(id), trigger, "plant-" + std::to_string(id));
+  ctx.watch(leaders.reader(), "leader state", trigger, "leader");
+  for (auto& [j, in] : ees) ctx.watch(in->reader(), "end effector of " + std::to_string(j), trigger, "plant-" + std::to_string(j));
+  ctx.watch(lists.reader(), "neighbour lists", {}, "topology");
   // Readers: the plant and the logger.
   if (!wait_matched(ctx, wt, 2, "TorqueCommand") || !wait_matched(ctx, wd, 1, "ControllerDiagnostics")) return 0;
   ctx.event(armada_EVENT_STARTED, fmt::format("follower {} started ({} neighbours, b = {})", id, list_at(0)->nbs.size(), list_at(0)->b), id);
   if (ctx.lockstep()) {
-    lockstep.run(0, K, [&] { return fmt::format("inputs of follower {}", id); });
+    std::int64_t first = 0;
+    if (o.restart) {
+      // Join where the run is: the first step at which every input has data. Old steps
+      // of the leader and the neighbours went by before this process subscribed.
+      const auto until = clock_type::now() + std::chrono::duration_cast<clock_type::duration>(
+                                                 std::chrono::duration<double>(ctx.sc().lockstep_timeout));
+      bool all = false;
+      while (!ctx.stopping() && !all && clock_type::now() < until) {
+        std::this_thread::sleep_for(5ms);
+        drain();
+        all = true;
+        for_each_input(0, [&](std::size_t, const auto& q, std::uint64_t) { all = all && !q.empty(); });
+      }
+      for_each_input(0, [&](std::size_t, const auto& q, std::uint64_t) {
+        if (q.oldest_step()) first = std::max(first, static_cast<std::int64_t>(*q.oldest_step()));
+      });
+      ctx.event(armada_EVENT_INFO, fmt::format("follower {} restarted: resuming from step {} with its initial estimate", id, first), id,
+                0.0, static_cast<std::uint64_t>(first));
+    }
+    lockstep.run(first, K, [&] { return fmt::format("inputs of follower {}", id); });
   } else {
     pacer pc(ctx, announced_start(ctx), 0.5);
     std::int64_t missed = 0;
-    for (std::int64_t k = 0; k <= K && !ctx.stopping(); ++k) {
+    for (std::int64_t k = o.restart ? pc.next_tick() : 0; k <= K && !ctx.stopping(); ++k) {
       pc.wait(k);
       drain();
       if (!step(k, false)) ++missed;
@@ -629,7 +860,7 @@ int run_follower(const service_options& o) {
     pc.report(ctx, fmt::format("follower-{}", id), id, static_cast<std::uint64_t>(missed), "steps without inputs");
   }
   std::optional<dds::writer<armada_LinkStats>> link_writer;
-  if (links) {
+  if (links && faulty) {
     // What the fault model did on each incoming link, for the run's summary (durable: the
     // logger may read it after its last step).
     link_writer.emplace(ctx.pub(), ctx.link_stats_topic, run_context::timing_qos().keep_last(32).durable_depth(32));
@@ -658,7 +889,7 @@ int run_follower(const service_options& o) {
 
 // ---------------------------------------------------------------------------------------
 int run_logger(const service_options& o) {
-  run_context ctx(o, logger_sender);
+  run_context ctx(o, logger_sender, "logger");
   if (o.out_dir.empty()) throw input_error("the logger needs --out DIR");
   std::filesystem::create_directories(o.out_dir);
   const std::filesystem::path dir(o.out_dir);
@@ -730,6 +961,23 @@ int run_logger(const service_options& o) {
   }
   // Everything of the run goes into run.mcap, as it travelled: the state streams, the
   // neighbour lists, the events and the loop timing.
+  // A restarted logger keeps what its previous run recorded: the files move aside
+  // (run.mcap -> run.before-restart-1.mcap, ...) and stay readable (a killed logger's
+  // MCAP file is readable up to its last chunk).
+  std::vector<std::string> previous_files;
+  if (o.restart) {
+    for (const char* name : {"run.mcap", "trajectory.csv", "summary.json"}) {
+      const std::filesystem::path from = dir / name;
+      if (!std::filesystem::exists(from)) continue;
+      for (int n = 1;; ++n) {
+        const std::filesystem::path to = dir / (from.stem().string() + ".before-restart-" + std::to_string(n) + from.extension().string());
+        if (std::filesystem::exists(to)) continue;
+        std::filesystem::rename(from, to);
+        previous_files.push_back(to.filename().string());
+        break;
+      }
+    }
+  }
   std::optional<run_recording> mcap;
   if (o.record) mcap.emplace(dir / "run.mcap", ctx);
   inbox<armada_NeighbourList> lists(ctx, ctx.neighbours_topic, ctx.durable_qos(), "neighbours", 64, false);
@@ -750,6 +998,13 @@ int run_logger(const service_options& o) {
     tap(*robots[i].torque, "TorqueCommand" + n, true);
     tap(*robots[i].diag, "ControllerDiagnostics" + n, false);
   }
+  struct logged_event {
+    armada_ServiceEventKind kind;
+    std::string service, peer;
+    double wall, value;
+    std::string text;
+  };
+  std::vector<logged_event> crash_log;  // every event, for the crashes section
   auto drain = [&] {
     lists.drain([](const armada_NeighbourList&) -> std::optional<reject> { return std::nullopt; });
     drain_timing();
@@ -768,15 +1023,25 @@ int run_logger(const service_options& o) {
     }
     events.drain([&](const armada_ServiceEvent& s) -> std::optional<reject> {
       if (s.header.sender_id != logger_sender) spdlog::info("event from {}: {}", s.header.sender_id, s.text);
+      crash_log.push_back({s.kind, s.service, s.peer, s.wall_time, s.value, s.text});
       return std::nullopt;
     });
   };
 
-  ctx.watch(leaders.reader(), "leader state");
+  ctx.watch(leaders.reader(), "leader state", {}, "leader");
+  ctx.watch(lists.reader(), "neighbour lists", {}, "topology");
+  // Lockstep inputs of the logger (see lockstep_inputs): 0 the leader, then per robot its
+  // joint state, end effector and torque.
+  lockstep_inputs inputs(ctx);
+  inputs.add("the leader state", "leader");
   for (std::size_t i = 0; i < N; ++i) {
     const std::string n = std::to_string(i + 1);
-    ctx.watch(robots[i].joint->reader(), "joint state " + n);
-    ctx.watch(robots[i].torque->reader(), "torque " + n);
+    ctx.watch(robots[i].joint->reader(), "joint state " + n, {}, "plant-" + n);
+    ctx.watch(robots[i].ee->reader(), "end effector " + n, {}, "plant-" + n);
+    ctx.watch(robots[i].torque->reader(), "torque " + n, {}, "follower-" + n);
+    inputs.add("the joint state of plant " + n, "plant-" + n);
+    inputs.add("the end effector of plant " + n, "plant-" + n);
+    inputs.add("the torque of follower " + n, "follower-" + n);
   }
   run_recorder rec(sc, (dir / "trajectory.csv").string());
   std::vector<step_record> records(N);
@@ -798,36 +1063,58 @@ int run_logger(const service_options& o) {
       std::chrono::duration<double>(std::max(0.2, 100 * sc.sim.step.seconds() / sc.realtime_factor)));
   std::optional<clock_type::time_point> waiting_since;
   std::int64_t incomplete = 0;
+  // The value recorded for a stream at a step: its sample of the step, or the newest
+  // before it (realtime after `patience`; lockstep when the stream counts as lost).
+  std::optional<leader_sample> last_leader;
+  std::vector<std::optional<joint_payload>> last_joint(N);
+  std::vector<std::optional<ee_payload>> last_ee(N);
+  std::vector<std::optional<torque_payload>> last_torque(N);
+  // Calls fn(input index, queue, last value) for every stream.
+  auto for_each_stream = [&](auto&& fn) {
+    fn(std::size_t{0}, lq, last_leader);
+    for (std::size_t i = 0; i < N; ++i) {
+      fn(1 + 3 * i, robots[i].jq, last_joint[i]);
+      fn(2 + 3 * i, robots[i].eq, last_ee[i]);
+      fn(3 + 3 * i, robots[i].tq, last_torque[i]);
+    }
+  };
   auto record_ready_steps = [&] {
     bool any = false;
     for (; k <= K; ++k) {
       const auto uk = static_cast<std::uint64_t>(k);
-      auto pick = [&](auto& q) { return lockstep ? q.at(uk) : q.at_or_before(uk); };
-      auto exact = [&](auto& q) { return q.oldest_step() == uk; };
-      const leader_sample* L = pick(lq);
-      bool complete = L && exact(lq);
-      bool present = L != nullptr;
-      for (std::size_t i = 0; i < N && present; ++i) {
-        robot& r = robots[i];
-        present = pick(r.jq) && pick(r.eq);
-        // A follower without inputs at a step published nothing; its plant held the last
-        // torque (or none), which is what is recorded.
-        complete = complete && present && exact(r.jq) && exact(r.eq) && (lockstep ? r.tq.at(uk) != nullptr : true);
-      }
+      bool complete = true, present = true;
+      for_each_stream([&](std::size_t in, auto& q, auto& last) {
+        inputs.seen(in, q.newest_step(), k);
+        const auto* v = q.at_or_before(uk);
+        const bool exact = v && q.oldest_step() == uk;
+        if (exact || (!lockstep && v)) {
+          if (!exact) complete = false;
+        } else if (lockstep && (inputs.lost(in) || (q.oldest_step() && *q.oldest_step() > uk))) {
+          // counts as lost, or its sender restarted past this step: recorded as held
+        } else {
+          complete = false;
+        }
+        // A follower without inputs at a step published nothing; its plant held the
+        // last torque (or none), which is what is recorded.
+        if (!v && !last && (in == 0 || in % 3 != 0)) present = false;  // torques (in % 3 == 0) may be missing
+      });
       if (!complete) {
         if (lockstep || !present) return any;
         if (!waiting_since) waiting_since = clock_type::now();
         if (clock_type::now() - *waiting_since < patience) return any;
         ++incomplete;
       }
+      if (!present) return any;
       waiting_since.reset();
+      for_each_stream([&](std::size_t, auto& q, auto& last) {
+        if (const auto* v = q.at_or_before(uk)) last = *v;
+      });
       const sim_time tk = sim_time::at_step(k, sc.sim.step);
       for (std::size_t i = 0; i < N; ++i) {
         robot& r = robots[i];
-        const joint_payload* j = pick(r.jq);
-        const ee_payload* e = pick(r.eq);
-        const torque_payload* t = pick(r.tq);
-        if (!t) t = &no_torque[i];
+        const joint_payload* j = &*last_joint[i];
+        const ee_payload* e = &*last_ee[i];
+        const torque_payload* t = last_torque[i] ? &*last_torque[i] : &no_torque[i];
         if (!r.diverged && (j->diverged || t->diverged)) r.diverged = tk;
         step_record& rr = records[i];
         rr.id = static_cast<int>(i + 1);
@@ -844,16 +1131,34 @@ int run_logger(const service_options& o) {
         rr.diverged = r.diverged;
       }
       if (!t0) t0 = clock_type::now();
-      rec.add(k, tk, L->x, records);
+      rec.add(k, tk, last_leader->x, records);
       any = true;
     }
     return any;
   };
+  // A restart joins where the run is: the first step at which every stream has data.
+  if (o.restart) {
+    const auto until = clock_type::now() + 2s;
+    bool have_all = false;
+    while (!ctx.stopping() && !have_all && clock_type::now() < until) {
+      std::this_thread::sleep_for(5ms);
+      drain();
+      have_all = true;
+      for_each_stream([&](std::size_t, auto& q, auto&) { have_all = have_all && !q.empty(); });
+    }
+    for_each_stream([&](std::size_t, auto& q, auto&) {
+      if (q.oldest_step()) k = std::max(k, static_cast<std::int64_t>(*q.oldest_step()));
+    });
+    ctx.event(armada_EVENT_INFO, fmt::format("logger restarted: recording from step {}", k), 0, 0.0, static_cast<std::uint64_t>(k));
+  }
+  const std::int64_t first_step = k;
+  auto stalled_since = clock_type::now();
   while (k <= K && !ctx.stopping()) {
     drain();
     const std::int64_t before = k;
     if (record_ready_steps()) {
       stall.progressed();
+      stalled_since = clock_type::now();
       // Progress (steps recorded so far) paces the leader and feeds armada run's display.
       if (k / 32 != before / 32 || clock_type::now() - last_progress > 500ms) {
         last_progress = clock_type::now();
@@ -862,6 +1167,15 @@ int run_logger(const service_options& o) {
       continue;
     }
     stall.waiting(k, [&] { return std::string("samples of every service"); });
+    if (lockstep) {
+      const auto uk = static_cast<std::uint64_t>(k);
+      std::vector<bool> missing(1 + 3 * N, false);
+      for_each_stream([&](std::size_t in, auto& q, auto&) {
+        const auto* v = q.at_or_before(uk);
+        missing[in] = !(v && q.oldest_step() == uk);
+      });
+      if (inputs.give_up(k, clock_type::now() - stalled_since, [&](std::size_t in) { return missing[in]; })) continue;
+    }
     if (mcap) mcap->flush_if_due();
     std::this_thread::sleep_for(2ms);
   }
@@ -872,7 +1186,10 @@ int run_logger(const service_options& o) {
   ctx.streams_ended();
   rec.finish();
   const double wall = t0 ? std::chrono::duration<double>(clock_type::now() - *t0).count() : 0.0;
-  run_info info{std::min<std::int64_t>(k, K + 1), wall, std::string("dds-") + to_string(sc.mode), {}, {}, {}, {}};
+  run_info info;
+  info.steps = std::min<std::int64_t>(k, K + 1) - first_step;
+  info.wall_seconds = wall;
+  info.mode = std::string("dds-") + to_string(sc.mode);
   // End-of-run reports come once each, right after the senders' last step: in realtime the
   // loop timing of the leader, every plant and every follower; with faults every
   // follower's link statistics. Wait a little for them.
@@ -895,6 +1212,37 @@ int run_logger(const service_options& o) {
       info.timing.push_back(t);
     }
     info.deadline_missed = missed;
+  }
+  if (o.restart) {
+    info.resumed_at_step = first_step;
+    info.previous_files = previous_files;
+  }
+  // Crashes: what the orchestrator injected (durable events) and who noticed, when.
+  for (const logged_event& kill : crash_log) {
+    if (kill.kind != armada_EVENT_CRASH_INJECTED) continue;
+    crash_report c;
+    c.service = kill.peer;
+    c.at_s = kill.value;
+    c.limit_s = 2 * o.lease;
+    std::optional<double> restart_wall;
+    for (const logged_event& e : crash_log) {
+      if (e.wall < kill.wall) continue;
+      if (e.kind == armada_EVENT_RESTARTED && e.peer == c.service && !restart_wall) {
+        restart_wall = e.wall;
+        c.down_s = e.value;
+      }
+      const bool noticed = e.peer == c.service && (e.kind == armada_EVENT_LIVELINESS_CHANGED || e.kind == armada_EVENT_INPUT_LOST);
+      if (noticed && e.service != c.service && (!restart_wall || e.wall < *restart_wall)) {
+        const std::string how = e.kind == armada_EVENT_LIVELINESS_CHANGED ? "liveliness" : "timeout";
+        const bool known = std::any_of(c.detections.begin(), c.detections.end(),
+                                       [&](const crash_report::detection& d) { return d.by == e.service && d.how == how; });
+        if (!known) c.detections.push_back({e.service, how, e.wall - kill.wall});
+      }
+      if ((e.kind == armada_EVENT_RESET && e.service == c.service) || (e.kind == armada_EVENT_INPUT_RESUMED && e.peer == c.service) ||
+          (restart_wall && e.service == c.service && e.kind == armada_EVENT_INFO && e.text.find("restarted") != std::string::npos))
+        c.notes.push_back(fmt::format("{} (+{:.3f} s)", e.text, e.wall - kill.wall));
+    }
+    info.crashes.push_back(std::move(c));
   }
   // In the order simulate lists them: per follower, the leader link, then by neighbour.
   for (std::size_t i = 1; i <= N; ++i) {

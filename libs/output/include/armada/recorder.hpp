@@ -66,6 +66,21 @@ struct recording_info {
   std::vector<recorded_stream> streams;
 };
 
+/// One service crash of a DDS run (scenario faults.crashes) and who noticed it.
+struct crash_report {
+  struct detection {
+    std::string by;     ///< the service that noticed ("follower-2")
+    std::string how;    ///< "liveliness" (its writer's lease ran out) or "timeout" (lockstep input lost)
+    double after_s = 0; ///< wall seconds from the kill
+  };
+  std::string service;               ///< "plant-2"
+  double at_s = 0;                   ///< simulated time of the kill
+  std::optional<double> down_s;      ///< wall seconds until the restart (none: not restarted)
+  std::vector<detection> detections; ///< first per (by, how), in time order
+  double limit_s = 0;                ///< twice the configured lease: detection must come before
+  std::vector<std::string> notes;    ///< what the others did (resets, rejoins)
+};
+
 struct run_info {
   std::int64_t steps = 0;
   double wall_seconds = 0.0;
@@ -79,6 +94,12 @@ struct run_info {
   /// With faults: per link ("leader->i", "j->i") what the fault model did (summary.json
   /// "faults.links").
   std::vector<std::pair<std::string, link_stats>> links;
+  /// Crashes the orchestrator injected (summary.json "crashes").
+  std::vector<crash_report> crashes;
+  /// A restarted logger recorded from this step on; the steps before are in the files it
+  /// moved aside (summary.json "recording.resumed_at_step", "recording.previous_files").
+  std::optional<std::int64_t> resumed_at_step;
+  std::vector<std::string> previous_files;
 };
 
 /// One follower at one exchange step, as any transport delivers it.

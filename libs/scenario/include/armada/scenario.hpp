@@ -7,6 +7,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "armada/simulator.hpp"
 
@@ -19,6 +20,15 @@ public:
 };
 
 enum class time_mode { lockstep, realtime };
+
+/// A service crash the orchestrator injects (`faults.crashes`, DDS runs only): SIGKILL
+/// when the run reaches simulated time `at`, a restart `restart_after` seconds of wall
+/// time later (none: it stays dead).
+struct crash_spec {
+  std::string service;                 ///< "leader", "topology", "logger", "plant-<i>", "follower-<i>"
+  sim_duration at;                     ///< simulated time of the kill
+  std::optional<double> restart_after; ///< wall seconds from the kill to the restart
+};
 
 struct output_config {
   sim_duration sample_period = sim_duration::from_ns(10'000'000);  ///< trajectory.csv period
@@ -34,6 +44,11 @@ struct scenario {
   double realtime_factor = 1.0;
   /// Realtime: deadline QoS of the state topics, in exchange periods (wall time).
   double deadline_periods = 5.0;
+  /// Lockstep: wall seconds a service waits for a step's input before that input counts
+  /// as lost (the peer is taken for dead until it sends again). Also a peer whose
+  /// liveliness DDS reports lost is taken for dead at once.
+  double lockstep_timeout = 3.0;
+  std::vector<crash_spec> crashes;  ///< faults.crashes, in time order
   simulation_config sim;   ///< with every initial value resolved (random draws done)
   Eigen::MatrixXd P;       ///< Lyapunov weight: given in graph.P or computed
   bool P_given = false;

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdint>
 #include <deque>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -35,6 +36,8 @@ struct service_options {
   bool record = true;                ///< logger: write DIR/run.mcap
   std::string dds_config;            ///< Cyclone XML or file URI; empty: isolated loopback
   double lease = 2.0;                ///< participant lease [s] (how soon a dead peer is noticed)
+  bool restart = false;              ///< a restart after a crash: join the run where it is
+  std::optional<double> start_epoch; ///< realtime restart: the run's start [s since the Unix epoch]
 };
 
 /// Sender ids in sample headers.
@@ -52,6 +55,7 @@ class run_context {
   service_options opt_;
   scenario sc_;
   std::uint32_t sender_;
+  std::string name_;
   dds::domain domain_;
   dds::participant pp_;
   dds::publisher pub_;
@@ -60,7 +64,8 @@ class run_context {
 public:
   /// Creates the domain (explicit configuration), participant and topics. Throws
   /// armada::dds::error or scenario_error.
-  run_context(const service_options& o, std::uint32_t sender_id);
+  /// `name` is the service's name in events ("plant-2", "logger").
+  run_context(const service_options& o, std::uint32_t sender_id, std::string name);
   ~run_context();
   run_context(const run_context&) = delete;
   run_context& operator=(const run_context&) = delete;
@@ -68,6 +73,7 @@ public:
   const scenario& sc() const { return sc_; }
   const service_options& options() const { return opt_; }
   std::uint32_t sender() const { return sender_; }
+  const std::string& name() const { return name_; }
   std::uint64_t run_id() const { return opt_.run_id; }
   std::int64_t steps() const { return sc_.sim.duration / sc_.sim.step; }
   bool lockstep() const { return sc_.mode == time_mode::lockstep; }
@@ -91,6 +97,10 @@ public:
   dds::topic<armada_ServiceEvent> events_topic;
   dds::topic<armada_LoopTiming> timing_topic;
   dds::topic<armada_LinkStats> link_stats_topic;
+  /// The logger's progress (ServiceEvent, see idl/armada.idl): durable, one sample.
+  dds::topic<armada_ServiceEvent> progress_topic;
+  /// QoS of RunProgress: reliable, TRANSIENT_LOCAL, KEEP_LAST 1, liveliness by lease.
+  dds::qos progress_qos() const;
   dds::topic<armada_EndEffectorState>& ee_topic(int id) { return ee_topics_.at(static_cast<std::size_t>(id - 1)); }
   dds::topic<armada_JointState>& joint_topic(int id) { return joint_topics_.at(static_cast<std::size_t>(id - 1)); }
   dds::topic<armada_TorqueCommand>& torque_topic(int id) { return torque_topics_.at(static_cast<std::size_t>(id - 1)); }
@@ -106,10 +116,10 @@ public:
 
   /// Publishes a ServiceEvent and logs it.
   void event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related = 0, double value = 0.0,
-             std::uint64_t step = 0);
+             std::uint64_t step = 0, const std::string& peer = {});
 
-  /// Publishes a progress event (EVENT_INFO, "progress", step = k, value = t [s]) without
-  /// logging it.
+  /// Publishes the logger's progress on RunProgress (EVENT_INFO, "progress", step = k,
+  /// value = t [s]) without logging it.
   void progress(std::int64_t k, double t);
 
   /// Reports the communication incidents of a reader or writer (liveliness changes,
@@ -117,7 +127,12 @@ public:
   /// context's Asio thread. `what` names the stream in the messages. If `on_data` is
   /// set, it is called on Cyclone's delivery thread whenever the reader gets data
   /// (`dds::data_delivery::inline_on_cyclone_thread`).
-  void watch(const dds::entity& e, const std::string& what, dds::status_listener::data_handler on_data = {});
+  /// `peer` names the service that writes what `e` reads: when its writers lose
+  /// liveliness the event names it and `peer_lost(peer)` turns true until one is back.
+  void watch(const dds::entity& e, const std::string& what, dds::status_listener::data_handler on_data = {},
+             const std::string& peer = {});
+  /// A watched reader of `peer` had live writers and has none now.
+  bool peer_lost(const std::string& peer) const;
   /// Rethrows the first exception an inline data handler (see `watch`) threw.
   void rethrow_listener_errors() const;
 
@@ -150,6 +165,14 @@ private:
   std::optional<dds::writer<armada_ServiceEvent>> events_;
   std::optional<dds::writer<armada_LoopTiming>> timing_writer_;
   std::deque<dds::status_listener> listeners_;
+  struct peer_watch {
+    std::string peer;
+    bool seen_alive = false;
+    std::uint32_t alive = 0;
+  };
+  mutable std::mutex peers_mutex_;
+  std::deque<peer_watch> peer_watches_;
+  std::optional<dds::writer<armada_ServiceEvent>> progress_writer_;
 };
 
 /// Partition name of a run.

@@ -28,6 +28,8 @@ inline void add_service_options(CLI::App& app, service_options& o, needs what) {
       ->check(CLI::IsMember({"lockstep", "realtime"}));
   app.add_option("--dds-config", o.dds_config, "Cyclone DDS XML or file URI (default: isolated loopback)");
   app.add_option("--lease", o.lease, "Participant lease [s]")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_flag("--restart", o.restart, "This is a restart after a crash: join the run where it is");
+  app.add_option("--start-epoch", o.start_epoch, "Realtime restart: the run's start time [s since the Unix epoch]");
   if (what == needs::id) app.add_option("--id", o.id, "Follower/plant id (1..N)")->required();
   if (what == needs::out) {
     app.add_option("--out", o.out_dir, "Output folder")->required();
