@@ -19,3 +19,15 @@ add_test(NAME e2e.faults.lossy_lockstep
 set_tests_properties(e2e.faults.lossy_lockstep PROPERTIES LABELS "e2e;faults" TIMEOUT 600)
 # Wall-clock pacing is judged against simulate: keep other heavy tests off the cores meanwhile.
 set_tests_properties(e2e.dds.realtime PROPERTIES RUN_SERIAL TRUE)
+# One crash-and-restart run per service kind (scenario faults.crashes), and one crash
+# without restart (lockstep goes on without the dead controller).
+foreach(svc leader topology logger plant-2 follower-3)
+  add_test(NAME faults.crash.${svc}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_run.py ${svc} $<TARGET_FILE_DIR:armada>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_${svc})
+  set_tests_properties(faults.crash.${svc} PROPERTIES LABELS "e2e;faults" TIMEOUT 300)
+endforeach()
+add_test(NAME faults.crash.follower-2_no_restart
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_run.py follower-2 $<TARGET_FILE_DIR:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_follower-2_no_restart --no-restart)
+set_tests_properties(faults.crash.follower-2_no_restart PROPERTIES LABELS "e2e;faults" TIMEOUT 300)

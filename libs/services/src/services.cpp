@@ -97,8 +97,10 @@ public:
         timeout_(std::chrono::duration_cast<clock_type::duration>(std::chrono::duration<double>(ctx.sc().lockstep_timeout))) {}
 
   /// `what` names the stream in events, `peer` the service that writes it.
-  std::size_t add(std::string what, std::string peer) {
-    inputs_.push_back({std::move(what), std::move(peer), false});
+  /// `upstream`: a service the peer itself depends on; when DDS reports it dead, this
+  /// input counts as lost too (a controller whose plant died sends nothing).
+  std::size_t add(std::string what, std::string peer, std::string upstream = {}) {
+    inputs_.push_back({std::move(what), std::move(peer), std::move(upstream), false, {}, {}});
     return inputs_.size() - 1;
   }
   bool lost(std::size_t i) const { return inputs_[i].lost; }
@@ -109,7 +111,11 @@ public:
   /// that sends from step k - 1 on again is waited for again.
   void seen(std::size_t i, std::optional<std::uint64_t> newest, std::int64_t k) {
     input& in = inputs_[i];
-    if (!in.lost || !newest || static_cast<std::int64_t>(*newest) + 1 < k) return;
+    if (newest) in.newest = std::max(in.newest.value_or(0), *newest);
+    // Back: a sample newer than any before the loss, of step k - 1 or later.
+    if (!in.lost || !newest || (in.newest_when_lost && *newest <= *in.newest_when_lost) ||
+        static_cast<std::int64_t>(*newest) + 1 < k)
+      return;
     in.lost = false;
     ctx_->event(armada_EVENT_INPUT_RESUMED, fmt::format("{}: {} is back (its step {})", ctx_->name(), in.what, *newest), 0,
                 static_cast<double>(*newest), static_cast<std::uint64_t>(k), in.peer);
@@ -124,13 +130,18 @@ public:
       input& in = inputs_[i];
       if (in.lost || !missing(i)) continue;
       const bool dead = ctx_->peer_lost(in.peer);
-      if (!dead && stalled < timeout_) continue;
+      const bool upstream_dead = !in.upstream.empty() && ctx_->peer_lost(in.upstream);
+      if (!dead && !upstream_dead && stalled < timeout_) continue;
       in.lost = true;
+      in.newest_when_lost = in.newest;
       changed = true;
       const double waited = std::chrono::duration<double>(stalled).count();
       ctx_->event(armada_EVENT_INPUT_LOST,
                   fmt::format("{}: {} counts as lost from step {} ({} after {:.3f} s)", ctx_->name(), in.what, k,
-                              dead ? "its writer lost liveliness" : "no sample", waited),
+                              dead            ? "its writer lost liveliness"
+                              : upstream_dead ? in.upstream + " lost liveliness"
+                                              : "no sample",
+                              waited),
                   0, waited, static_cast<std::uint64_t>(k), in.peer);
     }
     return changed;
@@ -138,8 +149,9 @@ public:
 
 private:
   struct input {
-    std::string what, peer;
+    std::string what, peer, upstream;
     bool lost;
+    std::optional<std::uint64_t> newest, newest_when_lost;
   };
   run_context* ctx_;
   clock_type::duration timeout_;
@@ -185,18 +197,17 @@ public:
       std::int64_t k;
       {
         std::lock_guard lock(mutex_);
+        if (next_ != seen) {
+          seen = next_;
+          since = clock_type::now();
+          stall.progressed();
+        }
         if (idle_) busy = idle_(next_, clock_type::now() - since);
         if (busy) next_ = advance_(next_);
         k = next_;
       }
       if (k > last) break;
-      if (k != seen) {
-        seen = k;
-        since = clock_type::now();
-        stall.progressed();
-      } else {
-        stall.waiting(k, describe);
-      }
+      if (k == seen) stall.waiting(k, describe);
       std::this_thread::sleep_for(busy ? 2ms : 20ms);
     }
     std::lock_guard lock(mutex_);
@@ -520,15 +531,16 @@ int run_plant(const service_options& o) {
     }
   };
   // Lockstep: step k waits for the torque of step k. If the controller is gone (see
-  // lockstep_inputs), the plant holds the last torque and keeps stepping, at most
-  // `window` steps ahead of what the logger recorded.
+  // lockstep_inputs), the drive switches the torque off (zero torque, like a drive's
+  // safe torque off: holding the last torque for seconds would fling the arm) and the
+  // plant keeps stepping, at most `window` steps ahead of what the logger recorded.
   lockstep_inputs inputs(ctx);
   const std::size_t torque_in = inputs.add("the torque of follower " + std::to_string(id), "follower-" + std::to_string(id));
   std::optional<run_progress> progress;
   if (ctx.lockstep()) progress.emplace(ctx);
   constexpr std::int64_t window = 64;
-  torque_payload held{small_vector::Zero(n), false};
-  std::uint64_t held_steps = 0;
+  const torque_payload torque_off{small_vector::Zero(n), false};
+  std::uint64_t off_steps = 0;
   inline_lockstep lockstep(
       ctx,
       [&](std::int64_t k) {
@@ -537,14 +549,12 @@ int run_plant(const service_options& o) {
           const auto uk = static_cast<std::uint64_t>(k);
           inputs.seen(torque_in, mine.newest_step(), k);
           const torque_payload* tau = mine.at(uk);
-          if (tau) {
-            held = *tau;
-          } else {
-            const bool skipped = mine.oldest_step() && *mine.oldest_step() > uk;
+          if (!tau) {
+            const bool skipped = mine.newest_step() && *mine.newest_step() > uk;
             if (!inputs.lost(torque_in) && !skipped) break;
             if (k > progress->recorded() + window) break;
-            tau = &held;
-            ++held_steps;
+            tau = &torque_off;
+            ++off_steps;
           }
           apply(k, *tau);
           publish(k + 1);
@@ -552,7 +562,10 @@ int run_plant(const service_options& o) {
         return k;
       },
       [&](std::int64_t k, clock_type::duration stalled) {
-        const bool gave_up = inputs.give_up(k, stalled, [&](std::size_t) { return mine.at(static_cast<std::uint64_t>(k)) == nullptr; });
+        const auto uk = static_cast<std::uint64_t>(k);
+        const bool gave_up = inputs.give_up(k, stalled, [&](std::size_t) {
+          return mine.at(uk) == nullptr && !(mine.newest_step() && *mine.newest_step() > uk);
+        });
         return gave_up || inputs.lost(torque_in);
       });
   ctx.watch(torques.reader(), "torque of follower " + std::to_string(id),
@@ -569,9 +582,9 @@ int run_plant(const service_options& o) {
   if (ctx.lockstep()) {
     publish(first);
     lockstep.run(first, K - 1, [&] { return fmt::format("the torque of follower {}", id); });
-    if (held_steps > 0)
-      ctx.event(armada_EVENT_WARNING, fmt::format("plant {} held its last torque for {} steps (no controller)", id, held_steps), id,
-                static_cast<double>(held_steps));
+    if (off_steps > 0)
+      ctx.event(armada_EVENT_WARNING, fmt::format("plant {} ran {} steps with the torque off (no controller)", id, off_steps), id,
+                static_cast<double>(off_steps));
   } else {
     pacer pc(ctx, announced_start(ctx), 0.0);
     torque_payload hold{small_vector::Zero(n), false};
@@ -708,9 +721,10 @@ int run_follower(const service_options& o) {
     wd.write(d);
   };
   // In lockstep an input without its sample of step k is waited for, unless it counts as
-  // lost or its sender is already past step k (it restarted there).
+  // lost or its sender is already past step k (it restarted there: one writer per
+  // stream, reliable and in order, so step k will never come).
   auto may_skip = [&](std::size_t input, const auto& q, std::uint64_t uk) {
-    return inputs.lost(input) || (q.oldest_step() && *q.oldest_step() > uk);
+    return inputs.lost(input) || (q.newest_step() && *q.newest_step() > uk);
   };
   // One exchange step with inputs for step k; returns false if it waits for an input.
   auto step = [&](std::int64_t k, bool exact) -> bool {
@@ -786,6 +800,9 @@ int run_follower(const service_options& o) {
       wl.wait(100ms);
     }
   }
+  std::optional<run_progress> progress;
+  if (ctx.lockstep()) progress.emplace(ctx);
+  constexpr std::int64_t window = 64;
   // Lockstep inputs that may stop coming: the own plant, the leader, the neighbours of
   // the current list.
   auto for_each_input = [&](std::int64_t k, auto&& fn) {
@@ -809,6 +826,9 @@ int run_follower(const service_options& o) {
             k = to;
             continue;
           }
+          // An input is lost: nothing holds this follower back any more, so it stays
+          // within `window` steps of what the logger recorded (the run's pace).
+          if (inputs.any_lost() && k > progress->recorded() + window) break;
           if (!step(k, true)) break;
           ++k;
         }
@@ -816,7 +836,9 @@ int run_follower(const service_options& o) {
       },
       [&](std::int64_t k, clock_type::duration stalled) {
         std::vector<bool> missing(N + 2, false);
-        for_each_input(k, [&](std::size_t i, auto& q, std::uint64_t uk) { missing[i] = q.at(uk) == nullptr; });
+        for_each_input(k, [&](std::size_t i, auto& q, std::uint64_t uk) {
+          missing[i] = q.at(uk) == nullptr && !(q.newest_step() && *q.newest_step() > uk);
+        });
         const bool gave_up = inputs.give_up(k, stalled, [&](std::size_t i) { return missing[i]; });
         return gave_up || inputs.any_lost();
       });
@@ -1041,7 +1063,7 @@ int run_logger(const service_options& o) {
     ctx.watch(robots[i].torque->reader(), "torque " + n, {}, "follower-" + n);
     inputs.add("the joint state of plant " + n, "plant-" + n);
     inputs.add("the end effector of plant " + n, "plant-" + n);
-    inputs.add("the torque of follower " + n, "follower-" + n);
+    inputs.add("the torque of follower " + n, "follower-" + n, "plant-" + n);
   }
   run_recorder rec(sc, (dir / "trajectory.csv").string());
   std::vector<step_record> records(N);
@@ -1089,7 +1111,7 @@ int run_logger(const service_options& o) {
         const bool exact = v && q.oldest_step() == uk;
         if (exact || (!lockstep && v)) {
           if (!exact) complete = false;
-        } else if (lockstep && (inputs.lost(in) || (q.oldest_step() && *q.oldest_step() > uk))) {
+        } else if (lockstep && (inputs.lost(in) || (q.newest_step() && *q.newest_step() > uk))) {
           // counts as lost, or its sender restarted past this step: recorded as held
         } else {
           complete = false;
@@ -1153,6 +1175,7 @@ int run_logger(const service_options& o) {
   }
   const std::int64_t first_step = k;
   auto stalled_since = clock_type::now();
+  auto last_csv_flush = clock_type::now();
   while (k <= K && !ctx.stopping()) {
     drain();
     const std::int64_t before = k;
@@ -1172,11 +1195,15 @@ int run_logger(const service_options& o) {
       std::vector<bool> missing(1 + 3 * N, false);
       for_each_stream([&](std::size_t in, auto& q, auto&) {
         const auto* v = q.at_or_before(uk);
-        missing[in] = !(v && q.oldest_step() == uk);
+        missing[in] = !(v && q.oldest_step() == uk) && !(q.newest_step() && *q.newest_step() > uk);
       });
       if (inputs.give_up(k, clock_type::now() - stalled_since, [&](std::size_t in) { return missing[in]; })) continue;
     }
     if (mcap) mcap->flush_if_due();
+    if (clock_type::now() - last_csv_flush > 250ms) {  // as often as run.mcap's chunks
+      rec.flush();
+      last_csv_flush = clock_type::now();
+    }
     std::this_thread::sleep_for(2ms);
   }
   if (k <= K) spdlog::warn("stopped at step {} of {}: outputs cover the steps recorded so far", k, K);
@@ -1233,7 +1260,7 @@ int run_logger(const service_options& o) {
       }
       const bool noticed = e.peer == c.service && (e.kind == armada_EVENT_LIVELINESS_CHANGED || e.kind == armada_EVENT_INPUT_LOST);
       if (noticed && e.service != c.service && (!restart_wall || e.wall < *restart_wall)) {
-        const std::string how = e.kind == armada_EVENT_LIVELINESS_CHANGED ? "liveliness" : "timeout";
+        const std::string how = e.kind == armada_EVENT_LIVELINESS_CHANGED ? "liveliness" : "input_lost";
         const bool known = std::any_of(c.detections.begin(), c.detections.end(),
                                        [&](const crash_report::detection& d) { return d.by == e.service && d.how == how; });
         if (!known) c.detections.push_back({e.service, how, e.wall - kill.wall});

@@ -70,7 +70,7 @@ struct recording_info {
 struct crash_report {
   struct detection {
     std::string by;     ///< the service that noticed ("follower-2")
-    std::string how;    ///< "liveliness" (its writer's lease ran out) or "timeout" (lockstep input lost)
+    std::string how;    ///< "liveliness" (a writer's lease ran out) or "input_lost" (a lockstep input given up)
     double after_s = 0; ///< wall seconds from the kill
   };
   std::string service;               ///< "plant-2"
@@ -125,6 +125,10 @@ public:
   /// Step k at time t with the leader at x_d.
   void add(std::int64_t k, sim_time t, const Eigen::Vector2d& x_d, std::span<const step_record> followers);
   void finish();
+  /// Writes the buffered trajectory rows to the OS (a killed process loses none of them).
+  void flush() {
+    if (csv_) csv_->flush();
+  }
   const std::vector<tracking_statistics>& statistics() const { return stats_; }
 
 private:
