@@ -97,6 +97,27 @@ TEST(Scenario, MinimalScenarioWithDefaultsAndComputedP) {
   EXPECT_EQ(sc.output.sample_period.ns(), 10'000'000);
 }
 
+TEST(Scenario, CrashesParseInTimeOrderWithTheLockstepTimeout) {
+  std::ifstream in(kSource / "tests/scenarios/good-minimal.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const scenario plain = parse_scenario(text, "good-minimal.yaml");
+  EXPECT_TRUE(plain.crashes.empty());
+  EXPECT_DOUBLE_EQ(plain.lockstep_timeout, 3.0);
+  const auto pos = text.find("duration: 0.5}");
+  ASSERT_NE(pos, std::string::npos);
+  text.replace(pos, 14, "duration: 0.5, lockstep_timeout: 1.5}");
+  text += "\nfaults:\n  crashes:\n    - {service: follower-2, at: 0.3}\n    - {service: plant-1, at: 0.1, restart_after: 0.5}\n";
+  scenario sc = parse_scenario(text, "crashes.yaml");
+  EXPECT_DOUBLE_EQ(sc.lockstep_timeout, 1.5);
+  ASSERT_EQ(sc.crashes.size(), 2u);
+  EXPECT_EQ(sc.crashes[0].service, "plant-1");  // sorted by time
+  EXPECT_EQ(sc.crashes[0].at.ns(), 100'000'000);
+  EXPECT_EQ(sc.crashes[0].restart_after, 0.5);
+  EXPECT_EQ(sc.crashes[1].service, "follower-2");
+  EXPECT_FALSE(sc.crashes[1].restart_after.has_value());
+  EXPECT_FALSE(sc.sim.faults.any());  // crashes are not link faults: simulate ignores them
+}
+
 TEST(Scenario, PiExpressions) {
   std::string text;
   {

@@ -22,7 +22,5 @@ followers:
       - {mass: 0.7, length: 1.6, inertia: uniform_rod}
 output: {sample_period: 0.01}
 faults:
-  links:
-faults:
   crashes:
     - {service: logger, at: 0.2}
