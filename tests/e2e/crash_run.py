@@ -53,6 +53,9 @@ check(c.get("limit_s") == 2 * LEASE, f"the limit is twice the lease ({c.get('lim
 check(c.get("detected_in_time") is True and c.get("detected_after_s", 99) <= 2 * LEASE,
       f"detected {c.get('detected_after_s')} s after the kill, within 2 x lease")
 check(c.get("restarted") is restart, f"restarted: {c.get('restarted')}, down {c.get('down_s')} s")
+inc = [i for i in summary.get("incidents", []) if i["peer"] == service]
+check(any(i["liveliness_lost"] >= 1 for i in inc),
+      f"summary.json incidents count the lost liveliness per link: {[(i['service'], i['liveliness_lost'], i['inputs_lost']) for i in inc]}")
 notes = "\n".join(c.get("notes", []))
 print("notes:\n" + notes)
 

@@ -44,7 +44,16 @@ std::string loopback_config_xml(const loopback_options& options) {
     xml += "ms</LeaseDuration>";
   }
   xml += "</Discovery>";
-  if (options.write_batch) xml += "<Internal><WriteBatch>true</WriteBatch></Internal>";
+  xml += "<Internal>";
+  if (options.write_batch) xml += "<WriteBatch>true</WriteBatch>";
+  // A reliable writer blocks once its unacknowledged data pass the high watermark. Over
+  // loopback a fixed, generous one: a reader that lags (a restarted logger catching up)
+  // must not make a writer block inside a listener that its peers wait on.
+  xml += "<Watermarks><WhcAdaptive>false</WhcAdaptive><WhcHigh>";
+  xml += std::to_string(options.whc_high_bytes);
+  xml += "B</WhcHigh><WhcHighInit>";
+  xml += std::to_string(options.whc_high_bytes);
+  xml += "B</WhcHighInit></Watermarks></Internal>";
   xml += "</Domain></CycloneDDS>";
   return xml;
 }

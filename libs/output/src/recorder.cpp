@@ -175,6 +175,13 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
     doc["recording"]["resumed_at_step"] = *run.resumed_at_step;
     doc["recording"]["previous_files"] = run.previous_files;
   }
+  if (!run.incidents.empty()) {
+    json inc = json::array();
+    for (const link_incidents& i : run.incidents)
+      inc.push_back({{"service", i.service}, {"peer", i.peer}, {"deadline_missed", i.deadline_missed},
+                     {"liveliness_lost", i.liveliness_lost}, {"inputs_lost", i.inputs_lost}, {"inputs_resumed", i.inputs_resumed}});
+    doc["incidents"] = inc;
+  }
   if (!run.crashes.empty()) {
     json crashes = json::array();
     for (const crash_report& c : run.crashes) {

@@ -132,7 +132,7 @@ void run_context::watch(const dds::entity& e, const std::string& what, dds::stat
             if (streams_ended_.load()) break;
             deadline_missed_ += static_cast<std::uint64_t>(std::max(0, ev.total_count_change));
             event(armada_EVENT_DEADLINE_MISSED, fmt::format("{}: deadline missed ({} in total)", what, ev.total_count), 0,
-                  static_cast<double>(ev.total_count));
+                  static_cast<double>(std::max(0, ev.total_count_change)), 0, peer);
             break;
           default:
             event(armada_EVENT_WARNING, fmt::format("{}: {} ({} in total)", what, dds::to_string(ev.kind), ev.total_count), 0,
@@ -182,7 +182,10 @@ std::chrono::nanoseconds run_context::deadline() const {
 
 dds::qos run_context::state_qos() const {
   dds::qos q;
-  q.reliable(std::chrono::seconds(1));
+  // A reliable write blocks while a reader's history is full, and a reader in a process
+  // that died stays matched until its lease runs out: the writer must outwait the lease,
+  // or a crash would make its peers' writes time out (and fail) too.
+  q.reliable(std::chrono::milliseconds(static_cast<std::int64_t>((2 * opt_.lease + 1) * 1000)));
   if (!lockstep()) q.deadline(deadline());
   q.liveliness_automatic(std::chrono::milliseconds(
       static_cast<std::int64_t>(opt_.lease * 1000)));

@@ -1244,6 +1244,23 @@ int run_logger(const service_options& o) {
     info.resumed_at_step = first_step;
     info.previous_files = previous_files;
   }
+  // Incidents per (service, peer), from every service's events.
+  for (const logged_event& e : crash_log) {
+    if (e.peer.empty() || e.service.empty() || e.kind == armada_EVENT_CRASH_INJECTED || e.kind == armada_EVENT_RESTARTED) continue;
+    auto it = std::find_if(info.incidents.begin(), info.incidents.end(),
+                           [&](const link_incidents& i) { return i.service == e.service && i.peer == e.peer; });
+    if (it == info.incidents.end()) it = info.incidents.insert(info.incidents.end(), link_incidents{e.service, e.peer});
+    switch (e.kind) {
+      case armada_EVENT_DEADLINE_MISSED: it->deadline_missed += static_cast<std::uint64_t>(e.value); break;
+      case armada_EVENT_LIVELINESS_CHANGED: ++it->liveliness_lost; break;
+      case armada_EVENT_INPUT_LOST: ++it->inputs_lost; break;
+      case armada_EVENT_INPUT_RESUMED: ++it->inputs_resumed; break;
+      default: break;
+    }
+  }
+  std::sort(info.incidents.begin(), info.incidents.end(), [](const link_incidents& a, const link_incidents& b) {
+    return std::tie(a.service, a.peer) < std::tie(b.service, b.peer);
+  });
   // Crashes: what the orchestrator injected (durable events) and who noticed, when.
   for (const logged_event& kill : crash_log) {
     if (kill.kind != armada_EVENT_CRASH_INJECTED) continue;

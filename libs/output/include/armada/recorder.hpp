@@ -81,6 +81,14 @@ struct crash_report {
   std::vector<std::string> notes;    ///< what the others did (resets, rejoins)
 };
 
+/// Communication incidents that one service saw on the streams of one peer (DDS
+/// deadline misses and liveliness losses, lockstep inputs given up), from the events.
+struct link_incidents {
+  std::string service;  ///< who saw them ("follower-2")
+  std::string peer;     ///< whose streams ("plant-2")
+  std::uint64_t deadline_missed = 0, liveliness_lost = 0, inputs_lost = 0, inputs_resumed = 0;
+};
+
 struct run_info {
   std::int64_t steps = 0;
   double wall_seconds = 0.0;
@@ -96,6 +104,8 @@ struct run_info {
   std::vector<std::pair<std::string, link_stats>> links;
   /// Crashes the orchestrator injected (summary.json "crashes").
   std::vector<crash_report> crashes;
+  /// Per (service, peer): summary.json "incidents".
+  std::vector<link_incidents> incidents;
   /// A restarted logger recorded from this step on; the steps before are in the files it
   /// moved aside (summary.json "recording.resumed_at_step", "recording.previous_files").
   std::optional<std::int64_t> resumed_at_step;

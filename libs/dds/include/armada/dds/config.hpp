@@ -23,6 +23,9 @@ struct loopback_options {
   /// datagram) on `writer_base::flush` or when the queue is full. For bulk publishers;
   /// it delays every sample until the flush.
   bool write_batch = false;
+  /// Unacknowledged bytes a reliable writer holds before a write blocks (Cyclone
+  /// Internal/Watermarks/WhcHigh; its default adapts from 30 kB to 500 kB).
+  std::size_t whc_high_bytes = 16u << 20;
 };
 
 /// A Cyclone XML configuration for local runs: interface 127.0.0.1, no multicast,
