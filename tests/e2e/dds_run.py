@@ -196,6 +196,20 @@ elif case == "faults":
     check(abs(dropped - 0.3 * sent) < 5 * sigma, f"dropped {dropped} of {sent} neighbour samples: 30% within 5 sigma")
     check(all(l["max_delay_steps"] == 50 and l["mean_delay_steps"] == 50.0 for l in nb), "every delivered sample is 50 steps late")
     check(all(l["dropped"] == 0 for l in sa["links"] if l["link"].startswith("leader")), "leader links untouched")
+    # Every drop and delay is recorded next to the data: the LinkFaultLog topic of run.mcap.
+    csvdir = os.path.join(work, "a-csv")
+    e = subprocess.run([armada, "export", os.path.join(outs[0], "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
+    check(e.returncode == 0, "armada export reads the lossy run: " + e.stderr[-300:])
+    fates = {}
+    for row in csv.DictReader(open(os.path.join(csvdir, "LinkFaultLog.csv"))):
+        key = f"{row['from_id']}->{row['id']}"
+        fates.setdefault(key, {"lost": 0, "delayed": 0, "cut": 0})[row["fate"]] += 1
+        if row["fate"] == "delayed" and row["delay_steps"] != "50":
+            check(False, f"a delayed sample is logged 50 steps late, got {row}")
+    for l in nb:
+        f = fates.get(l["link"], {"lost": 0, "delayed": 0, "cut": 0})
+        check(f["lost"] + f["cut"] == l["dropped"] and f["delayed"] == l["sent"] - l["dropped"],
+              f"{l['link']}: the recording logs each of its {l['dropped']} drops and {l['sent'] - l['dropped']} delays ({f})")
     clean = simulate(T, os.path.join(work, "clean"))
     check(clean != sim, "the faults change the run")
     # Another fault seed: another run.

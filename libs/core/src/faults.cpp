@@ -123,13 +123,19 @@ follower_links::nb_link& follower_links::neighbour_link(int j) {
   return it->second;
 }
 
-void follower_links::offer_leader(std::int64_t s, const leader_sample& L) {
-  if (auto a = leader_filter_.arrival_step(s)) leader_inbox_.push(s, *a, L);
+follower_links::outcome follower_links::offer_leader(std::int64_t s, const leader_sample& L) {
+  const std::uint64_t cut = leader_filter_.stats().cut;
+  const auto a = leader_filter_.arrival_step(s);
+  if (a) leader_inbox_.push(s, *a, L);
+  return {a ? std::optional<std::int64_t>(*a - s) : std::nullopt, leader_filter_.stats().cut != cut};
 }
 
-void follower_links::offer_neighbour(int j, std::int64_t s, const Eigen::Vector2d& x, const Eigen::Vector2d& xd) {
+follower_links::outcome follower_links::offer_neighbour(int j, std::int64_t s, const Eigen::Vector2d& x, const Eigen::Vector2d& xd) {
   nb_link& l = neighbour_link(j);
-  if (auto a = l.filter.arrival_step(s)) l.inbox.push(s, *a, ee{x, xd});
+  const std::uint64_t cut = l.filter.stats().cut;
+  const auto a = l.filter.arrival_step(s);
+  if (a) l.inbox.push(s, *a, ee{x, xd});
+  return {a ? std::optional<std::int64_t>(*a - s) : std::nullopt, l.filter.stats().cut != cut};
 }
 
 follower_links::leader_input follower_links::inputs(std::int64_t k, std::span<const neighbour> nbs,

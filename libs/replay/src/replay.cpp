@@ -51,6 +51,7 @@ public:
     decoded<armada_ServiceEvent> event;
     decoded<armada_LoopTiming> timing;
     decoded<armada_LinkStats> link;
+    decoded<armada_LinkFaultLog> fault_log;
     return reader_.for_each_message([&](const record::message_view& m) {
       const std::string& type = reader_.schemas().at(m.channel->schema_id).name;
       auto go = [&](auto& d) {
@@ -70,6 +71,7 @@ public:
       else if (type == "armada::ServiceEvent") go(event);
       else if (type == "armada::LoopTiming") go(timing);
       else if (type == "armada::LinkStats") go(link);
+      else if (type == "armada::LinkFaultLog") go(fault_log);
       else ++unknown_;
     });
   }
@@ -282,6 +284,21 @@ void fields(csv_builder& b, const armada_LinkStats& s) {
   b.col("missing_steps"), b.row.integer(s.missing_steps);
 }
 
+/// A batch of the fault log is one row per entry (tidy: a sample's fate per row).
+std::size_t rows_of(const armada_LinkFaultLog& s) { return s.sent_step._length; }
+template <class T>
+std::size_t rows_of(const T&) { return 1; }
+void fields(csv_builder& b, const armada_LinkFaultLog& s, std::size_t k) {
+  fields(b, s.header);
+  b.col("id"), b.row.integer(s.id);
+  b.col("sent_step"), b.row.integer(s.sent_step._buffer[k]);
+  b.col("from_id"), b.row.integer(s.from_id._buffer[k]);
+  b.col("delay_steps"), b.row.sinteger(s.delay_steps._buffer[k]);
+  b.col("fate"), b.row.text(s.delay_steps._buffer[k] >= 0 ? "delayed" : s.delay_steps._buffer[k] == -2 ? "cut" : "lost");
+}
+template <class T>
+void fields(csv_builder& b, const T& s, std::size_t) { fields(b, s); }
+
 /// Topic names become file names: keep them to a safe alphabet.
 std::string file_name_of(const std::string& topic) {
   std::string f;
@@ -303,21 +320,23 @@ int export_command(const std::string& mcap_path, const std::string& csv_dir, std
       t.file.open(p);
       if (!t.file) throw std::runtime_error(p.string() + ": cannot open for writing");
     }
-    row.clear();
-    std::vector<std::string> names;
-    const bool first = !t.header_done;
-    csv_builder b{t, row, first ? &names : nullptr};
-    b.col("log_time_ns"), row.integer(m.log_time);
-    b.col("publish_time_ns"), row.integer(m.publish_time);
-    fields(b, sample);
-    if (first) {
-      for (std::size_t i = 0; i < names.size(); ++i) t.file << (i ? "," : "") << names[i];
-      t.file << '\n';
-      t.header_done = true;
+    for (std::size_t k = 0; k < rows_of(sample); ++k) {
+      row.clear();
+      std::vector<std::string> names;
+      const bool first = !t.header_done;
+      csv_builder b{t, row, first ? &names : nullptr};
+      b.col("log_time_ns"), row.integer(m.log_time);
+      b.col("publish_time_ns"), row.integer(m.publish_time);
+      fields(b, sample, k);
+      if (first) {
+        for (std::size_t i = 0; i < names.size(); ++i) t.file << (i ? "," : "") << names[i];
+        t.file << '\n';
+        t.header_done = true;
+      }
+      row.line() += '\n';
+      t.file << row.line();
+      ++t.rows;
     }
-    row.line() += '\n';
-    t.file << row.line();
-    ++t.rows;
   });
   for (auto& [topic, t] : topics) {
     t.file.close();

@@ -45,6 +45,7 @@ run_context::run_context(const service_options& o, std::uint32_t sender_id, std:
       events_topic(pp_),
       timing_topic(pp_),
       link_stats_topic(pp_),
+      fault_log_topic(pp_),
       progress_topic(pp_, "RunProgress"),
       signals_(io_, SIGINT, SIGTERM) {
   for (std::size_t i = 1; i <= sc_.sim.followers.size(); ++i) {

@@ -697,9 +697,42 @@ int run_follower(const service_options& o) {
     if (j != id) nb_in[j] = inputs.add("the end effector of plant " + std::to_string(j), "plant-" + std::to_string(j));
   std::vector<bool> nb_present;
   std::vector<std::int64_t> offered(N + 1, -1);  // last step offered per link (0: the leader)
+  // Every sample the fault model delayed or dropped, published in batches for the
+  // recording (next to the data it concerns).
+  struct fault_logger {
+    run_context* ctx;
+    std::uint32_t id;
+    bool on;
+    std::optional<dds::writer<armada_LinkFaultLog>> w;
+    std::vector<std::uint64_t> steps;
+    std::vector<std::uint32_t> from;
+    std::vector<std::int32_t> delay;
+    void note(std::int64_t s, std::uint32_t j, const follower_links::outcome& o) {
+      if (!on || (o.delay_steps && *o.delay_steps == 0)) return;
+      steps.push_back(static_cast<std::uint64_t>(s));
+      from.push_back(j);
+      delay.push_back(o.delay_steps ? static_cast<std::int32_t>(*o.delay_steps) : (o.cut ? -2 : -1));
+      if (steps.size() >= 8192) flush(s);
+    }
+    void flush(std::int64_t k) {
+      if (!on || steps.empty()) return;
+      armada_LinkFaultLog b{};
+      b.header = ctx->header(k);
+      b.id = id;
+      dds::borrow(b.sent_step, std::span<const std::uint64_t>(steps));
+      dds::borrow(b.from_id, std::span<const std::uint32_t>(from));
+      dds::borrow(b.delay_steps, std::span<const std::int32_t>(delay));
+      w->write(b);
+      steps.clear();
+      from.clear();
+      delay.clear();
+    }
+  } fault_log{&ctx, id, faulty, {}, {}, {}, {}};
+  if (faulty) fault_log.w.emplace(ctx.pub(), ctx.fault_log_topic, run_context::fault_log_qos());
   bool diverged = false;
   const std::int64_t sample_every = ctx.sc().output.sample_period / ctx.sc().sim.step;
   auto publish = [&](std::int64_t k, const controller_output& out) {
+    if (k % 100 == 99) fault_log.flush(k);
     armada_TorqueCommand tc{};
     tc.header = ctx.header(k);
     tc.id = id;
@@ -760,12 +793,12 @@ int run_follower(const service_options& o) {
         return st;
       };
       if (L)
-        if (auto s = offer_step(0, leader_q.newest_step())) links->offer_leader(*s, *L);
+        if (auto s = offer_step(0, leader_q.newest_step())) fault_log.note(*s, 0, links->offer_leader(*s, *L));
       for (std::size_t m = 0; m < lv->nbs.size(); ++m) {
         if (!nb_present[m]) continue;
         const int j = lv->nbs[m].index + 1;
         if (auto s = offer_step(static_cast<std::size_t>(j), from[static_cast<std::size_t>(j - 1)].newest_step()))
-          links->offer_neighbour(j, *s, inbox_states[m].x, inbox_states[m].xd);
+          fault_log.note(*s, static_cast<std::uint32_t>(j), links->offer_neighbour(j, *s, inbox_states[m].x, inbox_states[m].xd));
       }
       const auto in = links->inputs(k, lv->nbs, inbox_states);
       L_used = in.sample;
@@ -849,6 +882,7 @@ int run_follower(const service_options& o) {
   ctx.watch(lists.reader(), "neighbour lists", {}, "topology");
   // Readers: the plant and the logger.
   if (!wait_matched(ctx, wt, 2, "TorqueCommand") || !wait_matched(ctx, wd, 1, "ControllerDiagnostics")) return 0;
+  if (fault_log.w && !wait_matched(ctx, *fault_log.w, 1, "LinkFaultLog")) return 0;
   ctx.event(armada_EVENT_STARTED, fmt::format("follower {} started ({} neighbours, b = {})", id, list_at(0)->nbs.size(), list_at(0)->b), id);
   if (ctx.lockstep()) {
     std::int64_t first = 0;
@@ -881,6 +915,7 @@ int run_follower(const service_options& o) {
     }
     pc.report(ctx, fmt::format("follower-{}", id), id, static_cast<std::uint64_t>(missed), "steps without inputs");
   }
+  fault_log.flush(K);
   std::optional<dds::writer<armada_LinkStats>> link_writer;
   if (links && faulty) {
     // What the fault model did on each incoming link, for the run's summary (durable: the
@@ -954,6 +989,7 @@ int run_logger(const service_options& o) {
     });
   };
   inbox<armada_LinkStats> link_inbox(ctx, ctx.link_stats_topic, run_context::timing_qos().keep_all(), "link stats", 64, false);
+  inbox<armada_LinkFaultLog> fault_logs(ctx, ctx.fault_log_topic, run_context::fault_log_qos(), "fault log", 16, false);
   std::map<std::string, link_stats> link_by_name;
   std::set<std::uint32_t> link_reporters;  // followers whose link stats arrived
   auto drain_links = [&] {
@@ -1013,6 +1049,7 @@ int run_logger(const service_options& o) {
   tap(events, "ServiceEvent", false);
   tap(timings, "LoopTiming", false);
   tap(link_inbox, "LinkStats", false);
+  tap(fault_logs, "LinkFaultLog", false);
   for (std::size_t i = 0; i < N; ++i) {
     const std::string n = "_" + std::to_string(i + 1);
     tap(*robots[i].joint, "JointState" + n, true);
@@ -1031,6 +1068,7 @@ int run_logger(const service_options& o) {
     lists.drain([](const armada_NeighbourList&) -> std::optional<reject> { return std::nullopt; });
     drain_timing();
     drain_links();
+    fault_logs.drain([](const armada_LinkFaultLog&) -> std::optional<reject> { return std::nullopt; });
     leaders.drain(queue_leader(lq));
     for (std::size_t i = 0; i < N; ++i) {
       robot& r = robots[i];

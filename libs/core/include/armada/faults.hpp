@@ -157,8 +157,13 @@ private:
 class follower_links {
 public:
   follower_links(int id, const fault_config& faults, const missing_data& missing, sim_duration step);
-  void offer_leader(std::int64_t s, const leader_sample& L);
-  void offer_neighbour(int j, std::int64_t s, const Eigen::Vector2d& x, const Eigen::Vector2d& xd);
+  /// What the link did with one offered sample.
+  struct outcome {
+    std::optional<std::int64_t> delay_steps;  ///< delivered that many steps late; none: dropped
+    bool cut = false;                         ///< dropped by a down window / leader silence
+  };
+  outcome offer_leader(std::int64_t s, const leader_sample& L);
+  outcome offer_neighbour(int j, std::int64_t s, const Eigen::Vector2d& x, const Eigen::Vector2d& xd);
   struct leader_input {
     leader_sample sample;  ///< the sample to use (the newest that arrived; zero before any)
     bool present = false;  ///< false: missing under the policy, so its term drops out (b_i = 0)

@@ -24,6 +24,7 @@ ARMADA_DDS_TOPIC_TRAITS(ControllerDiagnostics);
 ARMADA_DDS_TOPIC_TRAITS(ServiceEvent);
 ARMADA_DDS_TOPIC_TRAITS(LoopTiming);
 ARMADA_DDS_TOPIC_TRAITS(LinkStats);
+ARMADA_DDS_TOPIC_TRAITS(LinkFaultLog);
 
 }  // namespace armada::dds
 

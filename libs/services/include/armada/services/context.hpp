@@ -97,6 +97,7 @@ public:
   dds::topic<armada_ServiceEvent> events_topic;
   dds::topic<armada_LoopTiming> timing_topic;
   dds::topic<armada_LinkStats> link_stats_topic;
+  dds::topic<armada_LinkFaultLog> fault_log_topic;
   /// The logger's progress (ServiceEvent, see idl/armada.idl): durable, one sample.
   dds::topic<armada_ServiceEvent> progress_topic;
   /// QoS of RunProgress: reliable, TRANSIENT_LOCAL, KEEP_LAST 1, liveliness by lease.
@@ -147,6 +148,8 @@ public:
   std::uint64_t deadline_missed() const { return deadline_missed_.load(); }
   /// QoS of LoopTiming: reliable, TRANSIENT_LOCAL, one per service.
   static dds::qos timing_qos();
+  /// QoS of LinkFaultLog: reliable, KEEP_ALL, no deadline (batches come every 100 steps).
+  static dds::qos fault_log_qos() { return dds::qos().reliable(std::chrono::seconds(5)).keep_all(); }
 
   /// Fills a sample header for step k.
   armada_SampleHeader header(std::int64_t k) const;
