@@ -5,6 +5,11 @@
 ///      and the leader sample at t_k, and computes tau_k;
 ///   3. each plant integrates [t_k, t_k+1) with tau_k held (RK4, `substep`), and each
 ///      controller integrates its adaptive law with explicit Euler over `step`.
+/// With the distributed leader observer (`follower_setup::observer`, every follower or
+/// none), step 2 uses follower i's own estimate of the leader (from v_i(k)) in place of the
+/// leader sample, and in step 3 each follower advances v_i(k) -> v_i(k+1) from the
+/// v_j(k) its neighbours published at step k and, only if b_i > 0, the leader's v(k).
+/// Followers with b_i = 0 then never read the leader.
 /// The services run the same objects over DDS; only the transport differs.
 #include <Eigen/Core>
 #include <memory>
@@ -16,6 +21,7 @@
 #include "armada/controller.hpp"
 #include "armada/graph.hpp"
 #include "armada/leader.hpp"
+#include "armada/observer.hpp"
 #include "armada/planar_arm.hpp"
 #include "armada/plant.hpp"
 #include "armada/sim_time.hpp"
@@ -28,6 +34,9 @@ struct follower_setup {
   controller_config controller;
   Eigen::VectorXd q0, qd0, theta_hat0;
   missing_data missing;  ///< what the controller does when an input is missing (faults)
+  /// Set: the distributed leader observer (observer.hpp) replaces the leader sample in the
+  /// law. Given for every follower or for none; needs a leader with an exosystem.
+  std::optional<observer_gains> observer;
 };
 
 /// A new graph from simulated time `at` on (a multiple of the exchange step).
@@ -66,6 +75,8 @@ struct follower_view {
   const controller_output* out;   ///< tau_k and diagnostics at t_k (stale once diverged)
   const Eigen::VectorXd* theta_hat;
   std::optional<sim_time> diverged;  ///< set once the follower diverged (state then frozen)
+  /// With the leader observer: the estimate of the leader used at t_k (else null).
+  const leader_sample* estimate = nullptr;
 };
 
 class step_observer {
@@ -76,7 +87,9 @@ public:
 
 class simulator {
 public:
-  /// Validates the configuration. Throws input_error naming what is wrong.
+  /// Validates the configuration (with the observer also: every follower or none, a
+  /// leader with an exosystem, no faults, and the discrete gain condition for every graph).
+  /// Throws input_error naming what is wrong.
   explicit simulator(const simulation_config& cfg);
   ~simulator();
 
@@ -94,6 +107,7 @@ public:
 
 private:
   struct follower;
+  void setup_observers();
   simulation_config cfg_;
   network_graph graph_;
   std::unique_ptr<leader_trajectory> leader_;
@@ -104,6 +118,10 @@ private:
   std::int64_t k_ = 0;
   std::int64_t steps_ = 0;
 };
+
+/// The leader observer's configuration checks (see simulator::simulator); a no-op when no
+/// follower has the observer. Throws input_error.
+void validate_leader_observer(const simulation_config& cfg);
 
 /// Checks step/substep/duration: positive, step a multiple of substep, duration a
 /// multiple of step. Throws input_error.
