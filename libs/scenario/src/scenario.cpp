@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -307,7 +308,7 @@ subtask_config parse_subtask(const field& f, Eigen::Index n) {
 }
 
 controller_config parse_controller(const field& f, Eigen::Index n, int np, double kp) {
-  f.allow_keys({"variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask"});
+  f.allow_keys({"variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask", "leader_observer"});
   controller_config c;
   c.kp = kp;
   c.term = static_cast<torque_term>(f["variant"].as_choice({"paper", "local", "none"}));
@@ -330,6 +331,22 @@ controller_config parse_controller(const field& f, Eigen::Index n, int np, doubl
     with_field(*s, [&] { return make_subtask(c.subtask, static_cast<int>(n)); });
   }
   return c;
+}
+
+/// controller.leader_observer: {gain: MU, initial: zeros | [v_1 .. v_q]}. The checks that
+/// need the whole scenario (every follower or none, the leader's exosystem, no faults, the
+/// gain condition) are in validate_leader_observer, run once every follower is read.
+observer_gains parse_leader_observer(const field& f) {
+  f.allow_keys({"gain", "initial"});
+  observer_gains g;
+  g.mu = f["gain"].as_positive();
+  if (auto in = f.optional("initial")) {
+    if (in->is_scalar() && in->node().Scalar() == "zeros") return g;
+    const Eigen::VectorXd v = in->as_vector();
+    if (v.size() > max_exo_states) in->fail_value("has more entries than an exosystem state (" + std::to_string(max_exo_states) + ")");
+    g.initial = v;
+  }
+  return g;
 }
 
 follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::Vector2d& gravity, double kp, int expected_id) {
@@ -362,6 +379,7 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
   const planar_arm model(link_lengths(s.arm), gravity);
   const Eigen::VectorXd theta = with_field(links, [&] { return model.theta(s.arm); });
   s.controller = parse_controller(f["controller"], n, model.num_params(), kp);
+  if (auto o = f["controller"].optional("leader_observer")) s.observer = parse_leader_observer(*o);
 
   const field init = f["initial"];
   init.allow_keys({"q", "qd", "theta_hat"});
@@ -572,6 +590,19 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
 
   if (auto fs = top.optional("faults"))
     sc.sim.faults = parse_faults(*fs, stream_seed(sc.seed, 0xFA0175), static_cast<int>(N), sc.sim.adjacency);
+
+  // The leader observer's whole-scenario checks, reported at the first follower's
+  // controller.leader_observer (or, if only some followers have it, at the first without).
+  if (std::any_of(sc.sim.followers.begin(), sc.sim.followers.end(), [](const follower_setup& s) { return s.observer.has_value(); })) {
+    std::size_t at = 0;
+    const bool all = std::all_of(sc.sim.followers.begin(), sc.sim.followers.end(), [](const follower_setup& s) { return s.observer.has_value(); });
+    while (at < sc.sim.followers.size() && sc.sim.followers[at].observer.has_value() != all) ++at;
+    field one = fl.at(at);
+    if (defaults) one = field(merge(defaults->node(), one.node()), one.path(), &sc.file);
+    const field ctrl = one["controller"];
+    const field where = all ? ctrl["leader_observer"] : ctrl;
+    with_field(where, [&] { validate_leader_observer(sc.sim); });
+  }
 
   if (auto o = top.optional("output")) {
     o->allow_keys({"sample_period"});
