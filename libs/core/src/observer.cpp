@@ -1,6 +1,7 @@
 #include "armada/observer.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <cmath>
 #include <string>
 
@@ -41,6 +42,14 @@ void leader_observer::advance(std::span<const neighbour_estimate> neighbours, co
   }
   u_ = v_ + (dt_ * mu_) * u_;
   v_.noalias() = phi_ * u_;
+}
+
+exo_vector least_norm_state(const exosystem& exo, const Eigen::Vector2d& x) {
+  const Eigen::Matrix2d CCt = exo.C * exo.C.transpose();
+  if (!(std::abs(CCt.determinant()) > 1e-12 * (1.0 + CCt.squaredNorm())))
+    throw input_error("leader_observer: C C^T is singular, cannot place the estimate at a given point");
+  exo_vector v = exo.C.transpose() * CCt.inverse() * x;
+  return v;
 }
 
 double observer_spectral_radius(const Eigen::MatrixXd& H, const Eigen::VectorXd& mu, double dt) {

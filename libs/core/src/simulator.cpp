@@ -103,7 +103,15 @@ void simulator::setup_observers() {
   }
   if (cfg_.followers.empty() || !cfg_.followers.front().observer) return;
   const exosystem exo = *leader_->exosystem();
-  for (std::size_t i = 0; i < f_.size(); ++i) f_[i]->obs.emplace(exo, *cfg_.followers[i].observer, cfg_.step);
+  for (std::size_t i = 0; i < f_.size(); ++i) {
+    follower& f = *f_[i];
+    observer_gains g = *cfg_.followers[i].observer;
+    if (g.start_at_own_position) {
+      end_effector_state(f.ws, f.J, f.plant_.q(), f.plant_.qd(), f.x, f.xdot);
+      g.initial = least_norm_state(exo, f.x);
+    }
+    f.obs.emplace(exo, g, cfg_.step);
+  }
 }
 
 simulator::~simulator() = default;

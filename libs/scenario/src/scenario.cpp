@@ -333,7 +333,7 @@ controller_config parse_controller(const field& f, Eigen::Index n, int np, doubl
   return c;
 }
 
-/// controller.leader_observer: {gain: MU, initial: zeros | [v_1 .. v_q]}. The checks that
+/// controller.leader_observer: {gain: MU, initial: zeros | own_position | [v_1 .. v_q]}. The checks that
 /// need the whole scenario (every follower or none, the leader's exosystem, no faults, the
 /// gain condition) are in validate_leader_observer, run once every follower is read.
 observer_gains parse_leader_observer(const field& f) {
@@ -342,6 +342,11 @@ observer_gains parse_leader_observer(const field& f) {
   g.mu = f["gain"].as_positive();
   if (auto in = f.optional("initial")) {
     if (in->is_scalar() && in->node().Scalar() == "zeros") return g;
+    if (in->is_scalar() && in->node().Scalar() == "own_position") {
+      g.start_at_own_position = true;
+      return g;
+    }
+    if (in->is_scalar()) in->fail_value("must be zeros, own_position or a list of numbers");
     const Eigen::VectorXd v = in->as_vector();
     if (v.size() > max_exo_states) in->fail_value("has more entries than an exosystem state (" + std::to_string(max_exo_states) + ")");
     g.initial = v;

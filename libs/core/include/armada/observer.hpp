@@ -29,9 +29,17 @@
 namespace armada {
 
 struct observer_gains {
-  double mu = 10.0;  ///< coupling gain mu_i [1/s]
-  exo_vector initial;  ///< v_i(0); empty = zeros
+  double mu = 10.0;    ///< coupling gain mu_i [1/s]
+  exo_vector initial;  ///< v_i(0); empty = zeros (unless start_at_own_position)
+  /// v_i(0) = least_norm_state(exo, x_i(0)): the estimate starts at the follower's own
+  /// end effector, so the law starts with e_i = 0 instead of x_d_hat = 0 (the arm's base).
+  /// Resolved by whoever builds the observer (it knows q_i(0)); needs no leader data.
+  bool start_at_own_position = false;
 };
+
+/// The least-norm v with C v = x (x: 2): C^T (C C^T)^-1 x. Throws input_error if C C^T is
+/// singular.
+exo_vector least_norm_state(const exosystem& exo, const Eigen::Vector2d& x);
 
 /// What follower i knows of neighbour j's estimate at step k.
 struct neighbour_estimate {
