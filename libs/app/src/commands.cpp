@@ -51,6 +51,18 @@ int validate_command(const std::string& path, std::ostream& out) {
   for (Eigen::Index k = 0; k < ev.size(); ++k) out << ' ' << std::setprecision(6) << ev[k];
   out << (ev.minCoeff() > 0 ? "  (positive definite)\n" : "  (NOT positive definite)\n");
   out << "spanning tree rooted at the leader: yes (every follower is reachable)\n";
+  if (!sc.sim.followers.empty() && sc.sim.followers.front().observer) {
+    Eigen::VectorXd mu(static_cast<Eigen::Index>(sc.sim.followers.size()));
+    for (std::size_t i = 0; i < sc.sim.followers.size(); ++i) mu[static_cast<Eigen::Index>(i)] = sc.sim.followers[i].observer->mu;
+    out << "leader observer: gains";
+    for (Eigen::Index i = 0; i < mu.size(); ++i) out << ' ' << mu[i];
+    out << ", exosystem of " << make_leader(sc.sim.leader)->exosystem()->dim() << " states; spectral radius of I - step diag(gain) H: "
+        << std::setprecision(4) << observer_spectral_radius(g.H(), mu, sc.sim.step.seconds()) << " (< 1: estimates converge)\n";
+    out << "  the leader's state reaches followers";
+    for (int i = 0; i < g.size(); ++i)
+      if (g.leader_weights()[i] > 0) out << ' ' << i + 1;
+    out << " only\n";
+  }
   return ev.minCoeff() > 0 ? 0 : 1;
 }
 
