@@ -1,0 +1,75 @@
+# Example 4.1 of the paper, every value as printed, plus the distributed leader observer
+# (docs/observer.md): only followers 1 and 2 (b = (1, 1, 0, 0)) receive the leader's
+# state. Every follower estimates the leader's exosystem state v (eq. 21 is
+# x_d = C v with v = (1, sin 0.5t, cos 0.5t, sin t, cos t)) from its neighbours' estimates
+# and uses x_d_hat = C v_hat, xd_d_hat = C S v_hat, xdd_d_hat = C S^2 v_hat in eqs. (6), (9).
+# Compare with paper-example-4.1.yaml (the same scenario, leader state at every follower).
+# Four nonidentical 3-link planar arms, directed graph of Fig. 1(b) (H below), leader of
+# eq. (21), sub-task of eq. (22), Gamma_i = 8.5 I (12 x 12, ERRATA item 4), P = 9.5 I.
+# The initial q, qd and Theta_hat are drawn uniformly in (-pi, pi) from `seed`; the
+# values actually used are written to summary.json ("initial").
+name: paper-example-4.1-observer
+description: Example 4.1 with the printed gains and the distributed leader observer; leader to followers 1 and 2 only.
+seed: 3
+time:
+  step: 0.001       # exchange period [s]
+  substep: 0.0001   # RK4 sub-step [s]
+  duration: 60
+  mode: lockstep
+  # Realtime only: deadline QoS of the state topics, in exchange periods. On the 2-core
+  # VM of the README a bare 1 ms timer loop stalls up to ~7 ms and a 30 s run up to ~18 ms,
+  # so 25 periods is the shortest deadline with no false alarms there.
+  deadline_periods: 25
+gravity: [0, 9.8]   # along +x2: reproduces the printed G (ERRATA item 9)
+leader:
+  type: paper_eq21
+graph:
+  H: [[ 1,  0,  0,  0],
+      [ 0,  2,  0, -1],
+      [ 0, -1,  1,  0],
+      [-1,  0, -1,  2]]
+  P: 9.5
+follower_defaults:
+  controller:
+    variant: paper
+    gamma: 8.5
+    subtask: {type: paper_eq22}
+    # Distributed leader observer (docs/observer.md):
+    #   dv_i/dt = S v_i + gain (sum_j a_ij (v_j - v_i) + b_i (v - v_i)),  gain [1/s] > 0.
+    # The discrete condition rho(I - step diag(gain) H) < 1 is checked; here step * gain
+    # = 0.5 and rho = 0.73 (`armada validate` prints it). initial: own_position starts
+    # x_d_hat at the follower's own end effector (the least-norm v with C v = x_i(0));
+    # `zeros` (x_d_hat(0) = 0, the arm's base) or a list of 5 values are the alternatives.
+    # With zeros the first 0.1 s see |e| ~ 5 m and this seed diverges (docs/observer.md).
+    leader_observer: {gain: 500, initial: own_position}
+  initial:
+    q: {uniform: [-pi, pi]}
+    qd: {uniform: [-pi, pi]}
+    theta_hat: {uniform: [-pi, pi]}
+followers:
+  - id: 1
+    links:   # m_i{1,2,3}, l_i{1,2,3}; l_ci = l_i / 2, I_i = m_i l_ci^2 / 3 (a uniform rod)
+      - {mass: 0.62, length: 3.28, com: 1.64, inertia: uniform_rod}
+      - {mass: 0.67, length: 2.34, com: 1.17, inertia: uniform_rod}
+      - {mass: 0.62, length: 3.44, com: 1.72, inertia: uniform_rod}
+    friction: [5.83, 5.831, 5.833]
+  - id: 2
+    links:   # m_i{1,2,3}, l_i{1,2,3}; l_ci = l_i / 2, I_i = m_i l_ci^2 / 3 (a uniform rod)
+      - {mass: 0.72, length: 3.36, com: 1.68, inertia: uniform_rod}
+      - {mass: 0.73, length: 2.38, com: 1.19, inertia: uniform_rod}
+      - {mass: 0.7, length: 3.5, com: 1.75, inertia: uniform_rod}
+    friction: [5.85, 5.852, 5.856]
+  - id: 3
+    links:   # m_i{1,2,3}, l_i{1,2,3}; l_ci = l_i / 2, I_i = m_i l_ci^2 / 3 (a uniform rod)
+      - {mass: 0.82, length: 3.44, com: 1.72, inertia: uniform_rod}
+      - {mass: 0.79, length: 2.42, com: 1.21, inertia: uniform_rod}
+      - {mass: 0.78, length: 3.56, com: 1.78, inertia: uniform_rod}
+    friction: [5.87, 5.873, 5.879]
+  - id: 4
+    links:   # m_i{1,2,3}, l_i{1,2,3}; l_ci = l_i / 2, I_i = m_i l_ci^2 / 3 (a uniform rod)
+      - {mass: 0.92, length: 3.52, com: 1.76, inertia: uniform_rod}
+      - {mass: 0.85, length: 2.46, com: 1.23, inertia: uniform_rod}
+      - {mass: 0.86, length: 3.62, com: 1.81, inertia: uniform_rod}
+    friction: [5.89, 5.894, 5.902]
+output:
+  sample_period: 0.01
