@@ -52,5 +52,15 @@ TEST(NoAllocation, SimulatorSteps) {
   EXPECT_EQ(counter.count(), 0u);
 }
 
+TEST(NoAllocation, SimulatorStepsWithLeaderObserver) {
+  scenario sc = load_scenario(std::string(ARMADA_SOURCE_DIR) + "/deploy/scenarios/paper-example-4.1-observer.yaml");
+  ASSERT_TRUE(sc.sim.followers[0].observer.has_value());
+  simulator sim(sc.sim);
+  ASSERT_TRUE(sim.advance(nullptr));
+  armada::test::allocation_counter counter;
+  for (int k = 0; k < 100; ++k) ASSERT_TRUE(sim.advance(nullptr));
+  EXPECT_EQ(counter.count(), 0u);
+}
+
 }  // namespace
 }  // namespace armada
