@@ -24,7 +24,7 @@ graph:
 follower_defaults:
   controller:
     variant: paper
-    gamma: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.0005, 0.0005, 0.0005, 0.05, 0.05, 0.05]
+    gamma: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.00002, 0.00002, 0.00002, 0.05, 0.05, 0.05]
     ks: 50
     damping: 0.05
     subtask: {type: paper_eq22}

@@ -4,7 +4,7 @@
 #   - a stiffer task-space term, P = 300 I instead of 9.5 I, and damping on s,
 #     tau += -Ks s with Ks = 50 N m s/rad (the law's s-feedback besides the friction);
 #   - adaptation gains per parameter (Gamma^-1 = diag(1/gamma)): 20 on the inertia,
-#     Coriolis and friction parameters, 2000 on the three gravity parameters Theta_7..9,
+#     Coriolis and friction parameters, 50000 on the three gravity parameters Theta_7..9,
 #     which carry most of the torque and most of the excitation (the printed law has
 #     1/8.5 on all twelve);
 #   - damped least squares lambda = 0.05 m (a guard: sigma_min(J) stays > 1 here, where it
@@ -38,7 +38,7 @@ graph:
 follower_defaults:
   controller:
     variant: paper
-    gamma: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.0005, 0.0005, 0.0005, 0.05, 0.05, 0.05]
+    gamma: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.00002, 0.00002, 0.00002, 0.05, 0.05, 0.05]
     ks: 50
     damping: 0.05
     subtask: {type: paper_eq22}

@@ -109,7 +109,9 @@ TEST(LeaderObserver, ConvergesOnThePaperGraphFromZero) {
   // Decreasing until it reaches the rounding floor (the leader's v(t) comes from sin/cos
   // of t, the estimate from repeated rotations).
   for (std::size_t k = 1000; k < worst.size(); k += 500)
-    if (worst[k - 500] > 1e-10) EXPECT_LT(worst[k], worst[k - 500]) << k;
+    if (worst[k - 500] > 1e-10) {
+      EXPECT_LT(worst[k], worst[k - 500]) << k;
+    }
 }
 
 TEST(LeaderObserver, ConvergesOnRandomSpanningGraphs) {
@@ -176,6 +178,8 @@ TEST(SimulatorObserver, LeaderReachesUninformedFollowersOneHopPerStep) {
   a.sim.duration = b.sim.duration = sim_duration::from_seconds(0.005);
   a.sim.leader = {leader_config::kind::constant, {4.0, 3.0}, {}};
   b.sim.leader = {leader_config::kind::constant, {4.5, 2.0}, {}};
+  for (scenario* sc : {&a, &b})
+    for (auto& f : sc->sim.followers) f.observer = observer_gains{500.0, {}, false};  // v_i(0) = 0 in both
   estimates ea, eb;
   simulator(a.sim).run(&ea);
   simulator(b.sim).run(&eb);
@@ -189,8 +193,9 @@ TEST(SimulatorObserver, LeaderReachesUninformedFollowersOneHopPerStep) {
 }
 
 TEST(SimulatorObserver, EstimatesConvergeInTheClosedLoop) {
-  scenario sc = observer_scenario();
+  scenario sc = load_scenario((kSource / "deploy/scenarios/paper-example-4.1-recommended-observer.yaml").string());
   sc.sim.duration = sim_duration::from_seconds(8.0);
+  for (auto& f : sc.sim.followers) f.observer = observer_gains{20.0, {}, false};  // from zero, slowly
   simulator sim(sc.sim);
   estimates cap;
   sim.run(&cap);
@@ -200,6 +205,29 @@ TEST(SimulatorObserver, EstimatesConvergeInTheClosedLoop) {
     EXPECT_LT((cap.est[i].back().x - truth.x).norm(), 1e-6) << "follower " << i + 1;
     EXPECT_GT((cap.est[i].front().x - L.at(sim_time::from_ns(0)).x).norm(), 4.0);
   }
+}
+
+TEST(SimulatorObserver, OwnPositionStartsTheEstimateAtTheEndEffector) {
+  scenario sc = observer_scenario();
+  sc.sim.duration = sim_duration::from_seconds(0.002);
+  simulator sim(sc.sim);
+  estimates cap;
+  struct both final : step_observer {
+    estimates* est;
+    std::vector<Eigen::Vector2d> x;
+    void on_step(std::int64_t k, sim_time t, const leader_sample& L, std::span<const follower_view> f) override {
+      est->on_step(k, t, L, f);
+      if (k == 0)
+        for (const auto& v : f) x.push_back(*v.x);
+    }
+  } obs;
+  obs.est = &cap;
+  sim.run(&obs);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_LT((cap.est[i][0].x - obs.x[i]).norm(), 1e-12) << "follower " << i + 1;
+  // A constant leader's C has rank 1: the estimate starts at the nearest point it can reach.
+  const constant_leader cl({3.0, 4.0});
+  const exo_vector v = least_norm_state(*cl.exosystem(), {6.0, 8.0});
+  EXPECT_NEAR(v[0], 2.0, 1e-12);
 }
 
 TEST(SimulatorObserver, OffLeavesRunsUnchanged) {
@@ -316,7 +344,29 @@ TEST(NonRedundant, SingularJacobianIsDampedNotNaN) {
 
 // --- Scenarios ------------------------------------------------------------------------
 
+/// RMS of |e_i| over the last 10 s (t > 50 s of a 60 s run), per follower.
+struct tail_rms final : step_observer {
+  std::vector<double> sq;
+  std::vector<int> n;
+  std::vector<double> first;
+  void on_step(std::int64_t k, sim_time t, const leader_sample&, std::span<const follower_view> f) override {
+    sq.resize(f.size());
+    n.resize(f.size());
+    first.resize(f.size());
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      if (k == 0) first[i] = f[i].out->e.norm();
+      if (t.seconds() > 50.0) {
+        sq[i] += f[i].out->e.squaredNorm();
+        ++n[i];
+      }
+    }
+  }
+  double rms(std::size_t i) const { return std::sqrt(sq[i] / n[i]); }
+};
+
 TEST(Scenarios, MixedTwoAndThreeLinkNetworkTracks) {
+  // 3-link (eqs. 6, 9) and 2-link (eqs. 16, 17) arms in one network, Theta_hat(0) = 0;
+  // with the leader at every follower and with the leader observer.
   scenario sc = load_scenario((kSource / "deploy/scenarios/mixed-dof.yaml").string());
   bool two = false, three = false;
   for (const auto& f : sc.sim.followers) {
@@ -324,16 +374,38 @@ TEST(Scenarios, MixedTwoAndThreeLinkNetworkTracks) {
     three = three || f.arm.links.size() == 3;
   }
   ASSERT_TRUE(two && three);
-  sc.sim.duration = sim_duration::from_seconds(20.0);
-  simulator sim(sc.sim);
-  estimates cap;  // the mixed scenario runs with the observer
-  sim.run(&cap);
-  for (std::size_t i = 0; i < cap.e.size(); ++i) {
-    EXPECT_GT(cap.e[i].front(), 0.1) << "follower " << i + 1 << " must start away from the leader";
-    double sq = 0;
-    const std::size_t from = cap.e[i].size() - 5000;  // last 5 s
-    for (std::size_t k = from; k < cap.e[i].size(); ++k) sq += cap.e[i][k] * cap.e[i][k];
-    EXPECT_LT(std::sqrt(sq / 5000.0), 0.02) << "follower " << i + 1;
+  ASSERT_EQ(sc.sim.duration.ns(), 60'000'000'000);
+  tail_rms full, est;
+  simulator(sc.sim).run(&full);
+  for (auto& f : sc.sim.followers) f.observer = observer_gains{500.0, {}, true};
+  simulator(sc.sim).run(&est);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_GT(full.first[i], 1.0) << "follower " << i + 1 << " must start away from the leader";
+    EXPECT_LT(full.rms(i), 0.01) << "follower " << i + 1;  // measured 0.6-2.4 mm at seed 3
+    EXPECT_LT(est.rms(i), 0.01) << "follower " << i + 1;
+  }
+}
+
+TEST(Scenarios, ObserverPresetsTrackLikeFullInformation) {
+  // The acceptance check, in-process: with the leader only at followers 1 and 2,
+  // every follower's RMS |e| over the last 10 s is within 10% of the same scenario with
+  // the leader's state at every follower.
+  for (const char* base : {"paper-example-4.1", "paper-example-4.1-recommended"}) {
+    const scenario with = load_scenario((kSource / "deploy/scenarios" / (std::string(base) + "-observer.yaml")).string());
+    scenario without = with;
+    for (auto& f : without.sim.followers) f.observer.reset();
+    const scenario original = load_scenario((kSource / "deploy/scenarios" / (std::string(base) + ".yaml")).string());
+    tail_rms a, b;
+    simulator(with.sim).run(&a);
+    simulator(without.sim).run(&b);
+    for (std::size_t i = 0; i < 4; ++i) {
+      EXPECT_LT(std::abs(a.rms(i) / b.rms(i) - 1.0), 0.1) << base << " follower " << i + 1 << ": " << a.rms(i) << " vs " << b.rms(i);
+      // The observer file is the original plus the observer, nothing else.
+      EXPECT_EQ(without.sim.followers[i].q0, original.sim.followers[i].q0);
+      EXPECT_EQ(without.sim.followers[i].controller.kp, original.sim.followers[i].controller.kp);
+      EXPECT_EQ(without.sim.followers[i].controller.adaptation_gain, original.sim.followers[i].controller.adaptation_gain);
+      EXPECT_EQ(without.sim.followers[i].theta_hat0, original.sim.followers[i].theta_hat0);
+    }
   }
 }
 

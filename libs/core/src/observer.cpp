@@ -1,7 +1,7 @@
 #include "armada/observer.hpp"
 
 #include <Eigen/Eigenvalues>
-#include <Eigen/LU>
+#include <Eigen/QR>
 #include <cmath>
 #include <string>
 
@@ -45,10 +45,10 @@ void leader_observer::advance(std::span<const neighbour_estimate> neighbours, co
 }
 
 exo_vector least_norm_state(const exosystem& exo, const Eigen::Vector2d& x) {
-  const Eigen::Matrix2d CCt = exo.C * exo.C.transpose();
-  if (!(std::abs(CCt.determinant()) > 1e-12 * (1.0 + CCt.squaredNorm())))
-    throw input_error("leader_observer: C C^T is singular, cannot place the estimate at a given point");
-  exo_vector v = exo.C.transpose() * CCt.inverse() * x;
+  // C^+ x: exact when C has rank 2, the least-squares point otherwise (a constant leader's
+  // C is 2 x 1). Runs once, at construction, so the decomposition may allocate.
+  const Eigen::MatrixXd C = exo.C;
+  const Eigen::VectorXd v = C.completeOrthogonalDecomposition().solve(x);
   return v;
 }
 

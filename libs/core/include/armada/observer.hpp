@@ -37,8 +37,8 @@ struct observer_gains {
   bool start_at_own_position = false;
 };
 
-/// The least-norm v with C v = x (x: 2): C^T (C C^T)^-1 x. Throws input_error if C C^T is
-/// singular.
+/// v = C^+ x (x: 2, v: exo.dim()): the least-norm v with C v = x when C has rank 2, the
+/// least-squares one otherwise.
 exo_vector least_norm_state(const exosystem& exo, const Eigen::Vector2d& x);
 
 /// What follower i knows of neighbour j's estimate at step k.
