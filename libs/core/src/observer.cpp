@@ -11,19 +11,19 @@ namespace armada {
 
 leader_observer::leader_observer(const exosystem& exo, observer_gains gains, sim_duration dt)
     : exo_(exo), mu_(gains.mu), dt_(dt.seconds()) {
-  if (!std::isfinite(mu_) || !(mu_ > 0.0)) throw input_error("leader_observer: gain must be finite and > 0, got " + std::to_string(mu_));
-  if (!(dt_ > 0.0)) throw input_error("leader_observer: the step must be > 0");
+  if (!std::isfinite(mu_) || !(mu_ > 0.0)) throw input_error("the leader observer's gain must be finite and > 0, got " + std::to_string(mu_));
+  if (!(dt_ > 0.0)) throw input_error("the leader observer's step must be > 0");
   const int q = exo_.dim();
   if (q < 1 || q > max_exo_states)
-    throw input_error("leader_observer: the exosystem has " + std::to_string(q) + " states, expected 1.." + std::to_string(max_exo_states));
-  if (exo_.C.cols() != q) throw input_error("leader_observer: C has " + std::to_string(exo_.C.cols()) + " columns, expected " + std::to_string(q));
+    throw input_error("the leader's exosystem has " + std::to_string(q) + " states, the observer takes 1.." + std::to_string(max_exo_states));
+  if (exo_.C.cols() != q) throw input_error("the exosystem's C has " + std::to_string(exo_.C.cols()) + " columns, expected " + std::to_string(q));
   if (gains.initial.size() == 0) {
     v_ = exo_vector::Zero(q);
   } else {
     if (gains.initial.size() != q)
-      throw input_error("leader_observer: the initial estimate has " + std::to_string(gains.initial.size()) + " entries, the exosystem " +
-                        std::to_string(q) + " states");
-    if (!gains.initial.allFinite()) throw input_error("leader_observer: the initial estimate must be finite");
+      throw input_error("the initial estimate has " + std::to_string(gains.initial.size()) + " entries, the leader's exosystem has " +
+                        std::to_string(q) + (q == 1 ? " state" : " states"));
+    if (!gains.initial.allFinite()) throw input_error("the initial estimate must be finite");
     v_ = gains.initial;
   }
   phi_ = exo_.transition(dt_);

@@ -1,6 +1,7 @@
 #include "armada/simulator.hpp"
 
 #include <cmath>
+#include <sstream>
 
 #include "armada/error.hpp"
 
@@ -87,9 +88,12 @@ void validate_leader_observer(const simulation_config& cfg) {
   }
   auto check = [&](const network_graph& g, const std::string& which) {
     const double rho = observer_spectral_radius(g.H(), mu, cfg.step.seconds());
-    if (!(rho < 1.0))
-      throw input_error("with time.step " + std::to_string(cfg.step.seconds()) + " s the gains are too large for " + which +
-                        ": the spectral radius of I - step diag(gain) H is " + std::to_string(rho) + " (must be < 1)");
+    if (!(rho < 1.0)) {
+      std::ostringstream os;
+      os << "with time.step " << cfg.step.seconds() << " s the gains are too large for " << which
+         << ": the spectral radius of I - step diag(gain) H is " << rho << " (must be < 1)";
+      throw input_error(os.str());
+    }
   };
   check(network_graph(cfg.adjacency, cfg.leader_weights), "the graph");
   for (const graph_change& c : cfg.graph_changes) check(network_graph(c.adjacency, c.leader_weights), "a graph change");

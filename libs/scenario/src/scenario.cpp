@@ -596,17 +596,23 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   if (auto fs = top.optional("faults"))
     sc.sim.faults = parse_faults(*fs, stream_seed(sc.seed, 0xFA0175), static_cast<int>(N), sc.sim.adjacency);
 
-  // The leader observer's whole-scenario checks, reported at the first follower's
-  // controller.leader_observer (or, if only some followers have it, at the first without).
+  // The leader observer's whole-scenario checks, reported where the key is written (the
+  // first follower's controller.leader_observer, or follower_defaults'), or, if only some
+  // followers have it, at the first follower without it.
   if (std::any_of(sc.sim.followers.begin(), sc.sim.followers.end(), [](const follower_setup& s) { return s.observer.has_value(); })) {
-    std::size_t at = 0;
     const bool all = std::all_of(sc.sim.followers.begin(), sc.sim.followers.end(), [](const follower_setup& s) { return s.observer.has_value(); });
+    std::size_t at = 0;
     while (at < sc.sim.followers.size() && sc.sim.followers[at].observer.has_value() != all) ++at;
-    field one = fl.at(at);
-    if (defaults) one = field(merge(defaults->node(), one.node()), one.path(), &sc.file);
-    const field ctrl = one["controller"];
-    const field where = all ? ctrl["leader_observer"] : ctrl;
-    with_field(where, [&] { validate_leader_observer(sc.sim); });
+    const field one = fl.at(at);
+    auto written = [](const field& f) -> std::optional<field> {
+      if (!f.has("controller")) return std::nullopt;
+      const field c = f["controller"];
+      if (!c.has("leader_observer")) return std::nullopt;
+      return c["leader_observer"];
+    };
+    std::optional<field> where = all ? written(one) : std::optional<field>(one);
+    if (!where && defaults) where = written(*defaults);
+    with_field(where ? *where : one, [&] { validate_leader_observer(sc.sim); });
   }
 
   if (auto o = top.optional("output")) {
