@@ -3,6 +3,7 @@
 #include <chrono>
 #include <filesystem>
 #include <algorithm>
+#include <cmath>
 #include <iomanip>
 #include <sstream>
 #include <ostream>
@@ -24,6 +25,37 @@ void print_matrix(std::ostream& out, const Eigen::MatrixXd& m, const char* inden
     out << "]\n";
   }
 }
+
+/// Forwards every step to the recorder and, with the leader observer, keeps per follower
+/// the largest |x_d_hat - x_d| and its RMS over the last 10 s.
+class estimate_tee final : public step_observer {
+public:
+  estimate_tee(step_observer& inner, sim_time end) : inner_(inner), tail_from_(end.seconds() - 10.0) {}
+  void on_step(std::int64_t k, sim_time t, const leader_sample& L, std::span<const follower_view> f) override {
+    inner_.on_step(k, t, L, f);
+    if (f.empty() || !f.front().estimate) return;
+    max_.resize(f.size());
+    sq_.resize(f.size());
+    n_.resize(f.size());
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const double e = (f[i].estimate->x - L.x).norm();
+      max_[i] = std::max(max_[i], e);
+      if (t.seconds() > tail_from_) {
+        sq_[i] += e * e;
+        ++n_[i];
+      }
+    }
+  }
+  bool any() const { return !max_.empty(); }
+  double max(std::size_t i) const { return max_[i]; }
+  double rms_tail(std::size_t i) const { return n_[i] ? std::sqrt(sq_[i] / static_cast<double>(n_[i])) : 0.0; }
+
+private:
+  step_observer& inner_;
+  double tail_from_;
+  std::vector<double> max_, sq_;
+  std::vector<std::int64_t> n_;
+};
 
 }  // namespace
 
@@ -73,8 +105,9 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
   const auto dir = std::filesystem::path(o.out_dir);
   simulator sim(sc.sim);
   run_recorder rec(sc, (dir / "trajectory.csv").string());
+  estimate_tee tee(rec, sim_time::at_step(sim.steps(), sc.sim.step));
   const auto t0 = std::chrono::steady_clock::now();
-  sim.run(&rec);
+  sim.run(&tee);
   rec.finish();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_summary((dir / "summary.json").string(), sc, rec.statistics(), {sim.steps(), wall, "in-process", {}, {}, {}, sim.link_statistics()});
@@ -87,6 +120,9 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
     if (auto tb = s.t_below(2)) out << ", |e| < 1e-3 from t = " << *tb << " s";
     if (s.diverged()) out << ", DIVERGED at t = " << s.diverged()->seconds() << " s";
     out << "\n";
+    if (tee.any())
+      out << "    leader estimate: max |x_d_hat - x_d| " << std::setprecision(4) << tee.max(i) << " m, RMS last 10 s " << tee.rms_tail(i)
+          << " m\n";
   }
   out << "wrote " << (dir / "summary.json").string() << " and " << (dir / "trajectory.csv").string() << "\n";
   return 0;
