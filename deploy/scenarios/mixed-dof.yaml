@@ -26,7 +26,7 @@ graph:              # Fig. 1(b): b = (1, 1, 0, 0); 2 <- 4, 3 <- 2, 4 <- 1, 4 <- 
 follower_defaults:
   controller:
     variant: paper
-    ks: 50
+    ks: 100
     damping: 0.05
 followers:
   - id: 1

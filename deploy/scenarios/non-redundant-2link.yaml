@@ -30,7 +30,7 @@ follower_defaults:
   controller:
     variant: paper
     gamma: [0.05, 0.05, 0.05, 0.00002, 0.00002, 0.05, 0.05]
-    ks: 50
+    ks: 100
     damping: 0.05
     subtask: {type: none}
   initial:

@@ -25,7 +25,7 @@ follower_defaults:
   controller:
     variant: paper
     gamma: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.00002, 0.00002, 0.00002, 0.05, 0.05, 0.05]
-    ks: 50
+    ks: 100
     damping: 0.05
     subtask: {type: paper_eq22}
     # step * gain = 0.5: rho(I - step diag(gain) H) = 0.73; x_d_hat(0) = x_i(0).

@@ -2,7 +2,8 @@
 # (eq. 21), sub-task (eq. 22) and law (eqs. 6, 9, 10, variant paper), with
 #   - Theta_hat(0) = 0: nothing taken from the true parameters (no model at all);
 #   - a stiffer task-space term, P = 300 I instead of 9.5 I, and damping on s,
-#     tau += -Ks s with Ks = 50 N m s/rad (the law's s-feedback besides the friction);
+#     tau += -Ks s with Ks = 100 N m s/rad (Ks = 50 tracks a little better but one seed
+#     in 20 diverges in the first 20 ms once the leader observer is on);
 #   - adaptation gains per parameter (Gamma^-1 = diag(1/gamma)): 20 on the inertia,
 #     Coriolis and friction parameters, 50000 on the three gravity parameters Theta_7..9,
 #     which carry most of the torque and most of the excitation (the printed law has
@@ -39,7 +40,7 @@ follower_defaults:
   controller:
     variant: paper
     gamma: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.00002, 0.00002, 0.00002, 0.05, 0.05, 0.05]
-    ks: 50
+    ks: 100
     damping: 0.05
     subtask: {type: paper_eq22}
   initial:
