@@ -8,10 +8,10 @@
 #     Coriolis and friction parameters, 50000 on the three gravity parameters Theta_7..9,
 #     which carry most of the torque and most of the excitation (the printed law has
 #     1/8.5 on all twelve);
-#   - damped least squares lambda = 0.05 m (a guard: sigma_min(J) stays > 1 here, where it
-#     changes nothing measurable);
-#   - a 0.5 ms RK4 sub-step (the 0.1 ms of the paper preset gives the same table to three
-#     digits at 5x the cost);
+#   - damped least squares lambda = 0.05 m (a guard: sigma_min(J) >= 0.68 over seeds 1-20,
+#     where it changes nothing measurable);
+#   - a 0.5 ms RK4 sub-step (the 0.1 ms of the paper preset gives the same 20-seed table
+#     to three digits at 5x the cost);
 #   - an initial posture a user would command before starting: at rest, every joint in
 #     [-0.9, -0.1] rad (drawn from `seed`, so 20 seeds give 20 postures), the arm bent
 #     toward the leader's region, instead of q, qd in (-pi, pi).
