@@ -9,7 +9,7 @@
 #     which carry most of the torque and most of the excitation (the printed law has
 #     1/8.5 on all twelve);
 #   - damped least squares lambda = 0.05 m (a guard: sigma_min(J) >= 0.68 over seeds 1-20,
-#     where it changes nothing measurable);
+#     it costs ~1% of RMS here);
 #   - a 0.5 ms RK4 sub-step (the 0.1 ms of the paper preset gives the same 20-seed table
 #     to three digits at 5x the cost);
 #   - an initial posture a user would command before starting: at rest, every joint in

@@ -149,13 +149,7 @@ bool simulator::advance(step_observer* obs) {
     if (f.diverged) continue;
     double b = leader_weights_[static_cast<Eigen::Index>(i)];
     leader_sample Li = L;
-    if (f.obs) {
-      Li = f.estimate;  // never L itself: followers with b_i = 0 do not read the leader
-      for (std::size_t m = 0; m < f.neighbours.size(); ++m) {
-        const follower& src = *f_[static_cast<std::size_t>(f.neighbours[m].index)];
-        f.inbox[m] = {f.neighbours[m].weight, src.x, src.xdot};
-      }
-    } else if (f.links) {
+    if (f.links) {
       // Through the faulty links: every sample is offered as it is sent, the controller
       // gets what arrived (README, "Faults").
       f.links->offer_leader(k_, L);
@@ -172,6 +166,9 @@ bool simulator::advance(step_observer* obs) {
         f.inbox[m] = {f.neighbours[m].weight, src.x, src.xdot};
       }
     }
+    // With the observer (never together with faults) the law gets the follower's own
+    // estimate, never L: followers with b_i = 0 do not read the leader.
+    if (f.obs) Li = f.estimate;
     const controller_output& o = f.ctrl.compute({f.plant_.q(), f.plant_.qd(), f.inbox, Li, b});
     if (!o.tau.allFinite() || !o.theta_hat_dot.allFinite()) f.diverged = t;
   }
