@@ -381,7 +381,7 @@ TEST(Scenarios, MixedTwoAndThreeLinkNetworkTracks) {
   simulator(sc.sim).run(&est);
   for (std::size_t i = 0; i < 4; ++i) {
     EXPECT_GT(full.first[i], 1.0) << "follower " << i + 1 << " must start away from the leader";
-    EXPECT_LT(full.rms(i), 0.01) << "follower " << i + 1;  // measured 0.6-2.4 mm at seed 3
+    EXPECT_LT(full.rms(i), 0.01) << "follower " << i + 1;  // measured 1.4-2.9 mm at seed 3
     EXPECT_LT(est.rms(i), 0.01) << "follower " << i + 1;
   }
 }
