@@ -308,7 +308,7 @@ subtask_config parse_subtask(const field& f, Eigen::Index n) {
 }
 
 controller_config parse_controller(const field& f, Eigen::Index n, int np, double kp) {
-  f.allow_keys({"variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask"});
+  f.allow_keys({"variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask", "leader_observer"});
   controller_config c;
   c.kp = kp;
   c.term = static_cast<torque_term>(f["variant"].as_choice({"paper", "local", "none"}));
@@ -331,6 +331,27 @@ controller_config parse_controller(const field& f, Eigen::Index n, int np, doubl
     with_field(*s, [&] { return make_subtask(c.subtask, static_cast<int>(n)); });
   }
   return c;
+}
+
+/// controller.leader_observer: {gain: MU, initial: zeros | own_position | [v_1 .. v_q]}. The checks that
+/// need the whole scenario (every follower or none, the leader's exosystem, no faults, the
+/// gain condition) are in validate_leader_observer, run once every follower is read.
+observer_gains parse_leader_observer(const field& f) {
+  f.allow_keys({"gain", "initial"});
+  observer_gains g;
+  g.mu = f["gain"].as_positive();
+  if (auto in = f.optional("initial")) {
+    if (in->is_scalar() && in->node().Scalar() == "zeros") return g;
+    if (in->is_scalar() && in->node().Scalar() == "own_position") {
+      g.start_at_own_position = true;
+      return g;
+    }
+    if (in->is_scalar()) in->fail_value("must be zeros, own_position or a list of numbers");
+    const Eigen::VectorXd v = in->as_vector();
+    if (v.size() > max_exo_states) in->fail_value("has more entries than an exosystem state (" + std::to_string(max_exo_states) + ")");
+    g.initial = v;
+  }
+  return g;
 }
 
 follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::Vector2d& gravity, double kp, int expected_id) {
@@ -363,6 +384,7 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
   const planar_arm model(link_lengths(s.arm), gravity);
   const Eigen::VectorXd theta = with_field(links, [&] { return model.theta(s.arm); });
   s.controller = parse_controller(f["controller"], n, model.num_params(), kp);
+  if (auto o = f["controller"].optional("leader_observer")) s.observer = parse_leader_observer(*o);
 
   const field init = f["initial"];
   init.allow_keys({"q", "qd", "theta_hat"});
@@ -607,6 +629,25 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   if (auto fs = top.optional("faults")) {
     sc.sim.faults = parse_faults(*fs, stream_seed(sc.seed, 0xFA0175), static_cast<int>(N), sc.sim.adjacency);
     if (auto cr = fs->optional("crashes")) sc.crashes = parse_crashes(*cr, static_cast<int>(N), sc.sim.duration);
+  }
+
+  // The leader observer's whole-scenario checks, reported where the key is written (the
+  // first follower's controller.leader_observer, or follower_defaults'), or, if only some
+  // followers have it, at the first follower without it.
+  if (std::any_of(sc.sim.followers.begin(), sc.sim.followers.end(), [](const follower_setup& s) { return s.observer.has_value(); })) {
+    const bool all = std::all_of(sc.sim.followers.begin(), sc.sim.followers.end(), [](const follower_setup& s) { return s.observer.has_value(); });
+    std::size_t at = 0;
+    while (at < sc.sim.followers.size() && sc.sim.followers[at].observer.has_value() != all) ++at;
+    const field one = fl.at(at);
+    auto written = [](const field& f) -> std::optional<field> {
+      if (!f.has("controller")) return std::nullopt;
+      const field c = f["controller"];
+      if (!c.has("leader_observer")) return std::nullopt;
+      return c["leader_observer"];
+    };
+    std::optional<field> where = all ? written(one) : std::optional<field>(one);
+    if (!where && defaults) where = written(*defaults);
+    with_field(where ? *where : one, [&] { validate_leader_observer(sc.sim); });
   }
 
   if (auto o = top.optional("output")) {
