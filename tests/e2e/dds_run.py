@@ -2,7 +2,7 @@
 """End-to-end tests of the DDS services with the real binaries on localhost.
 
 usage: dds_run.py CASE BIN_DIR SOURCE_DIR WORK_DIR
-CASE: lockstep_equals_simulate | topology_change | two_runs | late_follower | killed_service | bad_samples | realtime | faults
+CASE: lockstep_equals_simulate | observer | mixed_dof | topology_change | two_runs | late_follower | killed_service | bad_samples | realtime | faults
 """
 import csv
 import json
@@ -96,6 +96,36 @@ if case == "lockstep_equals_simulate":
     logs = sorted(os.listdir(os.path.join(out, "logs")))
     check(len(logs) == 11 and "follower-4.log" in logs and "topology.log" in logs, f"one log per service: {logs}")
 
+elif case == "observer":
+    # The distributed leader observer over DDS: followers 3 and 4 (b_i = 0) never get a
+    # leader sample, every follower tracks on its own estimate, and the run equals
+    # simulate byte for byte (so the in-process 10% check against full information holds).
+    sc = os.path.join(src, "deploy/scenarios/paper-example-4.1-observer.yaml")
+    out = os.path.join(work, "obs")
+    r = run(out, "--duration", "4", scenario=sc)
+    check(r.returncode == 0, "observer run exits 0: " + r.stderr[-500:])
+    ref = simulate(4, os.path.join(work, "obs-sim"), scenario=sc)
+    check(open(os.path.join(out, "trajectory.csv")).read() == ref, "observer lockstep trajectory.csv is byte-identical to simulate")
+    csvdir = os.path.join(work, "obs-csv")
+    e = subprocess.run([armada, "export", os.path.join(out, "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
+    check(e.returncode == 0, "export of the observer run: " + e.stderr[-300:])
+    got = {}
+    for row in csv.DictReader(open(os.path.join(csvdir, "ServiceEvent.csv"))):
+        if row["kind"] == "stopped" and "leader samples" in row["text"]:
+            got[int(row["id"])] = int(float(row["value"]))
+    check(got == {1: 4001, 2: 4001, 3: 0, 4: 0}, f"leader samples received per follower: {got} (only b_i > 0 followers)")
+    for i in (1, 2, 3, 4):
+        n = sum(1 for _ in open(os.path.join(csvdir, f"LeaderEstimate_{i}.csv"))) - 1
+        check(n == 4001, f"follower {i} published its leader estimate at every step ({n})")
+elif case == "mixed_dof":
+    sc = os.path.join(src, "deploy/scenarios/mixed-dof.yaml")
+    out = os.path.join(work, "mixed")
+    r = run(out, "--duration", "6", "--no-report", scenario=sc)
+    check(r.returncode == 0, "mixed 2-/3-link run exits 0: " + r.stderr[-500:])
+    ref = simulate(6, os.path.join(work, "mixed-sim"), scenario=sc)
+    check(open(os.path.join(out, "trajectory.csv")).read() == ref, "mixed-DOF lockstep trajectory.csv is byte-identical to simulate")
+    fol = json.load(open(os.path.join(out, "summary.json")))["followers"]
+    check(all(not f["diverged"] for f in fol), "no follower diverges")
 elif case == "topology_change":
     scen = os.path.join(src, "tests/scenarios/topology-change.yaml")
     out = os.path.join(work, "run")

@@ -364,8 +364,9 @@ int report_command(const std::string& mcap_path, const std::string& html_path, s
   std::map<std::uint32_t, robot> robots;
   std::map<std::string, std::string> run_meta;
   auto seconds = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-9; };
-  const auto res = r.visit([&]<class T>(const record::message_view&, const T& s) {
+  const auto res = r.visit([&]<class T>(const record::message_view& m, const T& s) {
     if constexpr (std::is_same_v<T, armada_LeaderState>) {
+      if (m.channel->topic != "LeaderState") return;  // a follower's estimate (LeaderEstimate_i)
       const auto x = dds::view(s.x_d);
       const auto v = dds::view(s.xd_dot);
       if (x.size() >= 2 && v.size() >= 2) {

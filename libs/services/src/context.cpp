@@ -54,6 +54,7 @@ run_context::run_context(const service_options& o, std::uint32_t sender_id, std:
     joint_topics_.emplace_back(pp_, "JointState" + suffix);
     torque_topics_.emplace_back(pp_, "TorqueCommand" + suffix);
     diagnostics_topics_.emplace_back(pp_, "ControllerDiagnostics" + suffix);
+    estimate_topics_.emplace_back(pp_, "LeaderEstimate" + suffix);
   }
   signals_.async_wait([this](const boost::system::error_code& ec, int sig) {
     if (!ec) {
@@ -141,6 +142,14 @@ void run_context::watch(const dds::entity& e, const std::string& what, dds::stat
         }
       },
       on_data, mask, dds::data_delivery::inline_on_cyclone_thread);
+}
+
+bool run_context::reads_leader(int id) const {
+  if (!observer()) return true;
+  const auto i = static_cast<Eigen::Index>(id - 1);
+  bool b = sc_.sim.leader_weights(i) > 0;
+  for (const graph_change& c : sc_.sim.graph_changes) b = b || c.leader_weights(i) > 0;
+  return b;
 }
 
 dds::qos run_context::timing_qos() { return dds::qos().reliable().keep_last(1).transient_local().durable_depth(1); }

@@ -88,8 +88,9 @@ private:
 /// waits for its sample of each step; once a step has waited `time.lockstep_timeout`, or
 /// DDS reports its writer's liveliness lost, the input counts as lost (an
 /// EVENT_INPUT_LOST) and the steps go on without it (the service's missing-data rule)
-/// until it sends a sample of a recent step again (EVENT_INPUT_RESUMED). Without
-/// crashes nothing is ever lost, and lockstep stays exact.
+/// until it sends a sample of a recent step again (EVENT_INPUT_RESUMED). A stream that
+/// has never sent is waited for however long it takes (the run waits for late services).
+/// Without crashes nothing is ever lost, and lockstep stays exact.
 class lockstep_inputs {
 public:
   explicit lockstep_inputs(run_context& ctx)
@@ -131,7 +132,8 @@ public:
       if (in.lost || !missing(i)) continue;
       const bool dead = ctx_->peer_lost(in.peer);
       const bool upstream_dead = !in.upstream.empty() && ctx_->peer_lost(in.upstream);
-      if (!dead && !upstream_dead && stalled < timeout_) continue;
+      // A stream that never sent is waited for (a service that starts late is not dead).
+      if (!dead && !upstream_dead && (stalled < timeout_ || !in.newest)) continue;
       in.lost = true;
       in.newest_when_lost = in.newest;
       changed = true;
@@ -426,9 +428,14 @@ int run_leader(const service_options& o) {
     borrow(s.x_d, L.x);
     borrow(s.xd_dot, L.xd);
     borrow(s.xd_ddot, L.xdd);
+    borrow(s.v, L.v);
     w.write(s);
   };
-  if (!wait_matched(ctx, w, N + 1, "LeaderState")) return 0;
+  // Readers: the logger and every follower that reads the leader (with the distributed
+  // leader observer, only those with b_i > 0).
+  std::size_t readers = 1;
+  for (std::size_t i = 1; i <= N; ++i) readers += ctx.reads_leader(static_cast<int>(i)) ? 1 : 0;
+  if (!wait_matched(ctx, w, readers, "LeaderState")) return 0;
   // A restart joins where the run is (what the logger recorded last).
   std::int64_t first = 0;
   if (o.restart && ctx.lockstep()) first = std::max<std::int64_t>(0, progress.wait(ctx, 2s));
@@ -627,11 +634,49 @@ int run_follower(const service_options& o) {
   const auto id = static_cast<std::uint32_t>(o.id);
 
   inbox<armada_JointState> joints(ctx, ctx.joint_topic(o.id), ctx.state_qos(), "joint");
-  inbox<armada_LeaderState> leaders(ctx, ctx.leader_topic, ctx.state_qos(), "leader", 256);
+  // With the distributed leader observer a follower with b_i = 0 (in every topology
+  // version) never subscribes to the leader: it estimates it from its neighbours.
+  std::optional<inbox<armada_LeaderState>> leaders;
+  if (ctx.reads_leader(o.id)) leaders.emplace(ctx, ctx.leader_topic, ctx.state_qos(), "leader", 256);
   inbox<armada_NeighbourList> lists(ctx, ctx.neighbours_topic, ctx.durable_qos(), "neighbours", 16);
   std::map<std::uint32_t, std::unique_ptr<inbox<armada_EndEffectorState>>> ees;  // one per neighbour, made on demand
+  std::map<std::uint32_t, std::unique_ptr<inbox<armada_LeaderState>>> ests;      // the neighbours' leader estimates
   dds::writer<armada_TorqueCommand> wt(ctx.pub(), ctx.torque_topic(o.id), ctx.state_qos());
   dds::writer<armada_ControllerDiagnostics> wd(ctx.pub(), ctx.diagnostics_topic(o.id), ctx.state_qos());
+  // The observer (simulator.cpp, "Observer" blocks): v_i(k) is published for step k once
+  // step k - 1 is done (v_i(0) before the first step); step k uses the own estimate and
+  // the neighbours' v_j(k), then computes v_i(k + 1) with the leader's v(k) if b_i > 0.
+  std::optional<leader_observer> obs;
+  std::optional<dds::writer<armada_LeaderState>> west;
+  std::size_t est_readers = 1;  // the logger, and the followers that listen to this one
+  if (ctx.observer()) {
+    const exosystem exo = *make_leader(ctx.sc().sim.leader)->exosystem();
+    observer_gains g = *f.observer;
+    if (g.start_at_own_position) {
+      arm_workspace ws0(model);
+      Eigen::MatrixXd J0(2, n);
+      Eigen::Vector2d x0, xd0;
+      end_effector_state(ws0, J0, f.q0, f.qd0, x0, xd0);
+      g.initial = least_norm_state(exo, x0);
+    }
+    obs.emplace(exo, g, ctx.sc().sim.step);
+    west.emplace(ctx.pub(), ctx.estimate_topic(o.id), ctx.state_qos());
+    for (Eigen::Index j = 0; j < ctx.sc().sim.adjacency.rows(); ++j) {
+      bool listens = ctx.sc().sim.adjacency(j, o.id - 1) > 0;
+      for (const graph_change& c : ctx.sc().sim.graph_changes) listens = listens || c.adjacency(j, o.id - 1) > 0;
+      est_readers += listens ? 1 : 0;
+    }
+  }
+  auto publish_estimate = [&](std::int64_t k) {
+    const leader_sample e = obs->estimate();
+    armada_LeaderState s{};
+    s.header = ctx.header(k);
+    borrow(s.x_d, e.x);
+    borrow(s.xd_dot, e.xd);
+    borrow(s.xd_ddot, e.xdd);
+    borrow(s.v, obs->state());
+    west->write(s);
+  };
 
   struct list_version {
     std::uint64_t from_step;
@@ -642,6 +687,7 @@ int run_follower(const service_options& o) {
   std::uint32_t version_count = 0;
   step_queue<joint_payload> own;
   std::vector<step_queue<ee_payload>> from(N);
+  std::vector<step_queue<leader_sample>> est_from(N);
   step_queue<leader_sample> leader_q;
 
   auto drain = [&] {
@@ -664,6 +710,9 @@ int run_follower(const service_options& o) {
         if (!ees.count(j))
           ees.emplace(j, std::make_unique<inbox<armada_EndEffectorState>>(ctx, ctx.ee_topic(static_cast<int>(j)), ctx.state_qos(),
                                                                            "end_effector", 256));
+        if (obs && !ests.count(j))
+          ests.emplace(j, std::make_unique<inbox<armada_LeaderState>>(ctx, ctx.estimate_topic(static_cast<int>(j)), ctx.state_qos(),
+                                                                      "leader estimate", 256));
       }
       if (versions.emplace(s.topology_version, std::move(v)).second)
         spdlog::info("neighbour list version {} (from step {})", s.topology_version, s.from_step);
@@ -671,7 +720,8 @@ int run_follower(const service_options& o) {
     });
     joints.drain(queue_joint(own, id, n));
     for (auto& [j, in] : ees) in->drain(queue_ee(from[j - 1], j));
-    leaders.drain(queue_leader(leader_q));
+    for (auto& [j, in] : ests) in->drain(queue_leader(est_from[j - 1], j));
+    if (leaders) leaders->drain(queue_leader(leader_q));
   };
   auto list_at = [&](std::uint64_t k) -> const list_version* {
     const list_version* best = nullptr;
@@ -692,9 +742,14 @@ int run_follower(const service_options& o) {
   lockstep_inputs inputs(ctx);
   const std::size_t own_in = inputs.add("the joint state of plant " + std::to_string(id), "plant-" + std::to_string(id));
   const std::size_t leader_in = inputs.add("the leader state", "leader");
-  std::vector<std::size_t> nb_in(N + 1, 0);  // by 1-based neighbour id
+  std::vector<std::size_t> nb_in(N + 1, 0), est_in(N + 1, 0);  // by 1-based neighbour id
   for (std::size_t j = 1; j <= N; ++j)
-    if (j != id) nb_in[j] = inputs.add("the end effector of plant " + std::to_string(j), "plant-" + std::to_string(j));
+    if (j != id) {
+      nb_in[j] = inputs.add("the end effector of plant " + std::to_string(j), "plant-" + std::to_string(j));
+      if (obs) est_in[j] = inputs.add("the leader estimate of follower " + std::to_string(j), "follower-" + std::to_string(j));
+    }
+  std::vector<neighbour_estimate> est_inbox;
+  std::vector<std::optional<exo_vector>> last_est(N + 1);  // a lost neighbour's estimate is held
   std::vector<bool> nb_present;
   std::vector<std::int64_t> offered(N + 1, -1);  // last step offered per link (0: the leader)
   // Every sample the fault model delayed or dropped, published in batches for the
@@ -764,15 +819,34 @@ int run_follower(const service_options& o) {
     const auto uk = static_cast<std::uint64_t>(k);
     const joint_payload* js = exact ? own.at(uk) : own.latest();
     if (!js) return false;
+    const list_version* lv = list_at(uk);
+    if (!lv) return false;
+    // The leader: always, or with the observer only where b_i > 0 (for its update).
+    const leader_sample* L = leaders ? (exact ? leader_q.at(uk) : leader_q.latest()) : nullptr;
+    if (!L && (!obs || lv->b > 0) && !(exact && may_skip(leader_in, leader_q, uk))) return false;
+    if (obs) {
+      est_inbox.clear();
+      for (const neighbour& nb : lv->nbs) {
+        const auto j = static_cast<std::size_t>(nb.index + 1);
+        auto& q = est_from[j - 1];
+        const leader_sample* e = exact ? q.at(uk) : q.latest();
+        if (!e && !(exact && may_skip(est_in[j], q, uk))) return false;
+        if (e) last_est[j] = e->v;
+        if (last_est[j]) est_inbox.push_back({nb.weight, *last_est[j]});
+      }
+    }
+    // The observer's end of step k: v_i(k + 1), published for step k + 1.
+    const auto observe = [&] {
+      if (!obs || k >= K) return;
+      obs->advance(est_inbox, L && lv->b > 0 ? &L->v : nullptr, L ? lv->b : 0.0);
+      publish_estimate(k + 1);
+    };
     if (diverged || js->diverged) {
       diverged = true;
       publish(k, ctrl.last());  // frozen: the last output, as in-process
+      observe();                // the observer goes on serving the neighbours
       return true;
     }
-    const list_version* lv = list_at(uk);
-    if (!lv) return false;
-    const leader_sample* L = exact ? leader_q.at(uk) : leader_q.latest();
-    if (!L && !(exact && may_skip(leader_in, leader_q, uk))) return false;
     inbox_states.clear();
     nb_present.clear();
     for (const neighbour& nb : lv->nbs) {
@@ -804,16 +878,20 @@ int run_follower(const service_options& o) {
       L_used = in.sample;
       if (!in.present) b = 0.0;
     }
+    // With the observer the law gets the follower's own estimate, never the leader's.
+    if (obs) L_used = obs->estimate();
     const controller_output& out = ctrl.compute({js->q, js->qd, inbox_states, L_used, b});
     if (!out.tau.allFinite() || !out.theta_hat_dot.allFinite()) {
       diverged = true;
       ctx.event(armada_EVENT_ERROR, fmt::format("follower {} diverged at t = {} s", id, sim_time::at_step(k, ctx.sc().sim.step).seconds()),
                 id, sim_time::at_step(k, ctx.sc().sim.step).seconds(), uk);
       publish(k, out);
+      observe();
       return true;
     }
     publish(k, out);
     ctrl.adapt(ctx.sc().sim.step);
+    observe();
     return true;
   };
 
@@ -841,9 +919,13 @@ int run_follower(const service_options& o) {
   auto for_each_input = [&](std::int64_t k, auto&& fn) {
     const auto uk = static_cast<std::uint64_t>(k);
     fn(own_in, own, uk);
-    fn(leader_in, leader_q, uk);
-    if (const list_version* lv = list_at(uk))
-      for (const neighbour& nb : lv->nbs) fn(nb_in[static_cast<std::size_t>(nb.index + 1)], from[static_cast<std::size_t>(nb.index)], uk);
+    const list_version* lv = list_at(uk);
+    if (leaders && (!obs || (lv && lv->b > 0))) fn(leader_in, leader_q, uk);
+    if (lv)
+      for (const neighbour& nb : lv->nbs) {
+        fn(nb_in[static_cast<std::size_t>(nb.index + 1)], from[static_cast<std::size_t>(nb.index)], uk);
+        if (obs) fn(est_in[static_cast<std::size_t>(nb.index + 1)], est_from[static_cast<std::size_t>(nb.index)], uk);
+      }
   };
   inline_lockstep lockstep(
       ctx,
@@ -877,12 +959,15 @@ int run_follower(const service_options& o) {
       });
   const auto trigger = ctx.lockstep() ? lockstep.trigger() : dds::status_listener::data_handler{};
   ctx.watch(joints.reader(), "joint state of plant " + std::to_string(id), trigger, "plant-" + std::to_string(id));
-  ctx.watch(leaders.reader(), "leader state", trigger, "leader");
+  if (leaders) ctx.watch(leaders->reader(), "leader state", trigger, "leader");
   for (auto& [j, in] : ees) ctx.watch(in->reader(), "end effector of " + std::to_string(j), trigger, "plant-" + std::to_string(j));
+  for (auto& [j, in] : ests)
+    ctx.watch(in->reader(), "leader estimate of " + std::to_string(j), trigger, "follower-" + std::to_string(j));
   ctx.watch(lists.reader(), "neighbour lists", {}, "topology");
   // Readers: the plant and the logger.
   if (!wait_matched(ctx, wt, 2, "TorqueCommand") || !wait_matched(ctx, wd, 1, "ControllerDiagnostics")) return 0;
   if (fault_log.w && !wait_matched(ctx, *fault_log.w, 1, "LinkFaultLog")) return 0;
+  if (west && !wait_matched(ctx, *west, est_readers, "LeaderEstimate")) return 0;
   ctx.event(armada_EVENT_STARTED, fmt::format("follower {} started ({} neighbours, b = {})", id, list_at(0)->nbs.size(), list_at(0)->b), id);
   if (ctx.lockstep()) {
     std::int64_t first = 0;
@@ -904,10 +989,12 @@ int run_follower(const service_options& o) {
       ctx.event(armada_EVENT_INFO, fmt::format("follower {} restarted: resuming from step {} with its initial estimate", id, first), id,
                 0.0, static_cast<std::uint64_t>(first));
     }
+    if (obs) publish_estimate(first);  // v_i(first): the initial estimate
     lockstep.run(first, K, [&] { return fmt::format("inputs of follower {}", id); });
   } else {
     pacer pc(ctx, announced_start(ctx), 0.5);
     std::int64_t missed = 0;
+    if (obs) publish_estimate(0);
     for (std::int64_t k = o.restart ? pc.next_tick() : 0; k <= K && !ctx.stopping(); ++k) {
       pc.wait(k);
       drain();
@@ -939,7 +1026,11 @@ int run_follower(const service_options& o) {
     ctx.event(armada_EVENT_FAULT_INJECTED, fmt::format("follower {}: the fault model dropped {} samples on its links", id, dropped),
               id, static_cast<double>(dropped), static_cast<std::uint64_t>(K));
   }
-  ctx.event(armada_EVENT_STOPPED, fmt::format("follower {} finished", id), id, 0.0, static_cast<std::uint64_t>(K));
+  const std::uint64_t from_leader = leaders ? leaders->received() : 0;
+  ctx.event(armada_EVENT_STOPPED,
+            fmt::format("follower {} finished; it received {} leader samples{}", id, from_leader,
+                        leaders ? "" : " (no leader subscription: it estimates the leader from its neighbours)"),
+            id, static_cast<double>(from_leader), static_cast<std::uint64_t>(K));
   serve_until_stopped(ctx, drain);  // (also keeps the durable link-stats writer alive)
   return 0;
 }
@@ -962,6 +1053,7 @@ int run_logger(const service_options& o) {
     std::unique_ptr<inbox<armada_EndEffectorState>> ee;
     std::unique_ptr<inbox<armada_TorqueCommand>> torque;
     std::unique_ptr<inbox<armada_ControllerDiagnostics>> diag;
+    std::unique_ptr<inbox<armada_LeaderState>> estimate;  // with the leader observer
     step_queue<joint_payload> jq;
     step_queue<ee_payload> eq;
     step_queue<torque_payload> tq;
@@ -1013,6 +1105,8 @@ int run_logger(const service_options& o) {
     robots[i].ee = std::make_unique<inbox<armada_EndEffectorState>>(ctx, ctx.ee_topic(id), all, "end_effector", batch);
     robots[i].torque = std::make_unique<inbox<armada_TorqueCommand>>(ctx, ctx.torque_topic(id), all, "torque", batch);
     robots[i].diag = std::make_unique<inbox<armada_ControllerDiagnostics>>(ctx, ctx.diagnostics_topic(id), all, "diagnostics", batch);
+    if (ctx.observer())
+      robots[i].estimate = std::make_unique<inbox<armada_LeaderState>>(ctx, ctx.estimate_topic(id), all, "leader estimate", batch);
     robots[i].model = std::make_unique<planar_arm>(link_lengths(sc.sim.followers[i].arm), sc.sim.gravity);
     robots[i].ws = std::make_unique<arm_workspace>(*robots[i].model);
     robots[i].J.setZero(2, dof[i]);
@@ -1056,6 +1150,7 @@ int run_logger(const service_options& o) {
     tap(*robots[i].ee, "EndEffectorState" + n, true);
     tap(*robots[i].torque, "TorqueCommand" + n, true);
     tap(*robots[i].diag, "ControllerDiagnostics" + n, false);
+    if (robots[i].estimate) tap(*robots[i].estimate, "LeaderEstimate" + n, true);
   }
   struct logged_event {
     armada_ServiceEventKind kind;
@@ -1076,6 +1171,7 @@ int run_logger(const service_options& o) {
       r.joint->drain(queue_joint(r.jq, id, dof[i]));
       r.ee->drain(queue_ee(r.eq, id));
       r.torque->drain(queue_torque(r.tq, id, dof[i]));
+      if (r.estimate) r.estimate->drain([&](const armada_LeaderState& s) { return check_leader(s, id); });
       // Checked and counted; the statistics recompute sigma_min from the joint state.
       r.diag->drain([&](const armada_ControllerDiagnostics& s) -> std::optional<reject> {
         return s.id != id || s.header.sender_id != id ? std::optional<reject>(reject::unknown_sender) : std::nullopt;
@@ -1260,10 +1356,18 @@ int run_logger(const service_options& o) {
   // follower's link statistics. Wait a little for them.
   const std::size_t paced = lockstep ? 0 : 1 + 2 * N;
   const std::size_t faulty = sc.sim.faults.any() ? N : 0;
+  // Every follower's stop event too (it says what the follower received), so that the
+  // recording holds it.
+  auto followers_stopped = [&] {
+    std::set<std::string> done;
+    for (const logged_event& e : crash_log)
+      if (e.kind == armada_EVENT_STOPPED && e.service.rfind("follower-", 0) == 0) done.insert(e.service);
+    return done.size();
+  };
   {
     const auto until = clock_type::now() + 2s;
-    for (drain(); (timing_by_service.size() < paced || link_reporters.size() < faulty) && clock_type::now() < until &&
-                  !ctx.stopping();
+    for (drain(); (timing_by_service.size() < paced || link_reporters.size() < faulty || followers_stopped() < N) &&
+                  clock_type::now() < until && !ctx.stopping();
          drain())
       std::this_thread::sleep_for(10ms);
   }

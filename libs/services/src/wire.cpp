@@ -17,10 +17,11 @@ std::optional<reject> check_ee(const armada_EndEffectorState& s) {
   return std::nullopt;
 }
 
-std::optional<reject> check_leader(const armada_LeaderState& s) {
-  if (s.header.sender_id != leader_sender) return reject::unknown_sender;
-  if (s.x_d._length != 2 || s.xd_dot._length != 2 || s.xd_ddot._length != 2) return reject::wrong_dimension;
-  if (!all_finite(s.x_d) || !all_finite(s.xd_dot) || !all_finite(s.xd_ddot)) return reject::not_finite;
+std::optional<reject> check_leader(const armada_LeaderState& s, std::uint32_t sender) {
+  if (s.header.sender_id != sender) return reject::unknown_sender;
+  if (s.x_d._length != 2 || s.xd_dot._length != 2 || s.xd_ddot._length != 2 || s.v._length > max_exo_states)
+    return reject::wrong_dimension;
+  if (!all_finite(s.x_d) || !all_finite(s.xd_dot) || !all_finite(s.xd_ddot) || !all_finite(s.v)) return reject::not_finite;
   return std::nullopt;
 }
 
@@ -36,6 +37,7 @@ leader_sample to_leader(const armada_LeaderState& s) {
   L.x = {s.x_d._buffer[0], s.x_d._buffer[1]};
   L.xd = {s.xd_dot._buffer[0], s.xd_dot._buffer[1]};
   L.xdd = {s.xd_ddot._buffer[0], s.xd_ddot._buffer[1]};
+  L.v = as_eigen(s.v);
   return L;
 }
 

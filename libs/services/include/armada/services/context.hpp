@@ -105,6 +105,13 @@ public:
   dds::topic<armada_EndEffectorState>& ee_topic(int id) { return ee_topics_.at(static_cast<std::size_t>(id - 1)); }
   dds::topic<armada_JointState>& joint_topic(int id) { return joint_topics_.at(static_cast<std::size_t>(id - 1)); }
   dds::topic<armada_TorqueCommand>& torque_topic(int id) { return torque_topics_.at(static_cast<std::size_t>(id - 1)); }
+  /// Follower id's leader estimate (LeaderState, see idl/armada.idl).
+  dds::topic<armada_LeaderState>& estimate_topic(int id) { return estimate_topics_.at(static_cast<std::size_t>(id - 1)); }
+  /// The run uses the distributed leader observer (every follower does).
+  bool observer() const { return !sc_.sim.followers.empty() && sc_.sim.followers.front().observer.has_value(); }
+  /// Whether follower `id` reads the leader: always, or with the observer only if it has
+  /// b_i > 0 in some topology version.
+  bool reads_leader(int id) const;
   dds::topic<armada_ControllerDiagnostics>& diagnostics_topic(int id) {
     return diagnostics_topics_.at(static_cast<std::size_t>(id - 1));
   }
@@ -159,6 +166,7 @@ private:
   std::vector<dds::topic<armada_JointState>> joint_topics_;
   std::vector<dds::topic<armada_TorqueCommand>> torque_topics_;
   std::vector<dds::topic<armada_ControllerDiagnostics>> diagnostics_topics_;
+  std::vector<dds::topic<armada_LeaderState>> estimate_topics_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> deadline_missed_{0};
   std::atomic<bool> streams_ended_{false};

@@ -178,7 +178,8 @@ struct torque_payload {
 /// Payload checks shared by the services. They return the reason to reject, if any.
 std::optional<reject> check_joint(const armada_JointState& s, int n);
 std::optional<reject> check_ee(const armada_EndEffectorState& s);
-std::optional<reject> check_leader(const armada_LeaderState& s);
+/// A LeaderState from `sender`: the leader, or follower j for its leader estimate.
+std::optional<reject> check_leader(const armada_LeaderState& s, std::uint32_t sender = leader_sender);
 std::optional<reject> check_torque(const armada_TorqueCommand& s, int n);
 
 leader_sample to_leader(const armada_LeaderState& s);
@@ -212,9 +213,9 @@ inline auto queue_torque(step_queue<torque_payload>& q, std::uint32_t id, int n)
     return std::nullopt;
   };
 }
-inline auto queue_leader(step_queue<leader_sample>& q) {
-  return [&q](const armada_LeaderState& s) -> std::optional<reject> {
-    if (auto r = check_leader(s)) return r;
+inline auto queue_leader(step_queue<leader_sample>& q, std::uint32_t sender = leader_sender) {
+  return [&q, sender](const armada_LeaderState& s) -> std::optional<reject> {
+    if (auto r = check_leader(s, sender)) return r;
     q.push(s.header.step, to_leader(s));
     return std::nullopt;
   };
