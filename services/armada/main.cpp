@@ -59,6 +59,8 @@ int main(int argc, char** argv) {
   sweepc->add_option("--out", sw.out_dir, "Output folder (sweep.csv, sweep.html)")->required();
   sweepc->add_option("--jobs", sw.jobs, "Runs in parallel")->check(CLI::PositiveNumber);
   sweepc->add_option("--duration", sw.duration, "Override time.duration [s]")->check(CLI::PositiveNumber);
+  bool sweep_dds = false;
+  sweepc->add_flag("--dds", sweep_dds, "Run each cell over DDS (armada run, lockstep), one after another");
 
   std::string export_mcap, export_dir;
   auto* exportc = app.add_subcommand("export", "Write one tidy CSV per topic of a recording (run.mcap)");
@@ -106,6 +108,19 @@ int main(int argc, char** argv) {
         }
         return v;
       };
+      if (sweep_dds)
+        sw.dds_run = [&sw](const std::string& scenario_file, const std::string& out_dir) {
+          armada::svc::run_command_options ro;
+          ro.scenario_path = scenario_file;
+          ro.out_dir = out_dir;
+          ro.mode = armada::time_mode::lockstep;
+          if (sw.duration > 0) ro.duration = sw.duration;
+          ro.progress = false;
+          std::ostringstream log;
+          const int rc = armada::svc::run_command(ro, log);
+          if (rc != 0) std::cerr << log.str();
+          return rc;
+        };
       sw.delays = parse_list(sweep_delays, "--delay");
       sw.losses = parse_list(sweep_losses, "--loss");
       return armada::sweep_command(sw, std::cout);

@@ -19,6 +19,10 @@ add_test(NAME e2e.faults.lossy_lockstep
 set_tests_properties(e2e.faults.lossy_lockstep PROPERTIES LABELS "e2e;faults" TIMEOUT 600)
 # Wall-clock pacing is judged against simulate: keep other heavy tests off the cores meanwhile.
 set_tests_properties(e2e.dds.realtime PROPERTIES RUN_SERIAL TRUE)
+add_test(NAME faults.sweep_dds
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_run.py sweep_dds $<TARGET_FILE_DIR:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_sweep)
+set_tests_properties(faults.sweep_dds PROPERTIES LABELS "e2e;faults" TIMEOUT 600)
 # One crash-and-restart run per service kind (scenario faults.crashes), and one crash
 # without restart (lockstep goes on without the dead controller).
 foreach(svc leader topology logger plant-2 follower-3)

@@ -2,7 +2,7 @@
 """End-to-end tests of the DDS services with the real binaries on localhost.
 
 usage: dds_run.py CASE BIN_DIR SOURCE_DIR WORK_DIR
-CASE: lockstep_equals_simulate | observer | mixed_dof | topology_change | two_runs | late_follower | killed_service | bad_samples | realtime | faults
+CASE: lockstep_equals_simulate | observer | mixed_dof | sweep_dds | topology_change | two_runs | late_follower | killed_service | bad_samples | realtime | faults
 """
 import csv
 import json
@@ -117,6 +117,18 @@ elif case == "observer":
     for i in (1, 2, 3, 4):
         n = sum(1 for _ in open(os.path.join(csvdir, f"LeaderEstimate_{i}.csv"))) - 1
         check(n == 4001, f"follower {i} published its leader estimate at every step ({n})")
+elif case == "sweep_dds":
+    # armada sweep --dds runs every cell over DDS (lockstep); its table equals the
+    # in-process sweep's byte for byte.
+    grid = ["--delay", "0,0.02", "--loss", "0,0.2", "--duration", "2"]
+    outs = {}
+    for name, extra in (("dds", ["--dds"]), ("inproc", [])):
+        outs[name] = os.path.join(work, "sweep-" + name)
+        r = subprocess.run([armada, "sweep", paper, *grid, "--out", outs[name], *extra], capture_output=True, text=True, timeout=600)
+        check(r.returncode == 0, f"armada sweep {' '.join(extra)} exits 0: " + r.stderr[-300:])
+    a, b = (open(os.path.join(outs[n], "sweep.csv")).read() for n in ("dds", "inproc"))
+    check(a == b and a.count("\n") == 17, "the sweep over DDS equals the in-process sweep byte for byte (4 cells x 4 followers)")
+    check(os.path.exists(os.path.join(outs["dds"], "cells", "delay-0.02-loss-0.2", "summary.json")), "each DDS cell keeps its run folder")
 elif case == "mixed_dof":
     sc = os.path.join(src, "deploy/scenarios/mixed-dof.yaml")
     out = os.path.join(work, "mixed")

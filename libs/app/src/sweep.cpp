@@ -16,6 +16,9 @@
 #include "armada/scenario.hpp"
 #include "armada/simulator.hpp"
 
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
 namespace armada {
 
 namespace {
@@ -61,6 +64,44 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
   // Each cell is one in-process run of the scenario with `delay` and `loss` on every
   // neighbour link (replacing the scenario's own link faults for them). Cells run on
   // `jobs` threads; each run is deterministic, so the table does not depend on jobs.
+  // Over DDS: the cell's scenario is the file with one more rule at the end of
+  // faults.links (the same rule, with the same precedence, as in-process), and the
+  // result is what the logger wrote to summary.json.
+  const std::filesystem::path dir(o.out_dir);
+  auto run_dds_cell = [&](cell_result& res) {
+    YAML::Node root = YAML::Load(base.text);
+    YAML::Node rule;
+    rule["links"] = "neighbours";
+    rule["delay"] = res.delay;
+    rule["loss"] = res.loss;
+    root["faults"]["links"].push_back(rule);
+    const auto cell_dir = dir / "cells" / ("delay-" + num(res.delay) + "-loss-" + num(res.loss));
+    std::filesystem::create_directories(cell_dir);
+    const auto file = cell_dir / "scenario.yaml";
+    {
+      std::ofstream f(file);
+      f << "# " << o.scenario_path << " with delay " << num(res.delay) << " s and loss " << num(res.loss)
+        << " on every neighbour link (armada sweep --dds)\n"
+        << YAML::Dump(root) << "\n";
+      if (!f) throw std::runtime_error(file.string() + ": cannot write");
+    }
+    const int rc = o.dds_run(file.string(), cell_dir.string());
+    if (rc != 0) throw std::runtime_error("sweep --dds: the run of " + file.string() + " failed (exit " + std::to_string(rc) + ")");
+    std::ifstream in(cell_dir / "summary.json");
+    const auto doc = nlohmann::json::parse(in);
+    for (const auto& f : doc.at("followers")) {
+      const bool div = f.at("diverged").get<bool>();
+      res.diverged.push_back(div);
+      res.rms.push_back(div || f.at("rms_e_last10").is_null() ? std::nullopt
+                                                              : std::optional<double>(f.at("rms_e_last10").get<double>()));
+    }
+    if (doc.contains("faults"))
+      for (const auto& l : doc.at("faults").at("links"))
+        if (l.at("link").get<std::string>().rfind("leader", 0) != 0) {
+          res.sent += l.at("sent").get<std::uint64_t>();
+          res.dropped += l.at("dropped").get<std::uint64_t>();
+        }
+  };
   std::mutex m;
   std::size_t next = 0, done = 0;
   std::exception_ptr failure;
@@ -71,6 +112,14 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
         std::lock_guard lock(m);
         if (next == cells.size() || failure) return;
         c = next++;
+      }
+      if (o.dds_run) {
+        run_dds_cell(cells[c]);
+        std::lock_guard lock(m);
+        ++done;
+        out << "cell " << done << "/" << cells.size() << " (over DDS): delay " << num(cells[c].delay) << " s, loss "
+            << num(cells[c].loss) << "\n" << std::flush;
+        continue;
       }
       scenario sc = base;
       fault_rule r;
@@ -107,11 +156,11 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
     }
   };
   std::vector<std::thread> pool;
-  for (int j = 0; j < std::min<int>(o.jobs, static_cast<int>(cells.size())); ++j) pool.emplace_back(worker);
+  const int jobs = o.dds_run ? 1 : o.jobs;  // a DDS run is a dozen processes already
+  for (int j = 0; j < std::min<int>(jobs, static_cast<int>(cells.size())); ++j) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
 
-  const std::filesystem::path dir(o.out_dir);
   std::filesystem::create_directories(dir);
   const std::size_t N = base.sim.followers.size();
   {
@@ -138,7 +187,7 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
          << "td,th{border:1px solid #fff;padding:.4em .6em;text-align:center;font-size:.9em}td{color:#fff;min-width:4.5em}"
          << "caption{font-weight:bold;margin-bottom:.4em}</style></head><body>";
     html << "<h1>Delay × loss sweep: " << report::html_escape(base.name) << "</h1><p>"
-         << report::html_escape(o.scenario_path) << "; every neighbour link delayed and lossy (Bernoulli), in-process, "
+         << report::html_escape(o.scenario_path) << "; every neighbour link delayed and lossy (Bernoulli), " << (o.dds_run ? "over DDS (lockstep)" : "in-process") << ", "
          << cells.size() << " runs. Cell: RMS |e| over the last 10 s [m] (green 1 mm … red 10 m); grey ✕: diverged.</p>";
     for (std::size_t i = 0; i < N; ++i) {
       html << "<table><caption>follower " << i + 1 << "</caption><tr><th>delay [s] \\ loss</th>";

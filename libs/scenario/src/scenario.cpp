@@ -626,6 +626,9 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
                                               static_cast<int>(i) + 1));
   }
 
+  // The fault seed derives from the scenario's seed also without a faults section, so that
+  // faults added later (armada sweep) draw as they would from the file.
+  sc.sim.faults.seed = stream_seed(sc.seed, 0xFA0175);
   if (auto fs = top.optional("faults")) {
     sc.sim.faults = parse_faults(*fs, stream_seed(sc.seed, 0xFA0175), static_cast<int>(N), sc.sim.adjacency);
     if (auto cr = fs->optional("crashes")) sc.crashes = parse_crashes(*cr, static_cast<int>(N), sc.sim.duration);
