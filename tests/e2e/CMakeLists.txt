@@ -35,3 +35,7 @@ add_test(NAME faults.crash.follower-2_no_restart
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_run.py follower-2 $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_follower-2_no_restart --no-restart)
 set_tests_properties(faults.crash.follower-2_no_restart PROPERTIES LABELS "e2e;faults" TIMEOUT 300)
+add_test(NAME faults.crash.follower-3_realtime
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_run.py follower-3 $<TARGET_FILE_DIR:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_follower-3_realtime --realtime)
+set_tests_properties(faults.crash.follower-3_realtime PROPERTIES LABELS "e2e;faults" TIMEOUT 300 RUN_SERIAL TRUE)

@@ -2,7 +2,7 @@
 """Crash-and-restart tests: `armada run` with faults.crashes SIGKILLs one service mid-run
 (and restarts it), and the run must complete with the detection recorded in summary.json.
 
-usage: crash_run.py SERVICE BIN_DIR SOURCE_DIR WORK_DIR [--no-restart]
+usage: crash_run.py SERVICE BIN_DIR SOURCE_DIR WORK_DIR [--no-restart] [--realtime]
 SERVICE: leader | topology | logger | plant-2 | follower-3 (any service name of the run)
 """
 import csv
@@ -14,6 +14,7 @@ import sys
 
 service, bindir, src, work = sys.argv[1:5]
 restart = "--no-restart" not in sys.argv[5:]
+realtime = "--realtime" in sys.argv[5:]
 armada = os.path.join(bindir, "armada")
 os.makedirs(work, exist_ok=True)
 failures = []
@@ -35,7 +36,8 @@ scenario = os.path.join(work, "crash.yaml")
 open(scenario, "w").write(text)
 out = os.path.join(work, "out")
 shutil.rmtree(out, ignore_errors=True)
-r = subprocess.run([armada, "run", scenario, "--out", out, "--no-progress", "--no-report", "--lease", str(LEASE)],
+mode = ["--mode", "realtime", "--rtf", "1"] if realtime else []
+r = subprocess.run([armada, "run", scenario, "--out", out, "--no-progress", "--no-report", "--lease", str(LEASE), *mode],
                    capture_output=True, text=True, timeout=300)
 print(r.stdout[-3000:], r.stderr[-3000:])
 check(r.returncode == 0, f"armada run completes with {service} killed at t = {KILL_AT} s (rc {r.returncode})")
@@ -83,9 +85,9 @@ else:
 if service.startswith("plant") and restart:
     check("reset to its initial state" in notes, "the restarted plant reports a reset")
     check(f"the joint state of plant {service[6:]} is back" in notes, "its follower takes its state again")
-if service.startswith("follower") and restart:
+if service.startswith("follower") and restart and not realtime:
     check("resuming from step" in notes, "the restarted follower resumes from its plant's state")
-    check(f"torque of follower {service[9:]} is back" in notes, "its plant takes its torques again")
+    check(f"torque of follower {service[9:]} is back" in notes, "the logger (and in lockstep its plant) takes its torques again")
 if service.startswith("follower") and not restart:
     check(any(d["how"] == "input_lost" and d["by"] == "plant-" + service[9:] for d in c.get("detections", [])),
           "the plant counts the torque as lost and goes on")

@@ -1239,13 +1239,16 @@ int run_logger(const service_options& o) {
     for (; k <= K; ++k) {
       const auto uk = static_cast<std::uint64_t>(k);
       bool complete = true, present = true;
+      // Realtime: a stream whose writer DDS reports dead is not waited for (else every
+      // step of a crashed service's downtime would wait `patience`).
+      if (!lockstep) inputs.give_up(k, clock_type::duration::zero(), [](std::size_t) { return true; });
       for_each_stream([&](std::size_t in, auto& q, auto& last) {
         inputs.seen(in, q.newest_step(), k);
         const auto* v = q.at_or_before(uk);
         const bool exact = v && q.oldest_step() == uk;
-        if (exact || (!lockstep && v)) {
+        if (exact || (!lockstep && v && !inputs.lost(in))) {
           if (!exact) complete = false;
-        } else if (lockstep && (inputs.lost(in) || (q.newest_step() && *q.newest_step() > uk))) {
+        } else if (inputs.lost(in) || (lockstep && q.newest_step() && *q.newest_step() > uk)) {
           // counts as lost, or its sender restarted past this step: recorded as held
         } else {
           complete = false;
