@@ -49,6 +49,33 @@ int main(int argc, char** argv) {
   runc->add_flag("!--no-mcap", run.record, "Do not record run.mcap (and so no report.html)");
   bool with_report = true;
   runc->add_flag("!--no-report", with_report, "Do not write report.html from run.mcap at the end");
+  runc->add_option("--dds-config", run.dds_config, "Cyclone DDS XML or file for every service (default: isolated loopback)");
+  runc->add_option("--secure", run.secure_dir, "Run with DDS Security, files from deploy/security/make-certs.sh (overrides security.dir)")
+      ->check(CLI::ExistingDirectory);
+
+  // armada launch: one host's services of a run across machines (scenario section hosts).
+  armada::svc::launch_command_options launch;
+  auto* launchc = app.add_subcommand("launch", "Start the services of one host of the scenario's hosts section (a run across machines)");
+  launchc->add_option("scenario", launch.run.scenario_path, "Scenario file (YAML) with a hosts section")->required();
+  launchc->add_option("--host", launch.host, "This machine's name in hosts")->required();
+  launchc->add_option("--out", launch.run.out_dir, "Output folder (logs/, cyclonedds.xml; the logger's host: summary.json, trajectory.csv, run.mcap)")
+      ->required();
+  launchc->add_option("--run-id", launch.run_id, "Run id, the same on every host (default: derived from the scenario text and the overrides)")
+      ->check(CLI::PositiveNumber);
+  launchc->add_option("--domain", launch.domain, "DDS domain id (default: dds.domain, else 1 + run id % 99)")->check(CLI::Range(0, 232));
+  launchc->add_option_function<std::string>(
+          "--mode", [&launch](const std::string& m) { launch.run.mode = m == "lockstep" ? armada::time_mode::lockstep : armada::time_mode::realtime; },
+          "lockstep | realtime (overrides time.mode; the same on every host)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}));
+  launchc->add_option("--rtf", launch.run.rtf, "Real-time factor for realtime mode")->check(CLI::PositiveNumber);
+  launchc->add_option("--duration", launch.run.duration, "Override time.duration [s]")->check(CLI::PositiveNumber);
+  launchc->add_option("--seed", launch.run.seed, "Override the scenario's seed");
+  launchc->add_option("--lease", launch.run.lease, "DDS participant lease [s]")->check(CLI::PositiveNumber);
+  launchc->add_option("--dds-config", launch.run.dds_config, "Your own Cyclone DDS XML or file (replaces the generated one)");
+  launchc->add_option("--secure", launch.run.secure_dir, "DDS Security files (deploy/security/make-certs.sh; overrides security.dir)")
+      ->check(CLI::ExistingDirectory);
+  launchc->add_flag("!--no-progress", launch.run.progress, "Do not print progress");
+  launchc->add_flag("!--no-mcap", launch.run.record, "Do not record run.mcap");
 
   armada::sweep_options sw;
   std::string sweep_delays, sweep_losses;
@@ -87,6 +114,7 @@ int main(int argc, char** argv) {
       }
       return rc;
     }
+    if (*launchc) return armada::svc::launch_command(launch, std::cout);
     if (*exportc) return armada::export_command(export_mcap, export_dir, std::cout);
     if (*sweepc) {
       auto parse_list = [](const std::string& text, const char* flag) {

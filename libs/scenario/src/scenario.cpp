@@ -17,6 +17,7 @@
 #include "armada/error.hpp"
 #include "armada/graph.hpp"
 #include "armada/rng.hpp"
+#include "hosts_parse.hpp"
 
 namespace armada {
 
@@ -512,7 +513,7 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   const field top(root, "", &sc.file);
   if (!root.IsMap()) top.fail("the scenario must be a YAML mapping");
   top.allow_keys({"name", "description", "seed", "time", "gravity", "leader", "graph", "follower_defaults", "followers", "output",
-                  "faults"});
+                  "faults", "hosts", "dds", "security"});
   sc.name = top["name"].as_string();
   if (auto d = top.optional("description")) sc.description = d->as_string();
   if (auto s = top.optional("seed")) {
@@ -616,6 +617,7 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
       if (sc.output.sample_period % sc.sim.step != 0) sp->fail_value("must be a whole multiple of time.step");
     }
   }
+  sc.deploy = parse_deployment(root, sc.file, static_cast<int>(N));
   return sc;
 }
 

@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "armada/services/context.hpp"
+#include "armada/services/cyclone_config.hpp"
 #include "armada/services/wire.hpp"
 #include <spdlog/fmt/fmt.h>
 
@@ -69,7 +70,7 @@ struct child {
 };
 
 /// fork + exec with stdout/stderr into `log`; the child dies with its parent.
-pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const fs::path& log) {
+pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const fs::path& log, const std::string& service) {
   std::vector<char*> argv;
   argv.push_back(const_cast<char*>(exe.c_str()));
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -88,6 +89,7 @@ pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const 
     }
     signal(SIGINT, SIG_DFL);
     signal(SIGTERM, SIG_DFL);
+    setenv("ARMADA_SERVICE", service.c_str(), 1);  // picks its DDS Security identity (cyclone_config.hpp)
     execv(exe.c_str(), argv.data());
     std::fprintf(stderr, "exec %s failed: %s\n", exe.c_str(), std::strerror(errno));
     _exit(127);
@@ -132,6 +134,25 @@ std::string self_dir() {
 
 }  // namespace
 
+std::string local_dds_config(const run_command_options& o, const scenario& sc, const std::string& out_dir) {
+  const std::string secure = !o.secure_dir.empty() ? o.secure_dir : sc.deploy.security.dir;
+  const std::string user = !o.dds_config.empty() ? o.dds_config : sc.deploy.dds.config;
+  if (!user.empty()) return user.find('<') == std::string::npos && !user.starts_with("file:") ? "file://" + user : user;
+  if (secure.empty()) return {};  // every service makes the isolated loopback configuration itself
+  service_options lo;
+  lo.lease = o.lease;
+  return write_config(with_security(dds_config_of(lo), fs::absolute(secure).string()), out_dir);
+}
+
+std::string write_config(const std::string& xml, const std::string& out_dir) {
+  const fs::path file = fs::absolute(fs::path(out_dir) / "cyclonedds.xml");
+  fs::create_directories(file.parent_path());
+  std::ofstream f(file);
+  f << xml << "\n";
+  if (!f) throw std::runtime_error("cannot write " + file.string());
+  return "file://" + file.string();
+}
+
 int run_command(const run_command_options& o, std::ostream& out) {
   service_options so;
   so.scenario_path = o.scenario_path;
@@ -149,16 +170,31 @@ int run_command(const run_command_options& o, std::ostream& out) {
   so.run_id = run_id >> 1;  // fits an int64 on every command line
   so.domain = static_cast<int>(1 + so.run_id % 99);  // 1..99; the DDS unit tests use 100..199
   so.partition = partition_of(so);
+  fs::create_directories(o.out_dir);
+  so.dds_config = local_dds_config(o, sc, o.out_dir);
 
+  service_plan plan;
+  plan.so = so;
+  plan.services = service_names(static_cast<int>(sc.sim.followers.size()));
+  return run_services(o, sc, plan, out);
+}
+
+int run_services(const run_command_options& o, const scenario& sc, const service_plan& plan, std::ostream& out) {
+  const service_options& so = plan.so;
   const fs::path dir(o.out_dir);
   fs::create_directories(dir / "logs");
   const std::string bin = o.bin_dir.empty() ? self_dir() : o.bin_dir;
   std::vector<std::string> common = {"--scenario", o.scenario_path, "--run-id", std::to_string(so.run_id), "--domain",
                                      std::to_string(so.domain), "--partition", so.partition, "--mode", to_string(sc.mode),
                                      "--lease", std::to_string(o.lease)};
+  if (!so.dds_config.empty()) common.insert(common.end(), {"--dds-config", so.dds_config});
   if (o.rtf) common.insert(common.end(), {"--rtf", std::to_string(*o.rtf)});
   if (o.duration) common.insert(common.end(), {"--duration", std::to_string(*o.duration)});
   if (o.seed) common.insert(common.end(), {"--seed", std::to_string(*o.seed)});
+  auto here = [&](const std::string& name) {
+    return std::find(plan.services.begin(), plan.services.end(), name) != plan.services.end();
+  };
+  const bool logger_here = here("logger");
 
   struct sigaction sa {};
   sa.sa_handler = on_signal;
@@ -166,7 +202,9 @@ int run_command(const run_command_options& o, std::ostream& out) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
-  // The orchestrator watches the run on the events topic (progress, errors).
+  // The orchestrator watches the run on the events topic (progress, errors). With DDS
+  // Security it is a participant of its own identity ("orchestrator").
+  ::setenv("ARMADA_SERVICE", "orchestrator", 1);
   run_context ctx(so, orchestrator_sender, "orchestrator");
   inbox<armada_ServiceEvent> events(ctx, ctx.events_topic, dds::qos().reliable().keep_all().transient_local(), "events",
                                     64, false);
@@ -177,7 +215,7 @@ int run_command(const run_command_options& o, std::ostream& out) {
     std::vector<std::string> args = common;
     args.insert(args.end(), extra.begin(), extra.end());
     const std::string exe = bin + "/armada-" + name.substr(0, name.find('-'));
-    kids.push_back({name, spawn(exe, args, dir / "logs" / (name + ".log")), {}, args, exe});
+    kids.push_back({name, spawn(exe, args, dir / "logs" / (name + ".log"), name), {}, args, exe});
   };
   // Injected crashes (scenario faults.crashes): SIGKILL when the run reaches `at`, a
   // restart (with --restart) `restart_after` wall seconds later.
@@ -187,23 +225,26 @@ int run_command(const run_command_options& o, std::ostream& out) {
     clock_type::time_point killed_at{};
   };
   std::vector<pending_crash> crashes;
-  for (const crash_spec& c : sc.crashes) crashes.push_back({c});
+  for (const crash_spec& c : sc.crashes)
+    if (here(c.service)) crashes.push_back({c});
   auto find_child = [&](const std::string& name) -> child& {
     for (auto& c : kids)
       if (c.name == name) return c;
     throw std::logic_error("no service " + name);
   };
-  start("topology", {});
-  if (o.record) start("logger", {"--out", o.out_dir});
-  else start("logger", {"--out", o.out_dir, "--no-mcap"});
-  const std::size_t N = sc.sim.followers.size();
-  for (std::size_t i = 1; i <= N; ++i) {
-    start("plant-" + std::to_string(i), {"--id", std::to_string(i)});
-    start("follower-" + std::to_string(i), {"--id", std::to_string(i)});
+  for (const std::string& name : plan.services) {
+    if (name == "logger") {
+      if (o.record) start("logger", {"--out", o.out_dir});
+      else start("logger", {"--out", o.out_dir, "--no-mcap"});
+    } else if (name.starts_with("plant-") || name.starts_with("follower-")) {
+      start(name, {"--id", name.substr(name.find('-') + 1)});
+    } else {
+      start(name, {});
+    }
   }
-  start("leader", {});
-  out << "run " << so.run_id << ": " << kids.size() << " services on domain " << so.domain << ", partition "
-      << so.partition << ", mode " << to_string(sc.mode) << "; logs in " << (dir / "logs").string() << "\n";
+  out << "run " << so.run_id << ": " << kids.size() << " services" << (plan.host.empty() ? "" : " on host " + plan.host)
+      << " on domain " << so.domain << ", partition " << so.partition << ", mode " << to_string(sc.mode) << "; logs in "
+      << (dir / "logs").string() << "\n";
 
   const double total = sc.sim.duration.seconds();
   const bool lockstep_mode = sc.mode == time_mode::lockstep;
@@ -212,7 +253,8 @@ int run_command(const run_command_options& o, std::ostream& out) {
   double sim_t = 0;
   int rc = 0;
   const bool tty = isatty(2);
-  child& logger = kids[1];
+  child* logger = logger_here ? &find_child("logger") : nullptr;
+  bool logger_stopped = false;  // the logger (on another host) announced the end of the run
   std::optional<double> start_epoch;  // realtime: the leader's announced start
   auto crashed_on_purpose = [&](const child& c) {
     return std::any_of(crashes.begin(), crashes.end(),
@@ -226,6 +268,7 @@ int run_command(const run_command_options& o, std::ostream& out) {
     });
     events.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
       if (e.header.sender_id == leader_sender && e.kind == armada_EVENT_STARTED && e.value > 0 && !start_epoch) start_epoch = e.value;
+      if (e.header.sender_id == logger_sender && e.kind == armada_EVENT_STOPPED) logger_stopped = true;
       if (e.kind == armada_EVENT_ERROR) std::cerr << (tty ? "\r" : "") << "service " << e.service << ": " << e.text << "\n";
       return std::nullopt;
     });
@@ -248,7 +291,7 @@ int run_command(const run_command_options& o, std::ostream& out) {
         args.push_back("--restart");
         if (start_epoch) args.insert(args.end(), {"--start-epoch", fmt::format("{:.6f}", *start_epoch)});
         ++c.restarts;
-        c.pid = spawn(c.exe, args, dir / "logs" / (c.name + ".restart-" + std::to_string(c.restarts) + ".log"));
+        c.pid = spawn(c.exe, args, dir / "logs" / (c.name + ".restart-" + std::to_string(c.restarts) + ".log"), c.name);
         c.status.reset();
         p.restarted = true;
         const double down = std::chrono::duration<double>(clock_type::now() - p.killed_at).count();
@@ -262,7 +305,12 @@ int run_command(const run_command_options& o, std::ostream& out) {
       rc = 130;
       break;
     }
-    if (logger.status && !crashed_on_purpose(logger)) break;
+    if (logger && logger->status && !crashed_on_purpose(*logger)) break;
+    if (!logger && logger_stopped) {
+      out << "the logger announced the end of the run: stopping the services of this host\n";
+      break;
+    }
+    if (!logger && std::all_of(kids.begin(), kids.end(), [](const child& c) { return c.status.has_value(); })) break;
     bool failed = false;
     for (auto& c : kids)
       if (c.status && *c.status != 0 && !crashed_on_purpose(c)) {
@@ -297,7 +345,7 @@ int run_command(const run_command_options& o, std::ostream& out) {
   }
   const double wall = std::chrono::duration<double>(clock_type::now() - t0).count();
   if (o.progress && tty) std::cerr << "\n";
-  if (rc == 0 && !lockstep_mode) print_timing(out, dir / "summary.json");
+  if (rc == 0 && !lockstep_mode && logger_here) print_timing(out, dir / "summary.json");
   out << (rc == 0 ? "completed" : "FAILED") << " in " << std::fixed << std::setprecision(2) << wall << " s wall; outputs in "
       << dir.string() << "\n";
   return rc;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "armada/hosts.hpp"
 #include "armada/simulator.hpp"
 
 namespace armada {
@@ -53,6 +54,7 @@ struct scenario {
   Eigen::MatrixXd P;       ///< Lyapunov weight: given in graph.P or computed
   bool P_given = false;
   output_config output;
+  deployment deploy;       ///< hosts, dds, security (armada/hosts.hpp); empty: localhost only
 };
 
 /// Reads and validates a scenario file; `seed`, if given, replaces the file's seed before

@@ -4,8 +4,10 @@
 #include <iosfwd>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "armada/scenario.hpp"
+#include "armada/services/context.hpp"
 
 namespace armada::svc {
 
@@ -20,12 +22,62 @@ struct run_command_options {
   bool progress = true;       ///< print progress on stderr
   double lease = 2.0;         ///< participant lease [s]
   bool record = true;         ///< the logger writes run.mcap
+  std::string dds_config;     ///< a Cyclone XML or file URI for every service (replaces the generated one)
+  std::string secure_dir;     ///< DDS Security files (deploy/security/make-certs.sh); overrides scenario security.dir
 };
+
+/// The DDS configuration of a run on this machine: `o.dds_config`, else the scenario's
+/// dds.config (both win over everything else), else, with DDS Security (`o.secure_dir` or
+/// security.dir), the loopback configuration plus <Security> written to
+/// OUT_DIR/cyclonedds.xml; else empty (each service makes the isolated loopback one).
+/// Returns what goes to `--dds-config` (XML or a file URI).
+std::string local_dds_config(const run_command_options& o, const scenario& sc, const std::string& out_dir);
+/// Writes `xml` to OUT_DIR/cyclonedds.xml; returns its file URI. Throws std::runtime_error.
+std::string write_config(const std::string& xml, const std::string& out_dir);
+
+/// What one host of a run starts: the run's identity (run id, domain, partition, DDS
+/// configuration in `so`) and the services that run here.
+struct service_plan {
+  service_options so;                 ///< run id, domain, partition, dds_config, lease, overrides
+  std::vector<std::string> services;  ///< names as in armada::service_names()
+  std::string host;                   ///< for messages; empty: this machine runs everything
+};
+
+/// Starts `plan.services` (each its own process, ARMADA_SERVICE=<name> in its
+/// environment) and watches the run until it ends: when the logger exits if it runs
+/// here, else when the logger announces its end (STOPPED on the events topic) or every
+/// service here has exited. Injected crashes apply to the services started here. Stops
+/// every child on SIGINT/SIGTERM. Returns 0 if every service succeeded.
+int run_services(const run_command_options& o, const scenario& sc, const service_plan& plan, std::ostream& out);
 
 /// Starts topology, logger, plants, followers and leader in an isolated DDS domain and
 /// partition, shows progress, stops every child on SIGINT/SIGTERM (none outlives it:
 /// each child also gets SIGTERM if this process dies), and leaves DIR/summary.json,
 /// DIR/trajectory.csv and DIR/logs/<service>.log. Returns 0 if every service succeeded.
 int run_command(const run_command_options& o, std::ostream& out);
+
+}  // namespace armada::svc
+
+namespace armada::svc {
+
+/// `armada launch SCENARIO --host NAME`: the services of one host of the scenario's
+/// `hosts` section, on a DDS configuration generated from the manifest.
+struct launch_command_options {
+  run_command_options run;              ///< scenario, out dir, overrides, lease, dds_config, secure_dir
+  std::string host;                     ///< a name in hosts
+  std::optional<std::uint64_t> run_id;  ///< unset: derived from the scenario text and the overrides
+  std::optional<int> domain;            ///< unset: dds.domain, else 1 + run_id % 99
+};
+
+/// The run id every host derives alike when none is given: a hash (FNV-1a) of the
+/// scenario's text and of the overrides that change the run (mode, rtf, duration, seed),
+/// in 1..2^62. Equal files and flags on every host give the same id.
+std::uint64_t derived_run_id(const std::string& scenario_text, const run_command_options& o);
+
+/// Starts the services of `o.host` (see service_plan) and returns when the run ends:
+/// 0 if every one of them succeeded. The logger's host writes summary.json,
+/// trajectory.csv and run.mcap to the out dir; every host writes logs/ and, unless a
+/// user configuration is given, cyclonedds.xml. Throws input_error / scenario_error.
+int launch_command(const launch_command_options& o, std::ostream& out);
 
 }  // namespace armada::svc

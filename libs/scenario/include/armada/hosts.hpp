@@ -1,0 +1,48 @@
+#pragma once
+/// The deployment part of a scenario (top-level keys `hosts`, `dds`, `security`): which
+/// machine runs which service, and how the DDS configuration for a run across machines is
+/// made. Parsed and validated by parse_scenario (libs/scenario/src/hosts.cpp); the schema
+/// is documented in docs/hosts.md.
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace armada {
+
+/// One machine of a run (`hosts[i]`).
+struct host_spec {
+  std::string name;                   ///< [A-Za-z0-9_-]+, unique; `armada launch --host NAME`
+  std::string address;                ///< IPv4 address the other hosts reach it at (a unicast peer)
+  std::string interface;              ///< network interface name; empty: the one holding `address`
+  std::vector<std::string> services;  ///< "leader", "topology", "logger", "plant-<i>", "follower-<i>"
+};
+
+/// `dds`: how the generated Cyclone DDS configuration looks (see docs/hosts.md).
+struct dds_deploy_config {
+  bool multicast = false;             ///< false: unicast discovery to every host's address only
+  std::string interface;              ///< default interface name for hosts without their own
+  std::string config;                 ///< a user Cyclone XML file: replaces the generated one (absolute path)
+  std::optional<int> domain;          ///< DDS domain id (0..232); unset: derived from the run id
+};
+
+/// `security`: DDS Security (authentication, access control, encryption).
+struct security_config {
+  std::string dir;                    ///< made by deploy/security/make-certs.sh (absolute path); empty: off
+};
+
+struct deployment {
+  std::vector<host_spec> hosts;       ///< empty: no `hosts` section (everything on localhost)
+  dds_deploy_config dds;
+  security_config security;
+
+  /// The host called `name`, or nullptr.
+  const host_spec* find(const std::string& name) const;
+  /// The host that runs `service`, or nullptr.
+  const host_spec* host_of(const std::string& service) const;
+};
+
+/// Every service of a run with `n_followers` followers, in start order: topology, logger,
+/// plant-1, follower-1, ..., plant-N, follower-N, leader.
+std::vector<std::string> service_names(int n_followers);
+
+}  // namespace armada

@@ -1,0 +1,71 @@
+// `armada launch`: one host's share of a run described by the scenario's hosts section.
+#include <filesystem>
+#include <ostream>
+
+#include "armada/error.hpp"
+#include "armada/services/cyclone_config.hpp"
+#include "armada/services/orchestrator.hpp"
+
+namespace armada::svc {
+
+std::uint64_t derived_run_id(const std::string& scenario_text, const run_command_options& o) {
+  std::string key = scenario_text;
+  key += "\n--mode=" + std::string(o.mode ? to_string(*o.mode) : "");
+  key += "\n--rtf=" + (o.rtf ? std::to_string(*o.rtf) : std::string());
+  key += "\n--duration=" + (o.duration ? std::to_string(*o.duration) : std::string());
+  key += "\n--seed=" + (o.seed ? std::to_string(*o.seed) : std::string());
+  std::uint64_t h = 14695981039346656037ull;  // FNV-1a, 64 bit
+  for (unsigned char c : key) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  h >>= 2;  // fits an int64 on every command line
+  return h == 0 ? 1 : h;
+}
+
+int launch_command(const launch_command_options& lo, std::ostream& out) {
+  const run_command_options& o = lo.run;
+  service_options so;
+  so.scenario_path = o.scenario_path;
+  so.mode = o.mode;
+  so.rtf = o.rtf;
+  so.duration = o.duration;
+  so.seed = o.seed;
+  so.lease = o.lease;
+  const scenario sc = load_for_service(so);
+  const deployment& d = sc.deploy;
+  if (d.hosts.empty())
+    throw input_error(o.scenario_path + ": no hosts section: 'armada launch' needs one (or use 'armada run' on one machine)");
+  const host_spec* self = d.find(lo.host);
+  if (!self) {
+    std::string names;
+    for (const host_spec& h : d.hosts) names += (names.empty() ? "" : ", ") + h.name;
+    throw input_error("--host " + lo.host + ": not a host of " + o.scenario_path + " (hosts: " + names + ")");
+  }
+  so.run_id = lo.run_id ? *lo.run_id : derived_run_id(sc.text, o);
+  if (so.run_id == 0) throw input_error("--run-id must be > 0");
+  so.domain = lo.domain ? *lo.domain : d.dds.domain ? *d.dds.domain : static_cast<int>(1 + so.run_id % 99);
+  so.partition = partition_of(so);
+
+  std::filesystem::create_directories(o.out_dir);
+  const std::string user = !o.dds_config.empty() ? o.dds_config : d.dds.config;
+  if (!user.empty()) {
+    so.dds_config = user.find('<') == std::string::npos && !user.starts_with("file:") ? "file://" + user : user;
+  } else {
+    host_config_options ho;
+    ho.lease = o.lease;
+    const std::string secure = !o.secure_dir.empty() ? o.secure_dir : d.security.dir;
+    if (!secure.empty()) ho.security_dir = std::filesystem::absolute(secure).string();
+    so.dds_config = write_config(host_config_xml(d, *self, ho), o.out_dir);
+  }
+  out << "host " << self->name << " (" << self->address << "): run id " << so.run_id << ", domain " << so.domain
+      << ", partition " << so.partition << ", DDS configuration " << so.dds_config << "\n";
+
+  service_plan plan;
+  plan.so = so;
+  plan.services = self->services;
+  plan.host = self->name;
+  return run_services(o, sc, plan, out);
+}
+
+}  // namespace armada::svc
