@@ -27,6 +27,13 @@ std::string host_config_xml(const deployment& d, const host_spec& self, const ho
   for (const host_spec& h : d.hosts)
     if (seen.insert(h.address).second) xml += "<Peer address=\"" + h.address + "\"/>";
   xml += "</Peers><LeaseDuration>" + std::to_string(static_cast<long long>(o.lease * 1000)) + "ms</LeaseDuration></Discovery>";
+  // A lost packet on a real link: repair it in milliseconds, not Cyclone's ~100 ms, and never
+  // block a writer on its unacknowledged history. Lockstep services write from Cyclone's
+  // receive thread; a write blocked on acknowledgements that the same thread would process
+  // stalls until its max_blocking_time (measured: dds_write timeouts at 5% loss with the
+  // adaptive 30 kB watermark). Lockstep keeps the history small anyway (a few steps).
+  xml += "<Internal><HeartbeatInterval>5ms</HeartbeatInterval><NackDelay>1ms</NackDelay><AckDelay>1ms</AckDelay>"
+         "<Watermarks><WhcAdaptive>false</WhcAdaptive><WhcHighInit>4MB</WhcHighInit><WhcHigh>4MB</WhcHigh></Watermarks></Internal>";
   if (!o.security_dir.empty()) xml += security_xml(o.security_dir);
   xml += "</Domain></CycloneDDS>";
   return xml;
