@@ -59,7 +59,8 @@ int launch_command(const launch_command_options& lo, std::ostream& out) {
     so.dds_config = write_config(host_config_xml(d, *self, ho), o.out_dir);
   }
   out << "host " << self->name << " (" << self->address << "): run id " << so.run_id << ", domain " << so.domain
-      << ", partition " << so.partition << ", DDS configuration " << so.dds_config << "\n";
+      << ", partition " << so.partition << ", DDS configuration " << so.dds_config << "\n"
+      << std::flush;
 
   service_plan plan;
   plan.so = so;

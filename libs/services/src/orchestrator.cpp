@@ -244,7 +244,8 @@ int run_services(const run_command_options& o, const scenario& sc, const service
   }
   out << "run " << so.run_id << ": " << kids.size() << " services" << (plan.host.empty() ? "" : " on host " + plan.host)
       << " on domain " << so.domain << ", partition " << so.partition << ", mode " << to_string(sc.mode) << "; logs in "
-      << (dir / "logs").string() << "\n";
+      << (dir / "logs").string() << "\n"
+      << std::flush;  // a script reads the run id, domain and partition from this line while the run goes on
 
   const double total = sc.sim.duration.seconds();
   const bool lockstep_mode = sc.mode == time_mode::lockstep;
