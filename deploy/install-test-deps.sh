@@ -4,6 +4,8 @@
 # armada never need them (see deploy/install-deps.sh for those).
 #
 #   chromium          always (Debian's build; puppeteer-core drives it, nothing is downloaded)
+#   iproute2, nftables  always: the multihost tests (network namespaces, veth, packet loss)
+#   openssl           always: the security test makes its CA and certificates
 #   nodejs, npm       only when the `node` / `npm` commands are missing, so that a node
 #                     installed otherwise (e.g. nodesource) is left alone
 #
@@ -12,7 +14,7 @@
 # after an update, only when something is missing.
 set -euo pipefail
 
-pkgs=(chromium)
+pkgs=(chromium iproute2 nftables openssl)
 command -v node >/dev/null 2>&1 || pkgs+=(nodejs)
 command -v npm >/dev/null 2>&1 || pkgs+=(npm)
 

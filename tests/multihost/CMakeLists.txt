@@ -1,6 +1,6 @@
 # Multi-host runs on one machine: network namespaces + armada launch (needs root; skips otherwise).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
-foreach(case lockstep loss)
+foreach(case lockstep loss secure)
   add_test(NAME multihost.netns.${case}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.py ${case} $<TARGET_FILE_DIR:armada>
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/netns_${case} --duration 5 --loss 5 --deadline 540)
@@ -10,8 +10,14 @@ foreach(case lockstep loss)
                        FIXTURES_REQUIRED multihost_netns)
 endforeach()
 set_tests_properties(multihost.netns.loss PROPERTIES RUN_SERIAL TRUE)
+set_tests_properties(multihost.netns.secure PROPERTIES LABELS "multihost;security;e2e")
 # Removes namespaces that a run killed by ctest's TIMEOUT left behind (their pid is gone).
 add_test(NAME multihost.netns.cleanup
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.py cleanup $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/netns_cleanup)
 set_tests_properties(multihost.netns.cleanup PROPERTIES LABELS multihost FIXTURES_CLEANUP multihost_netns)
+
+add_executable(armada_hosts_tests test_hosts.cpp)
+target_link_libraries(armada_hosts_tests PRIVATE armada_services GTest::gtest_main armada_warnings)
+target_compile_definitions(armada_hosts_tests PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(armada_hosts_tests PROPERTIES LABELS "unit;multihost" DISCOVERY_TIMEOUT 60)

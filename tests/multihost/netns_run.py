@@ -7,7 +7,8 @@ configuration generated from the manifest (unicast peers only), Example 4.1 in l
   host b (10.77.0.2): plant-1, follower-1, plant-2, follower-2
   host c (10.77.0.3): plant-3, follower-3, plant-4, follower-4
 
-Case `lockstep`: the trajectory equals `armada simulate` byte for byte. Case `loss`: first
+Case `secure`: the clean run, then the same with DDS Security (deploy/security/make-certs.sh,
+`--secure`); both equal simulate, and the step-time ratio is printed. Case `lockstep`: the trajectory equals `armada simulate` byte for byte. Case `loss`: first
 the same clean run, then one with nftables dropping LOSS % of the packets on host b's input
 hook (the receiving side: a drop on the sender's output returns EPERM and Cyclone resends at
 once); DDS reliability repairs it, so the trajectory is unchanged; the step-time cost is
@@ -15,7 +16,7 @@ printed. Every namespace, link and nftables table the test made is removed at th
 on failure, on SIGTERM and on its own deadline (before ctest's TIMEOUT); `cleanup` removes
 what a killed earlier run left behind. Traffic stays inside the namespaces made here.
 
-usage: netns_run.py lockstep|loss|cleanup BIN_DIR SOURCE_DIR WORK_DIR [--duration S] [--loss PERCENT]
+usage: netns_run.py lockstep|loss|secure|cleanup BIN_DIR SOURCE_DIR WORK_DIR [--duration S] [--loss PERCENT]
 Exit 77 (ctest SKIP_RETURN_CODE) when not root or network namespaces are unavailable.
 """
 import argparse
@@ -32,7 +33,7 @@ SKIP = 77
 PREFIX = "amh"  # namespaces amh<pid>a, amh<pid>b, amh<pid>c, amh<pid>br
 
 p = argparse.ArgumentParser()
-p.add_argument("case", choices=["lockstep", "loss", "cleanup"])
+p.add_argument("case", choices=["lockstep", "loss", "secure", "cleanup"])
 p.add_argument("bindir")
 p.add_argument("src")
 p.add_argument("work")
@@ -198,7 +199,7 @@ def clear_loss(ns):
     sh("nft", "delete", "table", "inet", "armada_loss", ns=ns, check=False)
 
 
-def launch_all(scenario, name, run_id):
+def launch_all(scenario, name, run_id, extra=()):
     out = {}
     for h in hosts:
         d = os.path.join(args.work, name, h)
@@ -206,7 +207,7 @@ def launch_all(scenario, name, run_id):
         os.makedirs(d)
         log = open(os.path.join(d, "launch.log"), "w")
         pr = subprocess.Popen(["ip", "netns", "exec", tag + h, armada, "launch", scenario, "--host", h, "--out", d,
-                               "--run-id", str(run_id), "--duration", str(args.duration), "--no-progress", "--no-mcap"],
+                               "--run-id", str(run_id), "--duration", str(args.duration), "--no-progress", "--no-mcap", *extra],
                               stdout=log, stderr=subprocess.STDOUT)
         procs.append(pr)
         out[h] = (pr, d)
@@ -229,8 +230,8 @@ def step_us(d):
     return run["wall_seconds"] / run["steps"] * 1e6
 
 
-def one_run(scenario, name, run_id, reference):
-    rcs, logger_dir = launch_all(scenario, name, run_id)
+def one_run(scenario, name, run_id, reference, extra=()):
+    rcs, logger_dir = launch_all(scenario, name, run_id, extra)
     check(all(rc == 0 for rc in rcs.values()), f"{name}: every host's launch exited 0 ({rcs})")
     traj = os.path.join(logger_dir, "trajectory.csv")
     same = os.path.exists(traj) and open(traj).read() == reference
@@ -255,6 +256,14 @@ try:
     check("<AllowMulticast>false</AllowMulticast>" in cfg and all(f'<Peer address="{a}"/>' in cfg for a in hosts.values()),
           "the generated cyclonedds.xml is unicast with every host as a peer")
     print(f"lockstep step over three namespaces: {clean:.1f} us ({args.duration:g} s simulated)", flush=True)
+    if args.case == "secure":
+        certs = os.path.join(args.work, "certs")
+        shutil.rmtree(certs, ignore_errors=True)
+        subprocess.run(["bash", os.path.join(args.src, "deploy/security/make-certs.sh"), certs], check=True)
+        secured = one_run(scenario, "secured", base + 2, reference, ["--secure", certs])
+        cfg = open(os.path.join(args.work, "secured", "c", "cyclonedds.xml")).read()
+        check("<Security>" in cfg, "the secured hosts' cyclonedds.xml has the <Security> section")
+        print(f"DDS Security across three namespaces: step {clean:.1f} us -> {secured:.1f} us ({secured / clean:.2f}x)", flush=True)
     if args.case == "loss":
         set_loss(tag + "b", args.loss)
         lossy = one_run(scenario, f"loss{args.loss}", base + 1, reference)

@@ -1,0 +1,84 @@
+// The deployment keys of a scenario and the Cyclone configuration made from them.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "armada/scenario.hpp"
+#include "armada/services/cyclone_config.hpp"
+#include "armada/services/orchestrator.hpp"
+
+namespace armada {
+namespace {
+
+std::string minimal_with(const std::string& extra) {
+  std::ifstream in(std::string(ARMADA_SOURCE_DIR) + "/tests/scenarios/good-minimal.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str() + extra;
+}
+
+TEST(Hosts, NoSectionMeansLocalhostOnly) {
+  const scenario sc = parse_scenario(minimal_with(""), "/x/min.yaml");
+  EXPECT_TRUE(sc.deploy.hosts.empty());
+  EXPECT_FALSE(sc.deploy.dds.multicast);
+  EXPECT_TRUE(sc.deploy.security.dir.empty());
+}
+
+TEST(Hosts, ParsesHostsDdsAndSecurity) {
+  const scenario sc = parse_scenario(minimal_with(R"(
+hosts:
+  - {name: a, address: 10.0.0.1, services: [leader, topology, logger]}
+  - {name: b, address: 10.0.0.2, interface: eth1, services: [plant-1, follower-1, plant-2, follower-2]}
+dds: {multicast: true, domain: 7, config: my.xml}
+security: {dir: certs}
+)"),
+                                     "/etc/armada/min.yaml");
+  const deployment& d = sc.deploy;
+  ASSERT_EQ(d.hosts.size(), 2u);
+  EXPECT_EQ(d.hosts[1].interface, "eth1");
+  EXPECT_EQ(d.host_of("follower-2")->name, "b");
+  EXPECT_EQ(d.find("a")->address, "10.0.0.1");
+  EXPECT_EQ(d.find("c"), nullptr);
+  EXPECT_TRUE(d.dds.multicast);
+  EXPECT_EQ(*d.dds.domain, 7);
+  EXPECT_EQ(d.dds.config, "/etc/armada/my.xml");  // relative to the scenario's folder
+  EXPECT_EQ(d.security.dir, "/etc/armada/certs");
+}
+
+TEST(Hosts, GeneratedConfigHasEveryPeerAndRoomForTheBusiestHost) {
+  const scenario sc = parse_scenario(minimal_with(R"(
+hosts:
+  - {name: a, address: 10.0.0.1, services: [leader, topology, logger]}
+  - {name: b, address: 10.0.0.2, services: [plant-1, follower-1, plant-2, follower-2]}
+)"),
+                                     "min.yaml");
+  svc::host_config_options o;
+  o.lease = 1.5;
+  const std::string xml = svc::host_config_xml(sc.deploy, sc.deploy.hosts[0], o);
+  EXPECT_NE(xml.find("<NetworkInterface address=\"10.0.0.1\"/>"), std::string::npos);
+  EXPECT_NE(xml.find("<Peer address=\"10.0.0.1\"/>"), std::string::npos);
+  EXPECT_NE(xml.find("<Peer address=\"10.0.0.2\"/>"), std::string::npos);
+  EXPECT_NE(xml.find("<AllowMulticast>false</AllowMulticast>"), std::string::npos);
+  EXPECT_NE(xml.find("<LeaseDuration>1500ms</LeaseDuration>"), std::string::npos);
+  EXPECT_GE(svc::max_participant_index(sc.deploy), 4 + 1);  // 4 services + the launcher on b
+  EXPECT_NE(xml.find("<MaxAutoParticipantIndex>" + std::to_string(svc::max_participant_index(sc.deploy))), std::string::npos);
+  EXPECT_EQ(xml.find("<Security>"), std::string::npos);
+  o.security_dir = "/s";
+  const std::string sec = svc::host_config_xml(sc.deploy, sc.deploy.hosts[1], o);
+  EXPECT_NE(sec.find("<IdentityCertificate>file:/s/${ARMADA_SERVICE}/cert.pem</IdentityCertificate>"), std::string::npos);
+  EXPECT_NE(sec.find("<Governance>file:/s/governance.p7s</Governance>"), std::string::npos);
+}
+
+TEST(Hosts, DerivedRunIdDependsOnTextAndOverridesOnly) {
+  svc::run_command_options a, b;
+  EXPECT_EQ(svc::derived_run_id("text", a), svc::derived_run_id("text", b));
+  b.duration = 5.0;
+  EXPECT_NE(svc::derived_run_id("text", a), svc::derived_run_id("text", b));
+  EXPECT_NE(svc::derived_run_id("text", a), svc::derived_run_id("text2", a));
+  EXPECT_LT(svc::derived_run_id("text", a), std::uint64_t{1} << 62);
+  EXPECT_GT(svc::derived_run_id("text", a), 0u);
+}
+
+}  // namespace
+}  // namespace armada
