@@ -31,18 +31,24 @@ std::string host_config_xml(const deployment& d, const host_spec& self, const ho
   x += "      </Peers>\n";
   x += "      <LeaseDuration>" + std::to_string(static_cast<long long>(o.lease * 1000)) + "ms</LeaseDuration>\n";
   x += "    </Discovery>\n";
-  // A lost packet on a real link: repair it in milliseconds, not Cyclone's ~100 ms, and never
-  // block a writer on its unacknowledged history. Lockstep services write from Cyclone's
-  // receive thread; with the adaptive 30 kB watermark and the default timers, 5% loss on
-  // one namespace's input made a plant's dds_write time out (tests/multihost). Lockstep
-  // keeps the history small anyway (a few steps).
-  x += "    <Internal>\n      <HeartbeatInterval>5ms</HeartbeatInterval>\n      <NackDelay>1ms</NackDelay>\n"
-       "      <AckDelay>1ms</AckDelay>\n"
-       "      <Watermarks><WhcAdaptive>false</WhcAdaptive><WhcHighInit>4MB</WhcHighInit><WhcHigh>4MB</WhcHigh></Watermarks>\n"
-       "    </Internal>\n";
+  x += "    " + fast_repair_xml() + "\n";
   if (!o.security_dir.empty()) x += "    " + security_xml(o.security_dir) + "\n";
   x += "  </Domain>\n</CycloneDDS>";
   return x;
+}
+
+std::string fast_repair_xml() {
+  return "<Internal><HeartbeatInterval>5ms</HeartbeatInterval><NackDelay>1ms</NackDelay><AckDelay>1ms</AckDelay>"
+         "<Watermarks><WhcAdaptive>false</WhcAdaptive><WhcHighInit>4MB</WhcHighInit><WhcHigh>4MB</WhcHigh></Watermarks>"
+         "</Internal>";
+}
+
+std::string with_fast_repair(const std::string& xml) {
+  const auto at = xml.find("</Domain>");
+  if (at == std::string::npos || xml.find("<Internal>") != std::string::npos) return xml;
+  std::string out = xml;
+  out.insert(at, fast_repair_xml());
+  return out;
 }
 
 std::string security_xml(const std::string& dir) {

@@ -141,7 +141,7 @@ std::string local_dds_config(const run_command_options& o, const scenario& sc, c
   if (secure.empty()) return {};  // every service makes the isolated loopback configuration itself
   service_options lo;
   lo.lease = o.lease;
-  return write_config(with_security(dds_config_of(lo), fs::absolute(secure).string()), out_dir);
+  return write_config(with_security(with_fast_repair(dds_config_of(lo)), fs::absolute(secure).string()), out_dir);
 }
 
 std::string write_config(const std::string& xml, const std::string& out_dir) {

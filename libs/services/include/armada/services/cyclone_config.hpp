@@ -21,8 +21,20 @@ int max_participant_index(const deployment& d);
 
 /// The Cyclone XML for host `self` of `d`: its interface (by name, or the one holding its
 /// address), multicast on or off (`dds.multicast`), unicast discovery to every host's
-/// address, automatic participant index up to `max_participant_index(d)`, the lease.
+/// address, automatic participant index up to `max_participant_index(d)`, the lease, and
+/// `fast_repair_xml()`.
 std::string host_config_xml(const deployment& d, const host_spec& self, const host_config_options& o);
+
+/// Cyclone's Internal settings for runs over real links or with DDS Security: reliable
+/// repair in milliseconds (HeartbeatInterval 5 ms, NackDelay and AckDelay 1 ms, not ~100 ms)
+/// and a fixed 4 MB writer-history watermark instead of the adaptive one. Lockstep services
+/// write from Cyclone's receive thread, and with the defaults a write could block on
+/// acknowledgements until its max_blocking_time: measured as `dds_write: Timeout` in a
+/// plant with 5% nftables loss between namespaces, and in secured runs on loopback.
+std::string fast_repair_xml();
+/// `xml` with `fast_repair_xml()` before its first </Domain> (unchanged if it has an
+/// <Internal> element already, or no <Domain>).
+std::string with_fast_repair(const std::string& xml);
 
 /// The <Security> element for the files of deploy/security/make-certs.sh in `dir`:
 /// identity CA, permissions CA and governance shared; certificate, key and permissions

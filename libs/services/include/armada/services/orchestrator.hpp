@@ -28,7 +28,7 @@ struct run_command_options {
 
 /// The DDS configuration of a run on this machine: `o.dds_config`, else the scenario's
 /// dds.config (both win over everything else), else, with DDS Security (`o.secure_dir` or
-/// security.dir), the loopback configuration plus <Security> written to
+/// security.dir), the loopback configuration plus `fast_repair_xml()` and <Security> written to
 /// OUT_DIR/cyclonedds.xml; else empty (each service makes the isolated loopback one).
 /// Returns what goes to `--dds-config` (XML or a file URI).
 std::string local_dds_config(const run_command_options& o, const scenario& sc, const std::string& out_dir);
