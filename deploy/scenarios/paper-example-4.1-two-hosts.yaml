@@ -68,5 +68,5 @@ hosts:
   - {name: beta, address: 192.168.10.2, services: [plant-3, follower-3, plant-4, follower-4]}
 dds:
   multicast: false        # unicast discovery to the hosts' addresses only
-  domain: 7               # fixed, so the firewall rules below stay valid (ports 9150..9199)
+  domain: 7               # fixed, so the firewall rules stay valid: UDP 9160-9193 (docs/hosts.md)
 # security: {dir: /etc/armada/security}   # made by deploy/security/make-certs.sh
