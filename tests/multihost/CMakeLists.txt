@@ -20,4 +20,4 @@ set_tests_properties(multihost.netns.cleanup PROPERTIES LABELS multihost FIXTURE
 add_executable(armada_hosts_tests test_hosts.cpp)
 target_link_libraries(armada_hosts_tests PRIVATE armada_services GTest::gtest_main armada_warnings)
 target_compile_definitions(armada_hosts_tests PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(armada_hosts_tests PROPERTIES LABELS "unit;multihost" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(armada_hosts_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -37,17 +37,27 @@ std::string host_config_xml(const deployment& d, const host_spec& self, const ho
   return x;
 }
 
-std::string fast_repair_xml() {
-  return "<Internal><HeartbeatInterval>5ms</HeartbeatInterval><NackDelay>1ms</NackDelay><AckDelay>1ms</AckDelay>"
-         "<Watermarks><WhcAdaptive>false</WhcAdaptive><WhcHighInit>4MB</WhcHighInit><WhcHigh>4MB</WhcHigh></Watermarks>"
-         "</Internal>";
-}
+namespace {
+constexpr const char* repair_timers =
+    "<HeartbeatInterval>5ms</HeartbeatInterval><NackDelay>1ms</NackDelay><AckDelay>1ms</AckDelay>";
+constexpr const char* fixed_watermarks =
+    "<Watermarks><WhcAdaptive>false</WhcAdaptive><WhcHighInit>16MB</WhcHighInit><WhcHigh>16MB</WhcHigh></Watermarks>";
+}  // namespace
+
+std::string fast_repair_xml() { return std::string("<Internal>") + repair_timers + fixed_watermarks + "</Internal>"; }
 
 std::string with_fast_repair(const std::string& xml) {
-  const auto at = xml.find("</Domain>");
-  if (at == std::string::npos || xml.find("<Internal>") != std::string::npos) return xml;
   std::string out = xml;
-  out.insert(at, fast_repair_xml());
+  if (const auto in = out.find("<Internal>"); in != std::string::npos) {
+    // Keep what is there (e.g. the loopback configuration's own watermarks); add the rest.
+    std::string add;
+    if (out.find("<HeartbeatInterval>") == std::string::npos) add += repair_timers;
+    if (out.find("<Watermarks>") == std::string::npos) add += fixed_watermarks;
+    out.insert(in + std::string("<Internal>").size(), add);
+    return out;
+  }
+  const auto at = out.find("</Domain>");
+  if (at != std::string::npos) out.insert(at, fast_repair_xml());
   return out;
 }
 
