@@ -75,11 +75,11 @@ TEST(Hosts, FastRepairIsAddedOnceAndKeepsExistingInternalSettings) {
   const std::string once = svc::with_fast_repair(bare);
   EXPECT_NE(once.find("<HeartbeatInterval>5ms</HeartbeatInterval>"), std::string::npos);
   EXPECT_EQ(svc::with_fast_repair(once), once);
-  const std::string own = "<CycloneDDS><Domain id=\"any\"><Internal><Watermarks><WhcHigh>1MB</WhcHigh></Watermarks></Internal></Domain></CycloneDDS>";
+  const std::string own = "<CycloneDDS><Domain id=\"any\"><Internal><Watermarks><WhcHigh>3MB</WhcHigh></Watermarks></Internal></Domain></CycloneDDS>";
   const std::string merged = svc::with_fast_repair(own);
   EXPECT_NE(merged.find("<NackDelay>1ms</NackDelay>"), std::string::npos);
-  EXPECT_NE(merged.find("<WhcHigh>1MB</WhcHigh>"), std::string::npos);
-  EXPECT_EQ(merged.find("16MB"), std::string::npos);  // its own watermark stays
+  EXPECT_NE(merged.find("<WhcHigh>3MB</WhcHigh>"), std::string::npos);
+  EXPECT_EQ(merged.find("1MB"), std::string::npos);  // its own watermark stays
   EXPECT_EQ(merged.find("<Internal>", merged.find("<Internal>") + 1), std::string::npos);
 }
 

@@ -3,7 +3,6 @@
 #include "armada/dds/error.hpp"
 
 #include <cerrno>
-#include <cstdlib>
 #include <mutex>
 #include <set>
 #include <utility>

@@ -41,7 +41,7 @@ namespace {
 constexpr const char* repair_timers =
     "<HeartbeatInterval>5ms</HeartbeatInterval><NackDelay>1ms</NackDelay><AckDelay>1ms</AckDelay>";
 constexpr const char* fixed_watermarks =
-    "<Watermarks><WhcAdaptive>false</WhcAdaptive><WhcHighInit>16MB</WhcHighInit><WhcHigh>16MB</WhcHigh></Watermarks>";
+    "<Watermarks><WhcAdaptive>false</WhcAdaptive><WhcHighInit>1MB</WhcHighInit><WhcHigh>1MB</WhcHigh></Watermarks>";
 }  // namespace
 
 std::string fast_repair_xml() { return std::string("<Internal>") + repair_timers + fixed_watermarks + "</Internal>"; }

@@ -24,8 +24,10 @@ struct loopback_options {
   /// it delays every sample until the flush.
   bool write_batch = false;
   /// Unacknowledged bytes a reliable writer holds before a write blocks (Cyclone
-  /// Internal/Watermarks/WhcHigh; its default adapts from 30 kB to 500 kB).
-  std::size_t whc_high_bytes = 16u << 20;
+  /// Internal/Watermarks/WhcHigh, fixed; Cyclone's default adapts from 30 kB to 500 kB,
+  /// and 30 kB let a briefly lagging reader deadlock lockstep writers; 16 MB cost ~25%
+  /// of the lockstep step time in bench/dds_lockstep.py, 1 MB nothing measurable).
+  std::size_t whc_high_bytes = 1u << 20;
 };
 
 /// A Cyclone XML configuration for local runs: interface 127.0.0.1, no multicast,

@@ -27,7 +27,7 @@ std::string host_config_xml(const deployment& d, const host_spec& self, const ho
 
 /// Cyclone's Internal settings for runs over real links or with DDS Security: reliable
 /// repair in milliseconds (HeartbeatInterval 5 ms, NackDelay and AckDelay 1 ms, not ~100 ms)
-/// and a fixed 16 MB writer-history watermark instead of the adaptive one. Lockstep services
+/// and a fixed 1 MB writer-history watermark instead of the adaptive one. Lockstep services
 /// write from Cyclone's receive thread, and with the defaults a write could block on
 /// acknowledgements until its max_blocking_time: measured as `dds_write: Timeout` in a
 /// plant with 5% nftables loss between namespaces, and in secured runs on loopback.
