@@ -128,6 +128,10 @@ elif case == "sweep_dds":
         check(r.returncode == 0, f"armada sweep {' '.join(extra)} exits 0: " + r.stderr[-300:])
     a, b = (open(os.path.join(outs[n], "sweep.csv")).read() for n in ("dds", "inproc"))
     check(a == b and a.count("\n") == 17, "the sweep over DDS equals the in-process sweep byte for byte (4 cells x 4 followers)")
+    if a != b:  # say which cells differ and what their runs reported
+        for cell in sorted(os.listdir(os.path.join(outs["dds"], "cells"))):
+            sm = json.load(open(os.path.join(outs["dds"], "cells", cell, "summary.json")))
+            print(cell, [f["rms_e_last10"] for f in sm["followers"]], sm.get("incidents"), sm["run"])
     check(os.path.exists(os.path.join(outs["dds"], "cells", "delay-0.02-loss-0.2", "summary.json")), "each DDS cell keeps its run folder")
 elif case == "mixed_dof":
     sc = os.path.join(src, "deploy/scenarios/mixed-dof.yaml")

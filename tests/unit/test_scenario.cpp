@@ -102,7 +102,7 @@ TEST(Scenario, CrashesParseInTimeOrderWithTheLockstepTimeout) {
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const scenario plain = parse_scenario(text, "good-minimal.yaml");
   EXPECT_TRUE(plain.crashes.empty());
-  EXPECT_DOUBLE_EQ(plain.lockstep_timeout, 3.0);
+  EXPECT_DOUBLE_EQ(plain.lockstep_timeout, 10.0);
   const auto pos = text.find("duration: 0.5}");
   ASSERT_NE(pos, std::string::npos);
   text.replace(pos, 14, "duration: 0.5, lockstep_timeout: 1.5}");

@@ -48,7 +48,7 @@ struct scenario {
   /// Lockstep: wall seconds a service waits for a step's input before that input counts
   /// as lost (the peer is taken for dead until it sends again). Also a peer whose
   /// liveliness DDS reports lost is taken for dead at once.
-  double lockstep_timeout = 3.0;
+  double lockstep_timeout = 10.0;
   std::vector<crash_spec> crashes;  ///< faults.crashes, in time order
   simulation_config sim;   ///< with every initial value resolved (random draws done)
   Eigen::MatrixXd P;       ///< Lyapunov weight: given in graph.P or computed
