@@ -25,13 +25,7 @@ std::uint64_t derived_run_id(const std::string& scenario_text, const run_command
 
 int launch_command(const launch_command_options& lo, std::ostream& out) {
   const run_command_options& o = lo.run;
-  service_options so;
-  so.scenario_path = o.scenario_path;
-  so.mode = o.mode;
-  so.rtf = o.rtf;
-  so.duration = o.duration;
-  so.seed = o.seed;
-  so.lease = o.lease;
+  service_options so = service_options_of(o);
   const scenario sc = load_for_service(so);
   const deployment& d = sc.deploy;
   if (d.hosts.empty())

@@ -153,7 +153,7 @@ std::string write_config(const std::string& xml, const std::string& out_dir) {
   return "file://" + file.string();
 }
 
-int run_command(const run_command_options& o, std::ostream& out) {
+service_options service_options_of(const run_command_options& o) {
   service_options so;
   so.scenario_path = o.scenario_path;
   so.mode = o.mode;
@@ -161,6 +161,11 @@ int run_command(const run_command_options& o, std::ostream& out) {
   so.duration = o.duration;
   so.seed = o.seed;
   so.lease = o.lease;
+  return so;
+}
+
+int run_command(const run_command_options& o, std::ostream& out) {
+  service_options so = service_options_of(o);
   const scenario sc = load_for_service(so);  // bad input fails here, before any process starts
 
   std::random_device rd;

@@ -365,6 +365,37 @@ const follower_setup& follower_of(const run_context& ctx, int id) {
 
 std::size_t follower_count(const run_context& ctx) { return ctx.sc().sim.followers.size(); }
 
+/// The followers that listen to robot `id` (a_ji > 0) in some topology version.
+std::size_t listeners_of(const run_context& ctx, int id) {
+  std::size_t n = 0;
+  for (Eigen::Index j = 0; j < ctx.sc().sim.adjacency.rows(); ++j) {
+    bool listens = ctx.sc().sim.adjacency(j, id - 1) > 0;
+    for (const graph_change& c : ctx.sc().sim.graph_changes) listens = listens || c.adjacency(j, id - 1) > 0;
+    n += listens ? 1 : 0;
+  }
+  return n;
+}
+
+/// A restart joins where the run is: waits up to `patience` until every queue that
+/// `for_each_queue(fn)` visits has data (calling `drain` meanwhile) and returns the first
+/// step they all have (the newest of their oldest steps), at least `from`.
+template <class Drain, class ForEach>
+std::int64_t first_step_with_data(run_context& ctx, clock_type::duration patience, std::int64_t from, Drain&& drain,
+                                  ForEach&& for_each_queue) {
+  const auto until = clock_type::now() + patience;
+  bool have_all = false;
+  while (!ctx.stopping() && !have_all && clock_type::now() < until) {
+    std::this_thread::sleep_for(5ms);
+    drain();
+    have_all = true;
+    for_each_queue([&](const auto& q) { have_all = have_all && !q.empty(); });
+  }
+  for_each_queue([&](const auto& q) {
+    if (q.oldest_step()) from = std::max(from, static_cast<std::int64_t>(*q.oldest_step()));
+  });
+  return from;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------
@@ -498,12 +529,7 @@ int run_plant(const service_options& o) {
   inbox<armada_TorqueCommand> torques(ctx, ctx.torque_topic(o.id), ctx.state_qos(), "torque");
   // Readers of this plant's end effector: the followers that listen to it in any topology
   // version, and the logger.
-  std::size_t ee_readers = 1;
-  for (Eigen::Index j = 0; j < ctx.sc().sim.adjacency.rows(); ++j) {
-    bool listens = ctx.sc().sim.adjacency(j, o.id - 1) > 0;
-    for (const graph_change& c : ctx.sc().sim.graph_changes) listens = listens || c.adjacency(j, o.id - 1) > 0;
-    ee_readers += listens ? 1 : 0;
-  }
+  const std::size_t ee_readers = 1 + listeners_of(ctx, o.id);
   step_queue<torque_payload> mine;
   bool diverged = false;
   auto drain = [&] {
@@ -661,11 +687,7 @@ int run_follower(const service_options& o) {
     }
     obs.emplace(exo, g, ctx.sc().sim.step);
     west.emplace(ctx.pub(), ctx.estimate_topic(o.id), ctx.state_qos());
-    for (Eigen::Index j = 0; j < ctx.sc().sim.adjacency.rows(); ++j) {
-      bool listens = ctx.sc().sim.adjacency(j, o.id - 1) > 0;
-      for (const graph_change& c : ctx.sc().sim.graph_changes) listens = listens || c.adjacency(j, o.id - 1) > 0;
-      est_readers += listens ? 1 : 0;
-    }
+    est_readers += listeners_of(ctx, o.id);
   }
   auto publish_estimate = [&](std::int64_t k) {
     const leader_sample e = obs->estimate();
@@ -974,18 +996,9 @@ int run_follower(const service_options& o) {
     if (o.restart) {
       // Join where the run is: the first step at which every input has data. Old steps
       // of the leader and the neighbours went by before this process subscribed.
-      const auto until = clock_type::now() + std::chrono::duration_cast<clock_type::duration>(
-                                                 std::chrono::duration<double>(ctx.sc().lockstep_timeout));
-      bool all = false;
-      while (!ctx.stopping() && !all && clock_type::now() < until) {
-        std::this_thread::sleep_for(5ms);
-        drain();
-        all = true;
-        for_each_input(0, [&](std::size_t, const auto& q, std::uint64_t) { all = all && !q.empty(); });
-      }
-      for_each_input(0, [&](std::size_t, const auto& q, std::uint64_t) {
-        if (q.oldest_step()) first = std::max(first, static_cast<std::int64_t>(*q.oldest_step()));
-      });
+      first = first_step_with_data(
+          ctx, std::chrono::duration_cast<clock_type::duration>(std::chrono::duration<double>(ctx.sc().lockstep_timeout)), first,
+          drain, [&](auto&& fn) { for_each_input(0, [&](std::size_t, const auto& q, std::uint64_t) { fn(q); }); });
       ctx.event(armada_EVENT_INFO, fmt::format("follower {} restarted: resuming from step {} with its initial estimate", id, first), id,
                 0.0, static_cast<std::uint64_t>(first));
     }
@@ -1297,17 +1310,8 @@ int run_logger(const service_options& o) {
   };
   // A restart joins where the run is: the first step at which every stream has data.
   if (o.restart) {
-    const auto until = clock_type::now() + 2s;
-    bool have_all = false;
-    while (!ctx.stopping() && !have_all && clock_type::now() < until) {
-      std::this_thread::sleep_for(5ms);
-      drain();
-      have_all = true;
-      for_each_stream([&](std::size_t, auto& q, auto&) { have_all = have_all && !q.empty(); });
-    }
-    for_each_stream([&](std::size_t, auto& q, auto&) {
-      if (q.oldest_step()) k = std::max(k, static_cast<std::int64_t>(*q.oldest_step()));
-    });
+    k = first_step_with_data(ctx, 2s, k, drain,
+                             [&](auto&& fn) { for_each_stream([&](std::size_t, const auto& q, auto&) { fn(q); }); });
     ctx.event(armada_EVENT_INFO, fmt::format("logger restarted: recording from step {}", k), 0, 0.0, static_cast<std::uint64_t>(k));
   }
   const std::int64_t first_step = k;

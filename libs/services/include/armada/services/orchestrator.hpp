@@ -26,6 +26,10 @@ struct run_command_options {
   std::string secure_dir;     ///< DDS Security files (deploy/security/make-certs.sh); overrides scenario security.dir
 };
 
+/// The service options that a run's command-line overrides give (scenario, mode, rtf,
+/// duration, seed, lease); run id, domain and partition are the caller's.
+service_options service_options_of(const run_command_options& o);
+
 /// The DDS configuration of a run on this machine: `o.dds_config`, else the scenario's
 /// dds.config (both win over everything else), else, with DDS Security (`o.secure_dir` or
 /// security.dir), the loopback configuration plus `fast_repair_xml()` and <Security> written to
