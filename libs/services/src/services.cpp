@@ -1371,9 +1371,18 @@ int run_logger(const service_options& o) {
       if (e.kind == armada_EVENT_STOPPED && e.service.rfind("follower-", 0) == 0) done.insert(e.service);
     return done.size();
   };
+  // A follower whose writers DDS reports dead sends nothing more: the others are waited
+  // for as long as a lockstep input would be (a loaded host may take seconds).
+  auto live_followers = [&] {
+    std::size_t n = 0;
+    for (std::size_t i = 1; i <= N; ++i) n += ctx.peer_lost("follower-" + std::to_string(i)) ? 0 : 1;
+    return n;
+  };
   {
-    const auto until = clock_type::now() + 2s;
-    for (drain(); (timing_by_service.size() < paced || link_reporters.size() < faulty || followers_stopped() < N) &&
+    const auto until = clock_type::now() + std::chrono::duration_cast<clock_type::duration>(
+                                               std::chrono::duration<double>(std::max(2.0, sc.lockstep_timeout)));
+    for (drain(); (timing_by_service.size() < paced || link_reporters.size() < std::min(faulty, live_followers()) ||
+                   followers_stopped() < live_followers()) &&
                   clock_type::now() < until && !ctx.stopping();
          drain())
       std::this_thread::sleep_for(10ms);
