@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   runc->add_option("--seed", run.seed, "Override the scenario's seed");
   runc->add_option("--lease", run.lease, "DDS participant lease [s]")->check(CLI::PositiveNumber);
   runc->add_flag("!--no-progress", run.progress, "Do not print progress");
+  runc->add_flag("--force", run.force, "Replace the outputs of an earlier run in --out (else a folder holding them is refused)");
   runc->add_flag("!--no-mcap", run.record, "Do not record run.mcap (and so no report.html)");
   bool with_report = true;
   runc->add_flag("!--no-report", with_report, "Do not write report.html from run.mcap at the end");
@@ -75,6 +76,7 @@ int main(int argc, char** argv) {
   launchc->add_option("--secure", launch.run.secure_dir, "DDS Security files (deploy/security/make-certs.sh; overrides security.dir)")
       ->check(CLI::ExistingDirectory);
   launchc->add_flag("!--no-progress", launch.run.progress, "Do not print progress");
+  launchc->add_flag("--force", launch.run.force, "Replace the outputs of an earlier run in --out (else a folder holding them is refused)");
   launchc->add_flag("!--no-mcap", launch.run.record, "Do not record run.mcap");
 
   armada::sweep_options sw;
@@ -144,6 +146,7 @@ int main(int argc, char** argv) {
           ro.mode = armada::time_mode::lockstep;
           if (sw.duration > 0) ro.duration = sw.duration;
           ro.progress = false;
+          ro.force = true;  // the sweep owns its cells' folders
           std::ostringstream log;
           const int rc = armada::svc::run_command(ro, log);
           if (rc != 0) std::cerr << log.str();

@@ -33,7 +33,7 @@ def simulate(duration, out, scenario=paper):
 
 
 def run(out, *extra, timeout=300, scenario=paper):
-    return subprocess.run([armada, "run", scenario, "--out", out, "--no-progress", *extra], capture_output=True, text=True,
+    return subprocess.run([armada, "run", scenario, "--out", out, "--no-progress", "--force", *extra], capture_output=True, text=True,
                           timeout=timeout)
 
 
@@ -156,7 +156,7 @@ elif case == "topology_change":
 elif case == "two_runs":
     ref = simulate(3, os.path.join(work, "sim"))
     outs = [os.path.join(work, f"run{k}") for k in (1, 2)]
-    procs = [subprocess.Popen([armada, "run", paper, "--out", o, "--duration", "3", "--no-progress"],
+    procs = [subprocess.Popen([armada, "run", paper, "--out", o, "--duration", "3", "--no-progress", "--force"],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for o in outs]
     for k, p in enumerate(procs):
         _, err = p.communicate(timeout=300)

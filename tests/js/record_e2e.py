@@ -157,7 +157,7 @@ def expected_counts(K, N, every):
 
 def armada_run(out, duration, timeout=240):
     require_armada()
-    cmd = [armada, "run", scenario, "--mode", "lockstep", "--duration", str(duration), "--out", out, "--no-progress"]
+    cmd = [armada, "run", scenario, "--mode", "lockstep", "--duration", str(duration), "--out", out, "--no-progress", "--force"]
     print("$ " + " ".join(cmd), flush=True)
     t0 = time.time()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)

@@ -9,6 +9,10 @@
 namespace armada::svc {
 
 scenario load_for_service(const service_options& o) {
+  // A lease below ~0.1 s expires between two heartbeats on a loaded machine (every peer is
+  // taken for dead at once and a run never gets going); above an hour a crash goes unnoticed.
+  if (!(o.lease >= min_lease_s && o.lease <= max_lease_s))
+    throw input_error(fmt::format("--lease {}: must be between {} and {} s", o.lease, min_lease_s, max_lease_s));
   scenario sc = load_scenario(o.scenario_path, o.seed);
   if (o.mode) sc.mode = *o.mode;
   if (o.rtf) {
@@ -59,6 +63,7 @@ run_context::run_context(const service_options& o, std::uint32_t sender_id, std:
   signals_.async_wait([this](const boost::system::error_code& ec, int sig) {
     if (!ec) {
       spdlog::info("signal {}: stopping", sig);
+      stop_signal_.store(sig);
       request_stop();
     }
   });

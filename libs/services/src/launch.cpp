@@ -41,7 +41,7 @@ int launch_command(const launch_command_options& lo, std::ostream& out) {
   so.domain = lo.domain ? *lo.domain : d.dds.domain ? *d.dds.domain : static_cast<int>(1 + so.run_id % 99);
   so.partition = partition_of(so);
 
-  std::filesystem::create_directories(o.out_dir);
+  prepare_out_dir(o.out_dir, o.force);
   const std::string user = !o.dds_config.empty() ? o.dds_config : d.dds.config;
   if (!user.empty()) {
     so.dds_config = user.find('<') == std::string::npos && !user.starts_with("file:") ? "file://" + user : user;

@@ -69,29 +69,47 @@ struct child {
   int restarts = 0;
 };
 
-/// fork + exec with stdout/stderr into `log`; the child dies with its parent.
+/// fork + exec with stdout/stderr into `log`; the child dies with its parent. Everything the
+/// child needs (argv, envp, the log path, the error text) is built before `fork`: the parent has
+/// threads (DDS, Asio), and between fork and exec the child may only make async-signal-safe
+/// calls (no malloc, no setenv, no stdio), or it could deadlock on a lock another thread held.
 pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const fs::path& log, const std::string& service) {
   std::vector<char*> argv;
   argv.push_back(const_cast<char*>(exe.c_str()));
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
+  // The environment, with ARMADA_SERVICE=<name> (it picks the DDS Security identity, see
+  // cyclone_config.hpp) replacing any inherited value.
+  std::vector<std::string> env_strings;
+  for (char** e = environ; *e; ++e)
+    if (std::strncmp(*e, "ARMADA_SERVICE=", 15) != 0) env_strings.emplace_back(*e);
+  env_strings.push_back("ARMADA_SERVICE=" + service);
+  std::vector<char*> envp;
+  for (auto& e : env_strings) envp.push_back(e.data());
+  envp.push_back(nullptr);
+  const std::string log_path = log.string();
+  const std::string exec_failed = "exec " + exe + " failed\n";
   const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
   if (pid == 0) {
     prctl(PR_SET_PDEATHSIG, SIGTERM);
     if (getppid() != parent) _exit(127);  // the parent died before prctl
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
       dup2(fd, 1);
       dup2(fd, 2);
       close(fd);
     }
-    signal(SIGINT, SIG_DFL);
-    signal(SIGTERM, SIG_DFL);
-    setenv("ARMADA_SERVICE", service.c_str(), 1);  // picks its DDS Security identity (cyclone_config.hpp)
-    execv(exe.c_str(), argv.data());
-    std::fprintf(stderr, "exec %s failed: %s\n", exe.c_str(), std::strerror(errno));
+    struct sigaction dfl {};
+    dfl.sa_handler = SIG_DFL;
+    sigaction(SIGINT, &dfl, nullptr);
+    sigaction(SIGTERM, &dfl, nullptr);
+    sigset_t none;
+    sigemptyset(&none);
+    sigprocmask(SIG_SETMASK, &none, nullptr);
+    execve(exe.c_str(), argv.data(), envp.data());
+    [[maybe_unused]] const ssize_t w = write(2, exec_failed.data(), exec_failed.size());
     _exit(127);
   }
   return pid;
@@ -153,6 +171,33 @@ std::string write_config(const std::string& xml, const std::string& out_dir) {
   return "file://" + file.string();
 }
 
+void prepare_out_dir(const std::string& out_dir, bool force) {
+  const fs::path dir(out_dir);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw input_error("--out " + out_dir + ": cannot create the folder: " + ec.message());
+  std::vector<fs::path> earlier;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    const bool ours = name == "summary.json" || name == "trajectory.csv" || name == "run.mcap" || name == "report.html" ||
+                      name == "logs" || name == "cyclonedds.xml" || name.find(".before-restart-") != std::string::npos;
+    if (ours) earlier.push_back(e.path());
+  }
+  if (ec) throw input_error("--out " + out_dir + ": cannot list the folder: " + ec.message());
+  if (earlier.empty()) return;
+  std::sort(earlier.begin(), earlier.end());
+  if (!force) {
+    std::string names;
+    for (const auto& p : earlier) names += (names.empty() ? "" : ", ") + p.filename().string();
+    throw input_error("--out " + out_dir + " holds the outputs of an earlier run (" + names +
+                      "): choose another folder, or pass --force to replace them");
+  }
+  for (const auto& p : earlier) {
+    fs::remove_all(p, ec);
+    if (ec) throw input_error("--force: cannot remove " + p.string() + ": " + ec.message());
+  }
+}
+
 service_options service_options_of(const run_command_options& o) {
   service_options so;
   so.scenario_path = o.scenario_path;
@@ -175,7 +220,7 @@ int run_command(const run_command_options& o, std::ostream& out) {
   so.run_id = run_id >> 1;  // fits an int64 on every command line
   so.domain = static_cast<int>(1 + so.run_id % 99);  // 1..99; the DDS unit tests use 100..199
   so.partition = partition_of(so);
-  fs::create_directories(o.out_dir);
+  prepare_out_dir(o.out_dir, o.force);
   so.dds_config = local_dds_config(o, sc, o.out_dir);
 
   service_plan plan;
@@ -200,6 +245,9 @@ int run_services(const run_command_options& o, const scenario& sc, const service
     return std::find(plan.services.begin(), plan.services.end(), name) != plan.services.end();
   };
   const bool logger_here = here("logger");
+  // How long a service may take to stop on SIGTERM before it is killed: its peers notice a
+  // dead one within the lease anyway.
+  const auto grace = std::chrono::milliseconds(static_cast<std::int64_t>(1000 * std::min(5.0, o.lease + 1.0)));
 
   struct sigaction sa {};
   sa.sa_handler = on_signal;
@@ -305,10 +353,12 @@ int run_services(const run_command_options& o, const scenario& sc, const service
         std::cerr << (tty ? "\r" : "") << "fault: restarted " << c.name << " after " << std::setprecision(2) << down << " s\n";
       }
     }
-    if (g_signal.load()) {
-      std::cerr << "\ninterrupted: stopping every service\n";
-      stop_all(kids, 5000ms);
-      rc = 130;
+    // SIGINT/SIGTERM to this process: before the DDS context existed (g_signal), or since
+    // (its Asio signal_set owns the signals then and sets stopping()).
+    if (const int sig = g_signal.load() ? g_signal.load() : ctx.stop_signal()) {
+      std::cerr << (tty ? "\n" : "") << "interrupted (" << strsignal(sig) << "): stopping every service\n";
+      stop_all(kids, grace);
+      rc = 128 + sig;
       break;
     }
     if (logger && logger->status && !crashed_on_purpose(*logger)) break;
@@ -325,7 +375,7 @@ int run_services(const run_command_options& o, const scenario& sc, const service
         failed = true;
       }
     if (failed) {
-      stop_all(kids, 5000ms);
+      stop_all(kids, grace);
       rc = 1;
       break;
     }
@@ -342,7 +392,7 @@ int run_services(const run_command_options& o, const scenario& sc, const service
     std::this_thread::sleep_for(100ms);
   }
   if (rc == 0) {
-    stop_all(kids, 5000ms);
+    stop_all(kids, grace);
     for (auto& c : kids)
       if (c.status && *c.status != 0 && *c.status != 128 + SIGTERM && !crashed_on_purpose(c)) {
         std::cerr << "service " << c.name << " exited with status " << *c.status << "\n";

@@ -46,7 +46,11 @@ inline constexpr std::uint32_t topology_sender = 1000;
 inline constexpr std::uint32_t logger_sender = 1001;
 inline constexpr std::uint32_t orchestrator_sender = 1002;
 
-/// The scenario after command-line overrides (validated).
+/// Bounds of --lease [s] (see load_for_service).
+inline constexpr double min_lease_s = 0.1;
+inline constexpr double max_lease_s = 3600.0;
+
+/// The scenario after command-line overrides (validated; also checks the lease: input_error).
 scenario load_for_service(const service_options& o);
 
 /// The DDS side of one run, for one service.
@@ -118,6 +122,8 @@ public:
 
   /// Set by SIGINT/SIGTERM (handled on the context's Asio thread).
   bool stopping() const { return stop_.load(std::memory_order_relaxed); }
+  /// The signal that stopped this service (SIGINT or SIGTERM), or 0.
+  int stop_signal() const { return stop_signal_.load(); }
   void request_stop() { stop_.store(true); }
   /// The Asio loop that status listeners post to; runs on its own thread.
   boost::asio::io_context& io() { return io_; }
@@ -168,6 +174,7 @@ private:
   std::vector<dds::topic<armada_ControllerDiagnostics>> diagnostics_topics_;
   std::vector<dds::topic<armada_LeaderState>> estimate_topics_;
   std::atomic<bool> stop_{false};
+  std::atomic<int> stop_signal_{0};
   std::atomic<std::uint64_t> deadline_missed_{0};
   std::atomic<bool> streams_ended_{false};
   boost::asio::io_context io_;

@@ -24,7 +24,14 @@ struct run_command_options {
   bool record = true;         ///< the logger writes run.mcap
   std::string dds_config;     ///< a Cyclone XML or file URI for every service (replaces the generated one)
   std::string secure_dir;     ///< DDS Security files (deploy/security/make-certs.sh); overrides scenario security.dir
+  bool force = false;         ///< replace the outputs of an earlier run in out_dir (else refuse)
 };
+
+/// Makes `out_dir` ready for a run: creates it; if it holds outputs of an earlier run
+/// (summary.json, trajectory.csv, run.mcap, report.html, logs/, cyclonedds.xml, the
+/// *.before-restart-N.* files), throws input_error naming them unless `force`, in which case
+/// they are removed (so one folder never mixes two runs). Other files are left alone.
+void prepare_out_dir(const std::string& out_dir, bool force);
 
 /// The service options that a run's command-line overrides give (scenario, mode, rtf,
 /// duration, seed, lease); run id, domain and partition are the caller's.
