@@ -9,6 +9,7 @@ add_library(armada_core STATIC
   src/controller.cpp
   src/observer.cpp
   src/plant.cpp
+  src/nodes.cpp
   src/simulator.cpp
   src/statistics.cpp)
 target_include_directories(armada_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

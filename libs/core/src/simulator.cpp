@@ -24,22 +24,15 @@ void validate_timing(sim_duration step, sim_duration substep, sim_duration durat
 }
 
 struct simulator::follower {
-  follower(const follower_setup& s, const Eigen::Vector2d& gravity)
-      : id(s.id), model(link_lengths(s.arm), gravity), plant_(model, model.theta(s.arm), s.q0, s.qd0),
-        ctrl(model, s.controller, s.theta_hat0), ws(model), J(2, model.dof()) {}
+  follower(const follower_setup& s, const simulation_config& cfg, const std::optional<exosystem>& exo)
+      : id(s.id), plant(s, cfg.gravity), ctrl(s, cfg.gravity, cfg.faults, cfg.step, false, exo) {}
   int id;
-  planar_arm model;
-  plant plant_;
-  adaptive_controller ctrl;
-  arm_workspace ws;
-  Eigen::MatrixXd J;
+  plant_node plant;
+  follower_node ctrl;
   Eigen::Vector2d x = Eigen::Vector2d::Zero(), xdot = Eigen::Vector2d::Zero();
-  std::vector<neighbour> neighbours;
-  std::vector<neighbour_state> inbox;
+  std::vector<neighbour_sample> inbox;
   std::optional<sim_time> diverged;
-  std::optional<follower_links> links;  // with faults only
   // With the leader observer only:
-  std::optional<leader_observer> obs;
   exo_vector published;                       // v_i(k), as sent at step k
   leader_sample estimate;                     // from v_i(k), used by the law at step k
   std::vector<neighbour_estimate> est_inbox;  // the v_j(k) of the neighbours
@@ -60,15 +53,13 @@ simulator::simulator(const simulation_config& cfg)
     const network_graph g(c.adjacency, c.leader_weights);
     if (g.size() != graph_.size()) throw input_error("a graph change must keep the number of followers");
   }
-  for (std::size_t i = 0; i < cfg.followers.size(); ++i) {
-    f_.push_back(std::make_unique<follower>(cfg.followers[i], cfg.gravity));
-    if (cfg.faults.any()) f_.back()->links.emplace(cfg.followers[i].id, cfg_.faults, cfg.followers[i].missing, cfg.step);
-  }
   setup_observers();
+  const std::optional<exosystem> exo = leader_->exosystem();
+  for (const follower_setup& s : cfg.followers) f_.push_back(std::make_unique<follower>(s, cfg_, exo));
   apply_graph(graph_);
   for (const auto& f : f_)
-    views_.push_back({f->id, &f->model, &f->plant_.q(), &f->plant_.qd(), &f->x, &f->xdot, &f->ctrl.last(), &f->ctrl.theta_hat(), {},
-                      f->obs ? &f->estimate : nullptr});
+    views_.push_back({f->id, &f->plant.model(), &f->plant.q(), &f->plant.qd(), &f->x, &f->xdot, &f->ctrl.last(),
+                      &f->ctrl.theta_hat(), {}, f->ctrl.observes() ? &f->estimate : nullptr});
 }
 
 void validate_leader_observer(const simulation_config& cfg) {
@@ -105,28 +96,17 @@ void simulator::setup_observers() {
   } catch (const input_error& e) {
     throw input_error(std::string("leader_observer: ") + e.what());
   }
-  if (cfg_.followers.empty() || !cfg_.followers.front().observer) return;
-  const exosystem exo = *leader_->exosystem();
-  for (std::size_t i = 0; i < f_.size(); ++i) {
-    follower& f = *f_[i];
-    observer_gains g = *cfg_.followers[i].observer;
-    if (g.start_at_own_position) {
-      end_effector_state(f.ws, f.J, f.plant_.q(), f.plant_.qd(), f.x, f.xdot);
-      g.initial = least_norm_state(exo, f.x);
-    }
-    f.obs.emplace(exo, g, cfg_.step);
-  }
 }
 
 simulator::~simulator() = default;
 
 void simulator::apply_graph(const network_graph& g) {
   for (std::size_t i = 0; i < f_.size(); ++i) {
-    f_[i]->neighbours = g.neighbours(static_cast<int>(i));
-    f_[i]->inbox.resize(f_[i]->neighbours.size());
-    if (f_[i]->obs) f_[i]->est_inbox.resize(f_[i]->neighbours.size());
+    const std::vector<neighbour> nbs = g.neighbours(static_cast<int>(i));
+    f_[i]->ctrl.set_graph(nbs, g.leader_weights()[static_cast<Eigen::Index>(i)]);
+    f_[i]->inbox.resize(nbs.size());
+    if (f_[i]->ctrl.observes()) f_[i]->est_inbox.resize(nbs.size());
   }
-  leader_weights_ = g.leader_weights();
 }
 
 bool simulator::advance(step_observer* obs) {
@@ -137,40 +117,25 @@ bool simulator::advance(step_observer* obs) {
     apply_graph(network_graph(c.adjacency, c.leader_weights));
   }
   const leader_sample L = leader_->at(t);
-  for (auto& f : f_) end_effector_state(f->ws, f->J, f->plant_.q(), f->plant_.qd(), f->x, f->xdot);
+  // 1. Every plant's state at t_k.
+  for (auto& f : f_) f->plant.end_effector(f->x, f->xdot);
   // Observer, step k: every follower publishes v_i(k) and the law uses its estimate.
   for (auto& f : f_)
-    if (f->obs) {
-      f->published = f->obs->state();
-      f->estimate = f->obs->estimate();
+    if (f->ctrl.observes()) {
+      f->published = f->ctrl.estimate_state();
+      f->estimate = f->ctrl.estimate();
     }
-  for (std::size_t i = 0; i < f_.size(); ++i) {
-    follower& f = *f_[i];
-    if (f.diverged) continue;
-    double b = leader_weights_[static_cast<Eigen::Index>(i)];
-    leader_sample Li = L;
-    if (f.links) {
-      // Through the faulty links: every sample is offered as it is sent, the controller
-      // gets what arrived (README, "Faults").
-      f.links->offer_leader(k_, L);
-      for (const neighbour& nb : f.neighbours) {
-        const follower& src = *f_[static_cast<std::size_t>(nb.index)];
-        f.links->offer_neighbour(nb.index + 1, k_, src.x, src.xdot);
-      }
-      const auto in = f.links->inputs(k_, f.neighbours, f.inbox);
-      Li = in.sample;
-      if (!in.present) b = 0.0;
-    } else {
-      for (std::size_t m = 0; m < f.neighbours.size(); ++m) {
-        const follower& src = *f_[static_cast<std::size_t>(f.neighbours[m].index)];
-        f.inbox[m] = {f.neighbours[m].weight, src.x, src.xdot};
-      }
+  // 2. Every controller's tau_k from the states of step k (every sample arrives: the
+  // faults, if any, act inside the follower node's links).
+  for (auto& f : f_) {
+    if (f->diverged) continue;
+    const auto& nbs = f->ctrl.neighbours();
+    for (std::size_t m = 0; m < nbs.size(); ++m) {
+      const follower& src = *f_[static_cast<std::size_t>(nbs[m].index)];
+      f->inbox[m] = {&src.x, &src.xdot, k_};
     }
-    // With the observer (never together with faults) the law gets the follower's own
-    // estimate, never L: followers with b_i = 0 do not read the leader.
-    if (f.obs) Li = f.estimate;
-    const controller_output& o = f.ctrl.compute({f.plant_.q(), f.plant_.qd(), f.inbox, Li, b});
-    if (!o.tau.allFinite() || !o.theta_hat_dot.allFinite()) f.diverged = t;
+    f->ctrl.compute(k_, f->plant.q(), f->plant.qd(), false, f->inbox, &L, k_);
+    if (f->ctrl.diverged()) f->diverged = t;
   }
   for (std::size_t i = 0; i < f_.size(); ++i) views_[i].diverged = f_[i]->diverged;
   if (obs) obs->on_step(k_, t, L, views_);
@@ -178,21 +143,21 @@ bool simulator::advance(step_observer* obs) {
     ++k_;
     return false;
   }
+  // 3. Every plant integrates [t_k, t_k+1) with tau_k held; every controller adapts.
   for (auto& f : f_) {
     if (f->diverged) continue;
-    if (!f->plant_.step(f->ctrl.last().tau, cfg_.step, cfg_.substep)) f->diverged = t + cfg_.step;
+    if (f->plant.step(f->ctrl.last().tau, false, cfg_.step, cfg_.substep) == plant_node::outcome::diverged)
+      f->diverged = t + cfg_.step;
     f->ctrl.adapt(cfg_.step);
   }
   // Observer, end of step k: v_i(k+1) from v_i(k), the v_j(k) published at step k and,
-  // only where b_i > 0, the leader's v(k). The observer does not depend on the arm, so it
-  // runs on after its arm diverged (it keeps serving its neighbours).
-  for (std::size_t i = 0; i < f_.size(); ++i) {
-    follower& f = *f_[i];
-    if (!f.obs) continue;
-    for (std::size_t m = 0; m < f.neighbours.size(); ++m)
-      f.est_inbox[m] = {f.neighbours[m].weight, f_[static_cast<std::size_t>(f.neighbours[m].index)]->published};
-    const double b = leader_weights_[static_cast<Eigen::Index>(i)];
-    f.obs->advance(f.est_inbox, b > 0.0 ? &L.v : nullptr, b);
+  // only where b_i > 0, the leader's v(k).
+  for (auto& f : f_) {
+    if (!f->ctrl.observes()) continue;
+    const auto& nbs = f->ctrl.neighbours();
+    for (std::size_t m = 0; m < nbs.size(); ++m)
+      f->est_inbox[m] = {nbs[m].weight, f_[static_cast<std::size_t>(nbs[m].index)]->published};
+    f->ctrl.advance_observer(f->est_inbox, &L.v);
   }
   ++k_;
   return true;
@@ -201,8 +166,7 @@ bool simulator::advance(step_observer* obs) {
 std::vector<std::pair<std::string, link_stats>> simulator::link_statistics() const {
   std::vector<std::pair<std::string, link_stats>> all;
   for (const auto& f : f_)
-    if (f->links)
-      for (auto& s : f->links->stats()) all.push_back(std::move(s));
+    for (auto& s : f->ctrl.link_statistics()) all.push_back(std::move(s));
   return all;
 }
 

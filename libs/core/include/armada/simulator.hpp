@@ -21,6 +21,7 @@
 #include "armada/controller.hpp"
 #include "armada/graph.hpp"
 #include "armada/leader.hpp"
+#include "armada/nodes.hpp"
 #include "armada/observer.hpp"
 #include "armada/planar_arm.hpp"
 #include "armada/plant.hpp"
@@ -114,7 +115,6 @@ private:
   std::vector<std::unique_ptr<follower>> f_;
   std::vector<follower_view> views_;
   std::size_t next_change_ = 0;
-  Eigen::VectorXd leader_weights_;
   std::int64_t k_ = 0;
   std::int64_t steps_ = 0;
 };
