@@ -9,6 +9,9 @@
 #include <chrono>
 #include <cstdio>
 #include <optional>
+#include <thread>
+#include <boost/asio/io_context.hpp>
+#include <spdlog/spdlog.h>
 #include <vector>
 
 #include "armada/dds/dds.hpp"
@@ -38,10 +41,12 @@ int main(int argc, char** argv) {
   o.mode = armada::time_mode::lockstep;
   try {
     using namespace armada;
-    svc::run_context ctx(o, 0, "leader");
+    svc::run_env env(o);
+    boost::asio::io_context no_status;  // it watches nothing
+    svc::run_context ctx(env, "leader", spdlog::default_logger(), no_status.get_executor(), {});
     const std::size_t N = ctx.sc().sim.followers.size();
     const std::int64_t K = ctx.steps();
-    const auto q = ctx.state_qos();
+    const auto q = env.state_qos();
     dds::writer<armada_LeaderState> wl(ctx.pub(), ctx.leader_topic, q);
     std::vector<dds::writer<armada_JointState>> wj;
     std::vector<dds::writer<armada_EndEffectorState>> we;
@@ -117,7 +122,8 @@ int main(int argc, char** argv) {
                 static_cast<double>(sent) / wall);
     std::fflush(stdout);
     // Keep the writers until the logger has everything (it exits when it recorded step K).
-    for (int i = 0; i < 600 && !ctx.stopping(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    // (the benchmark script stops it with SIGTERM)
+    for (int i = 0; i < 600; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "armada_logger_blast: %s\n", e.what());

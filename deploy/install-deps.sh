@@ -7,6 +7,7 @@ pkgs=(
   libeigen3-dev libboost-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
+  libmujoco-dev
   cyclonedds-dev cyclonedds-tools
   libzstd-dev liblz4-dev
   iproute2 nftables openssl procps python3

@@ -1,7 +1,7 @@
 add_executable(armada armada/main.cpp)
 target_link_libraries(armada PRIVATE armada_app armada_services armada_replay CLI11::CLI11 armada_warnings)
 
-foreach(service leader plant follower topology logger)
+foreach(service leader plant follower topology logger host)
   add_executable(armada-${service} ${service}/main.cpp)
-  target_link_libraries(armada-${service} PRIVATE armada_services CLI11::CLI11 armada_warnings)
+  target_link_libraries(armada-${service} PRIVATE armada_services armada_warnings)
 endforeach()

@@ -46,6 +46,10 @@ int main(int argc, char** argv) {
   runc->add_option("--seed", run.seed, "Override the scenario's seed");
   runc->add_option("--lease", run.lease, "DDS participant lease [s]")->check(CLI::PositiveNumber);
   runc->add_flag("!--no-progress", run.progress, "Do not print progress");
+  runc->add_option_function<std::string>(
+          "--processes", [&run](const std::string& v) { run.processes = armada::svc::parse_process_layout(v, "--processes"); },
+          "single (default: every service in this process, fastest) | per-service (each its own process)")
+      ->check(CLI::IsMember({"single", "per-service"}));
   runc->add_flag("--force", run.force, "Replace the outputs of an earlier run in --out (else a folder holding them is refused)");
   runc->add_flag("!--no-mcap", run.record, "Do not record run.mcap (and so no report.html)");
   bool with_report = true;
@@ -76,6 +80,10 @@ int main(int argc, char** argv) {
   launchc->add_option("--secure", launch.run.secure_dir, "DDS Security files (deploy/security/make-certs.sh; overrides security.dir)")
       ->check(CLI::ExistingDirectory);
   launchc->add_flag("!--no-progress", launch.run.progress, "Do not print progress");
+  launchc->add_option_function<std::string>(
+          "--processes", [&launch](const std::string& v) { launch.run.processes = armada::svc::parse_process_layout(v, "--processes"); },
+          "single | per-service (default: the host's processes in the manifest, else single)")
+      ->check(CLI::IsMember({"single", "per-service"}));
   launchc->add_flag("--force", launch.run.force, "Replace the outputs of an earlier run in --out (else a folder holding them is refused)");
   launchc->add_flag("!--no-mcap", launch.run.record, "Do not record run.mcap");
 

@@ -1,7 +1,4 @@
-// armada-leader: one service of a run (see README, "Services and topics").
-#include "armada/services/service_main.hpp"
-#include "armada/services/services.hpp"
+// armada-leader: one service of a run in a process of its own (see README, "Services and topics").
+#include "armada/services/host.hpp"
 
-int main(int argc, char** argv) {
-  return armada::svc::service_main(argc, argv, "leader", armada::svc::needs::nothing, armada::svc::run_leader);
-}
+int main(int argc, char** argv) { return armada::svc::host_main(argc, argv, "leader"); }

@@ -212,6 +212,30 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
                         {"late_inputs", t.late_inputs}, {"deadline_missed", t.deadline_missed}});
     doc["run"]["timing"] = timing;
   }
+  if (!run.services.empty()) {
+    json services = json::array();
+    static constexpr const char* reasons[6] = {"other_run", "unknown_sender", "wrong_dimension", "not_finite", "step_backwards",
+                                               "duplicate_step"};
+    for (const service_account& a : run.services) {
+      json rejected = json::object();
+      for (std::size_t i = 0; i < a.rejected.size(); ++i) rejected[reasons[i]] = a.rejected[i];
+      services.push_back({{"service", a.service}, {"steps", a.steps}, {"received", a.received}, {"rejected", rejected},
+                          {"inputs_lost", a.inputs_lost}, {"inputs_resumed", a.inputs_resumed}, {"late_steps", a.late_steps},
+                          {"missed_steps", a.missed_steps}, {"deadline_missed", a.deadline_missed}});
+    }
+    doc["services"] = services;
+  }
+  if (run.exact) {
+    const exactness& x = *run.exact;
+    doc["run"]["exact"] = x.exact;
+    doc["run"]["exactness"] = {{"reasons", x.reasons},
+                               {"inputs_lost", x.inputs_lost},
+                               {"steps_held", x.steps_held},
+                               {"steps_missing", x.steps_missing},
+                               {"duplicate_samples", x.duplicate_samples},
+                               {"recording_gaps", x.recording_gaps},
+                               {"services_unreported", x.services_unreported}};
+  }
   std::ofstream out(path);
   if (!out) throw std::runtime_error(path + ": cannot open for writing");
   out << doc.dump(2) << '\n';

@@ -52,6 +52,7 @@ public:
     decoded<armada_LoopTiming> timing;
     decoded<armada_LinkStats> link;
     decoded<armada_LinkFaultLog> fault_log;
+    decoded<armada_ServiceReport> report;
     return reader_.for_each_message([&](const record::message_view& m) {
       const std::string& type = reader_.schemas().at(m.channel->schema_id).name;
       auto go = [&](auto& d) {
@@ -72,6 +73,7 @@ public:
       else if (type == "armada::LoopTiming") go(timing);
       else if (type == "armada::LinkStats") go(link);
       else if (type == "armada::LinkFaultLog") go(fault_log);
+      else if (type == "armada::ServiceReport") go(report);
       else ++unknown_;
     });
   }
@@ -282,6 +284,21 @@ void fields(csv_builder& b, const armada_LinkStats& s) {
   b.col("delay_steps_total"), b.row.sinteger(s.delay_steps_total);
   b.col("delay_steps_max"), b.row.sinteger(s.delay_steps_max);
   b.col("missing_steps"), b.row.integer(s.missing_steps);
+}
+
+void fields(csv_builder& b, const armada_ServiceReport& s) {
+  fields(b, s.header);
+  b.col("service"), b.row.text(s.service);
+  b.col("steps"), b.row.integer(s.steps);
+  b.col("received"), b.row.integer(s.received);
+  static constexpr const char* columns[6] = {"rejected_other_run",      "rejected_unknown_sender", "rejected_wrong_dimension",
+                                             "rejected_not_finite",     "rejected_step_backwards", "rejected_duplicate_step"};
+  for (int i = 0; i < 6; ++i) b.col(columns[i]), b.row.integer(s.rejected[i]);
+  b.col("inputs_lost"), b.row.integer(s.inputs_lost);
+  b.col("inputs_resumed"), b.row.integer(s.inputs_resumed);
+  b.col("late_steps"), b.row.integer(s.late_steps);
+  b.col("missed_steps"), b.row.integer(s.missed_steps);
+  b.col("deadline_missed"), b.row.integer(s.deadline_missed);
 }
 
 /// A batch of the fault log is one row per entry (tidy: a sample's fate per row).

@@ -148,7 +148,7 @@ deployment parse_deployment(const YAML::Node& root, const std::string& file, int
   std::map<std::string, std::string> placed;  // service -> host
   for (std::size_t i = 0; i < hs.n.size(); ++i) {
     const node_ref h = hs.at(i);
-    h.allow({"name", "address", "interface", "services"});
+    h.allow({"name", "address", "interface", "services", "processes"});
     host_spec spec;
     spec.name = h["name"].str();
     if (!valid_name(spec.name)) h["name"].fail_value("must be 1-63 letters, digits, '-' or '_'");
@@ -158,6 +158,11 @@ deployment parse_deployment(const YAML::Node& root, const std::string& file, int
     if (h.has("interface")) {
       spec.interface = h["interface"].str();
       if (!valid_name(spec.interface)) h["interface"].fail_value("must be a network interface name");
+    }
+    if (h.has("processes")) {
+      spec.processes = h["processes"].str();
+      if (*spec.processes != "single" && *spec.processes != "per-service")
+        h["processes"].fail_value("must be single (every service of the host in one process) or per-service");
     }
     const node_ref sv = h["services"];
     if (!sv.n.IsSequence() || sv.n.size() == 0) sv.fail_value("must be a non-empty list of services");

@@ -6,7 +6,17 @@
 #include <chrono>
 #include <cstdio>
 
+#include "runtime/protocol.hpp"
+
 namespace armada::svc {
+
+std::uint32_t sender_of(const std::string& service) {
+  if (service == "leader") return leader_sender;
+  if (service == "topology") return topology_sender;
+  if (service == "logger") return logger_sender;
+  if (service == "orchestrator") return orchestrator_sender;
+  return static_cast<std::uint32_t>(parse_service_name(service).second);
+}
 
 scenario load_for_service(const service_options& o) {
   // A lease below ~0.1 s expires between two heartbeats on a loaded machine (every peer is
@@ -35,52 +45,88 @@ std::string dds_config_of(const service_options& o) {
   return dds::loopback_config_xml(lo);
 }
 
-run_context::run_context(const service_options& o, std::uint32_t sender_id, std::string name)
-    : opt_(o),
-      sc_(load_for_service(o)),
-      sender_(sender_id),
+// ---------------------------------------------------------------------------------------
+run_env::run_env(const service_options& o)
+    : opt_(o), sc_(load_for_service(o)), cat_(sc_), domain_(o.domain, dds_config_of(o)) {}
+
+std::chrono::nanoseconds run_env::deadline() const {
+  if (lockstep()) return protocol::stall_report_after;
+  const double period = sc_.sim.step.seconds() / sc_.realtime_factor;
+  return std::chrono::nanoseconds(static_cast<std::int64_t>(sc_.deadline_periods * period * 1e9));
+}
+
+namespace {
+std::chrono::milliseconds ms(double s) { return std::chrono::milliseconds(static_cast<std::int64_t>(s * 1000)); }
+double wall_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+dds::qos run_env::state_qos() const {
+  dds::qos q;
+  // A reliable write blocks while a reader's history is full, and a reader in a process
+  // that died stays matched until its lease runs out: the writer must outwait the lease,
+  // or a crash would make its peers' writes time out (and fail) too.
+  q.reliable(ms(2 * opt_.lease + 1));
+  if (!lockstep()) q.deadline(deadline());
+  q.liveliness_automatic(ms(opt_.lease));
+  if (lockstep()) q.keep_all();
+  else q.keep_last(1);
+  return q;
+}
+
+dds::qos run_env::recording_qos() const { return dds::qos(state_qos()).keep_all(); }
+
+dds::qos run_env::durable_qos() const {
+  return dds::qos().reliable().transient_local().keep_last(protocol::neighbour_lists_depth).durable_depth(protocol::neighbour_lists_depth);
+}
+
+dds::qos run_env::events_qos() const {
+  return dds::qos().reliable().keep_last(protocol::events_depth).transient_local().durable_depth(protocol::events_depth);
+}
+
+dds::qos run_env::progress_qos() const {
+  return dds::qos().reliable().keep_last(1).transient_local().durable_depth(1).liveliness_automatic(ms(opt_.lease));
+}
+
+dds::qos run_env::report_qos(std::int32_t depth) const {
+  return dds::qos().reliable().keep_last(depth).transient_local().durable_depth(depth);
+}
+
+dds::qos run_env::fault_log_qos() const { return dds::qos().reliable(std::chrono::seconds(5)).keep_all(); }
+
+// ---------------------------------------------------------------------------------------
+run_context::run_context(run_env& env, std::string name, std::shared_ptr<spdlog::logger> log,
+                         boost::asio::any_io_executor executor, std::function<void()> on_data)
+    : env_(&env),
       name_(std::move(name)),
-      domain_(o.domain, dds_config_of(o)),
-      pp_(domain_),
-      pub_(pp_, partition_of(o)),
-      sub_(pp_, partition_of(o)),
+      sender_(sender_of(name_)),
+      log_(std::move(log)),
+      pp_(env.domain()),
+      pub_(pp_, partition_of(env.options())),
+      sub_(pp_, partition_of(env.options())),
       leader_topic(pp_),
       neighbours_topic(pp_),
       events_topic(pp_),
       timing_topic(pp_),
       link_stats_topic(pp_),
       fault_log_topic(pp_),
+      report_topic(pp_),
       progress_topic(pp_, "RunProgress"),
-      signals_(io_, SIGINT, SIGTERM) {
-  for (std::size_t i = 1; i <= sc_.sim.followers.size(); ++i) {
-    const std::string suffix = "_" + std::to_string(i);
+      executor_(std::move(executor)),
+      on_data_(std::move(on_data)) {
+  for (std::size_t i = 1; i <= sc().sim.followers.size(); ++i) {
+    const std::string suffix = std::string("_").append(std::to_string(i));
     ee_topics_.emplace_back(pp_, "EndEffectorState" + suffix);
     joint_topics_.emplace_back(pp_, "JointState" + suffix);
     torque_topics_.emplace_back(pp_, "TorqueCommand" + suffix);
     diagnostics_topics_.emplace_back(pp_, "ControllerDiagnostics" + suffix);
     estimate_topics_.emplace_back(pp_, "LeaderEstimate" + suffix);
   }
-  signals_.async_wait([this](const boost::system::error_code& ec, int sig) {
-    if (!ec) {
-      spdlog::info("signal {}: stopping", sig);
-      stop_signal_.store(sig);
-      request_stop();
-    }
-  });
-  io_thread_ = std::thread([this] { io_.run(); });
-  events_.emplace(pub_, events_topic, dds::qos().reliable().keep_last(256).transient_local().durable_depth(256));
+  events_.emplace(pub_, events_topic, env.events_qos());
 }
 
-namespace {
-double wall_now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-}  // namespace
-
-dds::qos run_context::progress_qos() const {
-  return dds::qos().reliable().keep_last(1).transient_local().durable_depth(1).liveliness_automatic(
-      std::chrono::milliseconds(static_cast<std::int64_t>(opt_.lease * 1000)));
-}
+run_context::~run_context() { listeners_.clear(); }
 
 void run_context::progress(std::int64_t k, double t) {
   armada_ServiceEvent ev{};
@@ -92,10 +138,10 @@ void run_context::progress(std::int64_t k, double t) {
   ev.value = t;
   ev.wall_time = wall_now();
   try {
-    if (!progress_writer_) progress_writer_.emplace(pub_, progress_topic, progress_qos());
+    if (!progress_writer_) progress_writer_.emplace(pub_, progress_topic, env_->progress_qos());
     progress_writer_->write(ev);
   } catch (const std::exception& e) {
-    spdlog::warn("could not publish progress: {}", e.what());
+    log_->warn("could not publish progress: {}", e.what());
   }
 }
 
@@ -106,8 +152,7 @@ bool run_context::peer_lost(const std::string& peer) const {
   return false;
 }
 
-void run_context::watch(const dds::entity& e, const std::string& what, dds::status_listener::data_handler on_data,
-                        const std::string& peer) {
+void run_context::watch(const dds::entity& e, const std::string& what, const std::string& peer, std::atomic<bool>* pending) {
   peer_watch* pw = nullptr;
   if (!peer.empty()) {
     std::lock_guard lock(peers_mutex_);
@@ -115,8 +160,9 @@ void run_context::watch(const dds::entity& e, const std::string& what, dds::stat
   }
   constexpr std::uint32_t mask = DDS_LIVELINESS_CHANGED_STATUS | DDS_REQUESTED_DEADLINE_MISSED_STATUS |
                                  DDS_OFFERED_DEADLINE_MISSED_STATUS | DDS_SAMPLE_LOST_STATUS | DDS_SAMPLE_REJECTED_STATUS;
+  const bool reader = pending != nullptr;  // a reader whose arrivals are tracked (inbox::watch)
   listeners_.emplace_back(
-      e, io_.get_executor(),
+      e, executor_,
       [this, what, pw, peer](const dds::status_event& ev) {
         switch (ev.kind) {
           case dds::status_kind::liveliness_changed:
@@ -132,7 +178,8 @@ void run_context::watch(const dds::entity& e, const std::string& what, dds::stat
                                 peer.empty() ? "" : " of " + peer, ev.current_count, ev.not_alive_count),
                     0, static_cast<double>(ev.not_alive_count), 0, peer);
             else if (ev.current_count_change > 0)
-              spdlog::debug("{}: writer alive ({} alive)", what, ev.current_count);
+              log_->debug("{}: writer alive ({} alive)", what, ev.current_count);
+            if (on_data_) on_data_();  // a step may be able to go on without it now
             break;
           case dds::status_kind::requested_deadline_missed:
           case dds::status_kind::offered_deadline_missed:
@@ -146,25 +193,24 @@ void run_context::watch(const dds::entity& e, const std::string& what, dds::stat
                   static_cast<double>(ev.total_count));
         }
       },
-      on_data, mask, dds::data_delivery::inline_on_cyclone_thread);
+      reader ? dds::status_listener::data_handler([this, pending] {
+        if (pending) pending->store(true);
+        if (on_data_) on_data_();
+      })
+             : dds::status_listener::data_handler{},
+      mask,
+      dds::data_delivery::inline_on_cyclone_thread);
 }
 
-bool run_context::reads_leader(int id) const {
-  if (!observer()) return true;
-  const auto i = static_cast<Eigen::Index>(id - 1);
-  bool b = sc_.sim.leader_weights(i) > 0;
-  for (const graph_change& c : sc_.sim.graph_changes) b = b || c.leader_weights(i) > 0;
-  return b;
+void run_context::rethrow_listener_errors() const {
+  for (const auto& l : listeners_) l.rethrow_data_error();
 }
 
-dds::qos run_context::timing_qos() { return dds::qos().reliable().keep_last(1).transient_local().durable_depth(1); }
-
-void run_context::publish_timing(const std::string& service, std::uint64_t ticks, double p50_us, double p99_us,
-                                 double max_us, std::uint64_t late_inputs) {
+void run_context::publish_timing(std::uint64_t ticks, double p50_us, double p99_us, double max_us, std::uint64_t late_inputs) {
   armada_LoopTiming t{};
   t.header = header(steps());
   t.id = sender_;
-  std::snprintf(t.service, sizeof t.service, "%s", service.c_str());
+  std::snprintf(t.service, sizeof t.service, "%s", name_.c_str());
   t.ticks = ticks;
   t.lateness_p50_us = p50_us;
   t.lateness_p99_us = p99_us;
@@ -172,65 +218,50 @@ void run_context::publish_timing(const std::string& service, std::uint64_t ticks
   t.late_inputs = late_inputs;
   t.deadline_missed = deadline_missed();
   try {
-    timing_writer_.emplace(pub_, timing_topic, timing_qos());
+    timing_writer_.emplace(pub_, timing_topic, env_->report_qos());
     timing_writer_->write(t);
   } catch (const std::exception& e) {
-    spdlog::warn("could not publish the loop timing: {}", e.what());
+    log_->warn("could not publish the loop timing: {}", e.what());
   }
 }
 
-void run_context::rethrow_listener_errors() const {
-  for (const auto& l : listeners_) l.rethrow_data_error();
-}
-
-run_context::~run_context() {
-  listeners_.clear();
-  io_.stop();
-  if (io_thread_.joinable()) io_thread_.join();
-}
-
-std::chrono::nanoseconds run_context::deadline() const {
-  if (lockstep()) return std::chrono::seconds(2);  // a stalled lockstep run
-  const double period = sc_.sim.step.seconds() / sc_.realtime_factor;
-  return std::chrono::nanoseconds(static_cast<std::int64_t>(sc_.deadline_periods * period * 1e9));
-}
-
-dds::qos run_context::state_qos() const {
-  dds::qos q;
-  // A reliable write blocks while a reader's history is full, and a reader in a process
-  // that died stays matched until its lease runs out: the writer must outwait the lease,
-  // or a crash would make its peers' writes time out (and fail) too.
-  q.reliable(std::chrono::milliseconds(static_cast<std::int64_t>((2 * opt_.lease + 1) * 1000)));
-  if (!lockstep()) q.deadline(deadline());
-  q.liveliness_automatic(std::chrono::milliseconds(
-      static_cast<std::int64_t>(opt_.lease * 1000)));
-  if (lockstep()) q.keep_all();
-  else q.keep_last(1);
-  return q;
-}
-
-dds::qos run_context::durable_qos() const {
-  dds::qos q;
-  q.reliable().transient_local().keep_last(16).durable_depth(16);  // every topology version for late joiners
-  return q;
+void run_context::publish_report(std::uint64_t steps, std::uint64_t inputs_lost, std::uint64_t inputs_resumed,
+                                 std::uint64_t late_steps, std::uint64_t missed_steps) {
+  armada_ServiceReport r{};
+  r.header = header(this->steps());
+  std::snprintf(r.service, sizeof r.service, "%s", name_.c_str());
+  r.steps = steps;
+  r.received = intake_.received;
+  for (std::size_t i = 0; i < intake_.rejected.size(); ++i) r.rejected[i] = intake_.rejected[i];
+  r.inputs_lost = inputs_lost;
+  r.inputs_resumed = inputs_resumed;
+  r.late_steps = late_steps;
+  r.missed_steps = missed_steps;
+  r.deadline_missed = deadline_missed();
+  try {
+    report_writer_.emplace(pub_, report_topic, env_->report_qos());
+    report_writer_->write(r);
+  } catch (const std::exception& e) {
+    log_->warn("could not publish the service report: {}", e.what());
+  }
 }
 
 armada_SampleHeader run_context::header(std::int64_t k) const {
   armada_SampleHeader h{};
-  h.run_id = opt_.run_id;
+  h.run_id = run_id();
   h.sender_id = sender_;
   h.step = static_cast<std::uint64_t>(k);
-  h.t_ns = sim_time::at_step(k, sc_.sim.step).ns();
+  h.t_ns = sim_time::at_step(k, sc().sim.step).ns();
   return h;
 }
 
 void run_context::event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related, double value,
                         std::uint64_t step, const std::string& peer) {
-  if (kind == armada_EVENT_ERROR) spdlog::error("{}", text);
+  if (kind == armada_EVENT_ERROR) log_->error("{}", text);
   else if (kind == armada_EVENT_WARNING || kind == armada_EVENT_DEADLINE_MISSED || kind == armada_EVENT_LIVELINESS_CHANGED ||
            kind == armada_EVENT_INPUT_LOST || kind == armada_EVENT_CRASH_INJECTED || kind == armada_EVENT_RESET)
-    spdlog::warn("{}", text);
-  else spdlog::info("{}", text);
+    log_->warn("{}", text);
+  else log_->info("{}", text);
   armada_ServiceEvent ev{};
   ev.header = header(static_cast<std::int64_t>(step));
   ev.id = sender_;
@@ -244,7 +275,7 @@ void run_context::event(armada_ServiceEventKind kind, const std::string& text, s
   try {
     events_->write(ev);
   } catch (const std::exception& e) {
-    spdlog::warn("could not publish event: {}", e.what());
+    log_->warn("could not publish event: {}", e.what());
   }
 }
 

@@ -60,6 +60,9 @@ int launch_command(const launch_command_options& lo, std::ostream& out) {
   plan.so = so;
   plan.services = self->services;
   plan.host = self->name;
+  plan.layout = layout_for(o, sc, o.processes.value_or(self->processes ? parse_process_layout(*self->processes, "hosts: processes")
+                                                                           : process_layout::single),
+                           out);
   return run_services(o, sc, plan, out);
 }
 

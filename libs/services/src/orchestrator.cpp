@@ -19,10 +19,13 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+#include <boost/asio/io_context.hpp>
 
 #include "armada/services/context.hpp"
 #include "armada/services/cyclone_config.hpp"
 #include "armada/services/wire.hpp"
+#include "service_sets.hpp"
 #include <spdlog/fmt/fmt.h>
 
 namespace armada::svc {
@@ -60,88 +63,16 @@ using namespace std::chrono_literals;
 std::atomic<int> g_signal{0};
 extern "C" void on_signal(int sig) { g_signal.store(sig); }
 
-struct child {
-  std::string name;
-  pid_t pid = -1;
-  std::optional<int> status;  // exit code, or 128 + signal
-  std::vector<std::string> args;
-  std::string exe;
-  int restarts = 0;
-};
-
-/// fork + exec with stdout/stderr into `log`; the child dies with its parent. Everything the
-/// child needs (argv, envp, the log path, the error text) is built before `fork`: the parent has
-/// threads (DDS, Asio), and between fork and exec the child may only make async-signal-safe
-/// calls (no malloc, no setenv, no stdio), or it could deadlock on a lock another thread held.
-pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const fs::path& log, const std::string& service) {
-  std::vector<char*> argv;
-  argv.push_back(const_cast<char*>(exe.c_str()));
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  // The environment, with ARMADA_SERVICE=<name> (it picks the DDS Security identity, see
-  // cyclone_config.hpp) replacing any inherited value.
-  std::vector<std::string> env_strings;
-  for (char** e = environ; *e; ++e)
-    if (std::strncmp(*e, "ARMADA_SERVICE=", 15) != 0) env_strings.emplace_back(*e);
-  env_strings.push_back("ARMADA_SERVICE=" + service);
-  std::vector<char*> envp;
-  for (auto& e : env_strings) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  const std::string log_path = log.string();
-  const std::string exec_failed = "exec " + exe + " failed\n";
-  const pid_t parent = getpid();
-  const pid_t pid = fork();
-  if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
-  if (pid == 0) {
-    prctl(PR_SET_PDEATHSIG, SIGTERM);
-    if (getppid() != parent) _exit(127);  // the parent died before prctl
-    const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      dup2(fd, 1);
-      dup2(fd, 2);
-      close(fd);
-    }
-    struct sigaction dfl {};
-    dfl.sa_handler = SIG_DFL;
-    sigaction(SIGINT, &dfl, nullptr);
-    sigaction(SIGTERM, &dfl, nullptr);
-    sigset_t none;
-    sigemptyset(&none);
-    sigprocmask(SIG_SETMASK, &none, nullptr);
-    execve(exe.c_str(), argv.data(), envp.data());
-    [[maybe_unused]] const ssize_t w = write(2, exec_failed.data(), exec_failed.size());
-    _exit(127);
+/// A lockstep run that is not exact says so loudly, with summary.json's reasons.
+void print_inexact(std::ostream& err, const std::filesystem::path& summary) {
+  err << "NOT EXACT: this lockstep run is not what it claims (summary.json run.exact is false):\n";
+  try {
+    std::ifstream in(summary);
+    const auto doc = nlohmann::json::parse(in);
+    for (const auto& r : doc.at("run").at("exactness").at("reasons")) err << "  - " << r.get<std::string>() << "\n";
+  } catch (const std::exception& e) {
+    err << "  (no reasons in " << summary.string() << ": " << e.what() << ")\n";
   }
-  return pid;
-}
-
-void reap(std::vector<child>& kids) {
-  for (auto& c : kids) {
-    if (c.status || c.pid <= 0) continue;
-    int st = 0;
-    if (waitpid(c.pid, &st, WNOHANG) == c.pid) c.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-  }
-}
-
-/// SIGTERM to every running child, then SIGKILL to those still running after `grace`.
-void stop_all(std::vector<child>& kids, std::chrono::milliseconds grace) {
-  for (auto& c : kids)
-    if (!c.status) kill(c.pid, SIGTERM);
-  const auto until = clock_type::now() + grace;
-  while (clock_type::now() < until) {
-    reap(kids);
-    bool all = true;
-    for (auto& c : kids) all = all && c.status.has_value();
-    if (all) return;
-    std::this_thread::sleep_for(20ms);
-  }
-  for (auto& c : kids)
-    if (!c.status) {
-      kill(c.pid, SIGKILL);
-      int st = 0;
-      waitpid(c.pid, &st, 0);
-      c.status = 128 + SIGKILL;
-    }
 }
 
 std::string self_dir() {
@@ -198,6 +129,16 @@ void prepare_out_dir(const std::string& out_dir, bool force) {
   }
 }
 
+process_layout layout_for(const run_command_options& o, const scenario& sc, process_layout wanted, std::ostream& out) {
+  const bool secured = !o.secure_dir.empty() || !sc.deploy.security.dir.empty();
+  if (!secured || wanted == process_layout::per_service) return wanted;
+  // DDS Security gives every service its own identity, from the configuration of its
+  // process (ARMADA_SERVICE): one process per service.
+  if (o.processes) throw input_error("--processes single: a run with DDS Security needs a process per service (--processes per-service)");
+  out << "DDS Security: every service gets its own identity, so each runs in a process of its own\n";
+  return process_layout::per_service;
+}
+
 service_options service_options_of(const run_command_options& o) {
   service_options so;
   so.scenario_path = o.scenario_path;
@@ -226,21 +167,25 @@ int run_command(const run_command_options& o, std::ostream& out) {
   service_plan plan;
   plan.so = so;
   plan.services = service_names(static_cast<int>(sc.sim.followers.size()));
+  plan.layout = layout_for(o, sc, o.processes.value_or(process_layout::single), out);
   return run_services(o, sc, plan, out);
 }
 
+
+const char* to_string(process_layout l) { return l == process_layout::single ? "single" : "per-service"; }
+
+process_layout parse_process_layout(const std::string& text, const std::string& what) {
+  if (text == "single") return process_layout::single;
+  if (text == "per-service") return process_layout::per_service;
+  throw input_error(what + ": '" + text + "' is not a layout (single | per-service)");
+}
+
 int run_services(const run_command_options& o, const scenario& sc, const service_plan& plan, std::ostream& out) {
-  const service_options& so = plan.so;
+  service_options so = plan.so;
+  so.out_dir = o.out_dir;  // the logger's, also when it runs in this process
+  so.record = o.record;
   const fs::path dir(o.out_dir);
   fs::create_directories(dir / "logs");
-  const std::string bin = o.bin_dir.empty() ? self_dir() : o.bin_dir;
-  std::vector<std::string> common = {"--scenario", o.scenario_path, "--run-id", std::to_string(so.run_id), "--domain",
-                                     std::to_string(so.domain), "--partition", so.partition, "--mode", to_string(sc.mode),
-                                     "--lease", std::to_string(o.lease)};
-  if (!so.dds_config.empty()) common.insert(common.end(), {"--dds-config", so.dds_config});
-  if (o.rtf) common.insert(common.end(), {"--rtf", std::to_string(*o.rtf)});
-  if (o.duration) common.insert(common.end(), {"--duration", std::to_string(*o.duration)});
-  if (o.seed) common.insert(common.end(), {"--seed", std::to_string(*o.seed)});
   auto here = [&](const std::string& name) {
     return std::find(plan.services.begin(), plan.services.end(), name) != plan.services.end();
   };
@@ -258,20 +203,22 @@ int run_services(const run_command_options& o, const scenario& sc, const service
   // The orchestrator watches the run on the events topic (progress, errors). With DDS
   // Security it is a participant of its own identity ("orchestrator").
   ::setenv("ARMADA_SERVICE", "orchestrator", 1);
-  run_context ctx(so, orchestrator_sender, "orchestrator");
-  inbox<armada_ServiceEvent> events(ctx, ctx.events_topic, dds::qos().reliable().keep_all().transient_local(), "events",
-                                    64, false);
-  inbox<armada_ServiceEvent> progress(ctx, ctx.progress_topic, ctx.progress_qos(), "progress", 8, false);
+  run_env env(so);
+  boost::asio::io_context no_status;  // it watches no statuses
+  run_context ctx(env, "orchestrator", spdlog::default_logger(), no_status.get_executor(), {});
+  inbox<armada_ServiceEvent> events(ctx, ctx.events_topic, env.events_qos(), "events", 64, false);
+  inbox<armada_ServiceEvent> progress(ctx, ctx.progress_topic, env.progress_qos(), "progress", 8, false);
 
-  std::vector<child> kids;
-  auto start = [&](const std::string& name, std::vector<std::string> extra) {
-    std::vector<std::string> args = common;
-    args.insert(args.end(), extra.begin(), extra.end());
-    const std::string exe = bin + "/armada-" + name.substr(0, name.find('-'));
-    kids.push_back({name, spawn(exe, args, dir / "logs" / (name + ".log"), name), {}, args, exe});
-  };
-  // Injected crashes (scenario faults.crashes): SIGKILL when the run reaches `at`, a
-  // restart (with --restart) `restart_after` wall seconds later.
+  set_options so_set{plan.services, so, to_string(sc.mode), dir, o.bin_dir.empty() ? self_dir() : o.bin_dir};
+  std::unique_ptr<service_set> set =
+      plan.layout == process_layout::single ? start_in_process(so_set, env) : start_processes(so_set);
+  out << "run " << so.run_id << ": " << plan.services.size() << " services" << (plan.host.empty() ? "" : " on host " + plan.host)
+      << " (" << (plan.layout == process_layout::single ? "one process" : "a process each") << ") on domain " << so.domain
+      << ", partition " << so.partition << ", mode " << to_string(sc.mode) << "; logs in " << (dir / "logs").string() << "\n"
+      << std::flush;  // a script reads the run id, domain and partition from this line while the run goes on
+
+  // Injected crashes (scenario faults.crashes): killed when the run reaches `at`, restarted
+  // (as a restart) `restart_after` wall seconds later.
   struct pending_crash {
     crash_spec spec;
     bool killed = false, restarted = false;
@@ -280,42 +227,21 @@ int run_services(const run_command_options& o, const scenario& sc, const service
   std::vector<pending_crash> crashes;
   for (const crash_spec& c : sc.crashes)
     if (here(c.service)) crashes.push_back({c});
-  auto find_child = [&](const std::string& name) -> child& {
-    for (auto& c : kids)
-      if (c.name == name) return c;
-    throw std::logic_error("no service " + name);
+  auto crashed_on_purpose = [&](const std::string& name) {
+    return std::any_of(crashes.begin(), crashes.end(),
+                       [&](const pending_crash& p) { return p.spec.service == name && p.killed && !p.restarted; });
   };
-  for (const std::string& name : plan.services) {
-    if (name == "logger") {
-      if (o.record) start("logger", {"--out", o.out_dir});
-      else start("logger", {"--out", o.out_dir, "--no-mcap"});
-    } else if (name.starts_with("plant-") || name.starts_with("follower-")) {
-      start(name, {"--id", name.substr(name.find('-') + 1)});
-    } else {
-      start(name, {});
-    }
-  }
-  out << "run " << so.run_id << ": " << kids.size() << " services" << (plan.host.empty() ? "" : " on host " + plan.host)
-      << " on domain " << so.domain << ", partition " << so.partition << ", mode " << to_string(sc.mode) << "; logs in "
-      << (dir / "logs").string() << "\n"
-      << std::flush;  // a script reads the run id, domain and partition from this line while the run goes on
 
   const double total = sc.sim.duration.seconds();
-  const bool lockstep_mode = sc.mode == time_mode::lockstep;
   const auto t0 = clock_type::now();
   auto last_print = t0;
   double sim_t = 0;
   int rc = 0;
   const bool tty = isatty(2);
-  child* logger = logger_here ? &find_child("logger") : nullptr;
-  bool logger_stopped = false;  // the logger (on another host) announced the end of the run
+  bool logger_stopped = false;        // the logger (on another host) announced the end of the run
   std::optional<double> start_epoch;  // realtime: the leader's announced start
-  auto crashed_on_purpose = [&](const child& c) {
-    return std::any_of(crashes.begin(), crashes.end(),
-                       [&](const pending_crash& p) { return p.spec.service == c.name && p.killed && !p.restarted; });
-  };
+  std::optional<int> logger_status;
   while (true) {
-    reap(kids);
     progress.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
       if (e.header.sender_id == logger_sender) sim_t = e.value;
       return std::nullopt;
@@ -327,55 +253,52 @@ int run_services(const run_command_options& o, const scenario& sc, const service
       return std::nullopt;
     });
     for (pending_crash& p : crashes) {
-      child& c = find_child(p.spec.service);
-      if (!p.killed && sim_t >= p.spec.at.seconds() && !c.status) {
-        kill(c.pid, SIGKILL);
-        int st = 0;
-        waitpid(c.pid, &st, 0);
-        c.status = 128 + SIGKILL;
+      const std::string& name = p.spec.service;
+      if (!p.killed && sim_t >= p.spec.at.seconds() && !set->status(name)) {
+        set->kill(name);
         p.killed = true;
         p.killed_at = clock_type::now();
-        ctx.event(armada_EVENT_CRASH_INJECTED, fmt::format("killed {} (SIGKILL) at t = {:.3f} s", c.name, sim_t), 0, sim_t, 0, c.name);
-        std::cerr << (tty ? "\r" : "") << "fault: killed " << c.name << " at t = " << std::fixed << std::setprecision(2) << sim_t
+        ctx.event(armada_EVENT_CRASH_INJECTED, fmt::format("killed {} at t = {:.3f} s", name, sim_t), 0, sim_t, 0, name);
+        std::cerr << (tty ? "\r" : "") << "fault: killed " << name << " at t = " << std::fixed << std::setprecision(2) << sim_t
                   << " s" << (p.spec.restart_after ? "" : " (no restart)") << "\n";
       }
       if (p.killed && !p.restarted && p.spec.restart_after &&
           clock_type::now() - p.killed_at >= std::chrono::duration<double>(*p.spec.restart_after)) {
-        std::vector<std::string> args = c.args;
-        args.push_back("--restart");
-        if (start_epoch) args.insert(args.end(), {"--start-epoch", fmt::format("{:.6f}", *start_epoch)});
-        ++c.restarts;
-        c.pid = spawn(c.exe, args, dir / "logs" / (c.name + ".restart-" + std::to_string(c.restarts) + ".log"), c.name);
-        c.status.reset();
+        set->restart(name, start_epoch);
         p.restarted = true;
         const double down = std::chrono::duration<double>(clock_type::now() - p.killed_at).count();
-        ctx.event(armada_EVENT_RESTARTED, fmt::format("restarted {} after {:.3f} s", c.name, down), 0, down, 0, c.name);
-        std::cerr << (tty ? "\r" : "") << "fault: restarted " << c.name << " after " << std::setprecision(2) << down << " s\n";
+        ctx.event(armada_EVENT_RESTARTED, fmt::format("restarted {} after {:.3f} s", name, down), 0, down, 0, name);
+        std::cerr << (tty ? "\r" : "") << "fault: restarted " << name << " after " << std::setprecision(2) << down << " s\n";
       }
     }
-    // SIGINT/SIGTERM to this process: before the DDS context existed (g_signal), or since
-    // (its Asio signal_set owns the signals then and sets stopping()).
-    if (const int sig = g_signal.load() ? g_signal.load() : ctx.stop_signal()) {
+    // SIGINT/SIGTERM to this process (nothing else in it handles them).
+    if (const int sig = g_signal.load()) {
       std::cerr << (tty ? "\n" : "") << "interrupted (" << strsignal(sig) << "): stopping every service\n";
-      stop_all(kids, grace);
+      set->stop_all(grace);
       rc = 128 + sig;
       break;
     }
-    if (logger && logger->status && !crashed_on_purpose(*logger)) break;
-    if (!logger && logger_stopped) {
+    if (logger_here && !crashed_on_purpose("logger")) {
+      logger_status = set->status("logger");
+      if (logger_status) break;
+    }
+    if (!logger_here && logger_stopped) {
       out << "the logger announced the end of the run: stopping the services of this host\n";
       break;
     }
-    if (!logger && std::all_of(kids.begin(), kids.end(), [](const child& c) { return c.status.has_value(); })) break;
-    bool failed = false;
-    for (auto& c : kids)
-      if (c.status && *c.status != 0 && !crashed_on_purpose(c)) {
-        std::cerr << (tty ? "\n" : "") << "service " << c.name << " exited with status " << *c.status << " (see "
-                  << (dir / "logs" / (c.name + ".log")).string() << ")\n";
+    bool all_ended = true, failed = false;
+    for (const std::string& name : plan.services) {
+      const std::optional<int> st = set->status(name);
+      all_ended = all_ended && st.has_value();
+      if (st && *st != 0 && !crashed_on_purpose(name)) {
+        std::cerr << (tty ? "\n" : "") << "service " << name << " exited with status " << *st << " (see "
+                  << set->log_of(name).string() << ")\n";
         failed = true;
       }
+    }
+    if (!logger_here && all_ended) break;
     if (failed) {
-      stop_all(kids, grace);
+      set->stop_all(grace);
       rc = 1;
       break;
     }
@@ -389,21 +312,29 @@ int run_services(const run_command_options& o, const scenario& sc, const service
                 << (rtf > 0 ? std::to_string(static_cast<int>((total - sim_t) / rtf)) + " s" : std::string("?"))
                 << (tty ? "   " : "\n") << std::flush;
     }
-    std::this_thread::sleep_for(100ms);
+    std::this_thread::sleep_for(plan.layout == process_layout::single ? 20ms : 100ms);
   }
+  bool inexact = false;
   if (rc == 0) {
-    stop_all(kids, grace);
-    for (auto& c : kids)
-      if (c.status && *c.status != 0 && *c.status != 128 + SIGTERM && !crashed_on_purpose(c)) {
-        std::cerr << "service " << c.name << " exited with status " << *c.status << "\n";
+    set->stop_all(grace);
+    for (const std::string& name : plan.services) {
+      const int st = set->status(name).value_or(0);
+      if (name == "logger" && st == 5) {
+        inexact = true;  // complete, but not exact: summary.json says why
+      } else if (st != 0 && st != 128 + SIGTERM && !crashed_on_purpose(name)) {
+        std::cerr << "service " << name << " exited with status " << st << " (see " << set->log_of(name).string() << ")\n";
         rc = 1;
       }
+    }
+    if (rc == 0 && inexact) rc = 3;
   }
+  set.reset();
   const double wall = std::chrono::duration<double>(clock_type::now() - t0).count();
   if (o.progress && tty) std::cerr << "\n";
-  if (rc == 0 && !lockstep_mode && logger_here) print_timing(out, dir / "summary.json");
-  out << (rc == 0 ? "completed" : "FAILED") << " in " << std::fixed << std::setprecision(2) << wall << " s wall; outputs in "
-      << dir.string() << "\n";
+  if (rc == 0 && sc.mode != time_mode::lockstep && logger_here) print_timing(out, dir / "summary.json");
+  if (inexact) print_inexact(std::cerr, dir / "summary.json");
+  out << (rc == 0 ? "completed" : rc == 3 ? "completed, NOT EXACT" : "FAILED") << " in " << std::fixed << std::setprecision(2) << wall
+      << " s wall; outputs in " << dir.string() << "\n";
   return rc;
 }
 

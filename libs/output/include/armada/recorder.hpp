@@ -1,6 +1,7 @@
 #pragma once
 /// Run outputs shared by `armada simulate` and the distributed run: trajectory.csv
 /// (tidy, one row per follower per sample) and summary.json.
+#include <array>
 #include <optional>
 #include <Eigen/Core>
 #include <cstdio>
@@ -89,6 +90,28 @@ struct link_incidents {
   std::uint64_t deadline_missed = 0, liveliness_lost = 0, inputs_lost = 0, inputs_resumed = 0;
 };
 
+/// One service's account of its part of a DDS run (its ServiceReport): summary.json "services".
+struct service_account {
+  std::string service;
+  std::uint64_t steps = 0, received = 0;
+  std::array<std::uint64_t, 6> rejected{};  ///< other_run, unknown_sender, wrong_dimension, not_finite, step_backwards, duplicate_step
+  std::uint64_t inputs_lost = 0, inputs_resumed = 0, late_steps = 0, missed_steps = 0, deadline_missed = 0;
+};
+
+/// Whether a lockstep run over DDS is what it claims, exact (summary.json run.exact and
+/// run.exactness): every input of every step arrived, every step was recorded from
+/// the samples of that step, no stream had a second writer, and the run went to its end.
+struct exactness {
+  bool exact = true;
+  std::vector<std::string> reasons;   ///< why not, one line each (empty when exact)
+  std::uint64_t inputs_lost = 0;       ///< lockstep inputs given up, over every service
+  std::uint64_t steps_held = 0;        ///< steps the logger recorded with a stream held or missing
+  std::uint64_t steps_missing = 0;     ///< steps of the run that were not recorded
+  std::uint64_t duplicate_samples = 0; ///< samples refused as a repeated or backwards step (a second writer)
+  std::uint64_t recording_gaps = 0;    ///< steps missing between consecutive samples of per-step streams
+  std::uint64_t services_unreported = 0;  ///< services whose end-of-run report never came
+};
+
 struct run_info {
   std::int64_t steps = 0;
   double wall_seconds = 0.0;
@@ -110,6 +133,10 @@ struct run_info {
   /// moved aside (summary.json "recording.resumed_at_step", "recording.previous_files").
   std::optional<std::int64_t> resumed_at_step;
   std::vector<std::string> previous_files;
+  /// Over DDS: every service's end-of-run report (summary.json "services").
+  std::vector<service_account> services;
+  /// Lockstep over DDS: run.exact and run.exactness.
+  std::optional<exactness> exact;
 };
 
 /// One follower at one exchange step, as any transport delivers it.

@@ -15,6 +15,8 @@ struct host_spec {
   std::string address;                ///< IPv4 address the other hosts reach it at (a unicast peer)
   std::string interface;              ///< network interface name; empty: the one holding `address`
   std::vector<std::string> services;  ///< "leader", "topology", "logger", "plant-<i>", "follower-<i>"
+  /// How `armada launch` runs them: "single" (one process) or "per-service"; unset: single.
+  std::optional<std::string> processes;
 };
 
 /// `dds`: how the generated Cyclone DDS configuration looks (see docs/hosts.md).

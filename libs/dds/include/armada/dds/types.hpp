@@ -25,6 +25,7 @@ ARMADA_DDS_TOPIC_TRAITS(ServiceEvent);
 ARMADA_DDS_TOPIC_TRAITS(LoopTiming);
 ARMADA_DDS_TOPIC_TRAITS(LinkStats);
 ARMADA_DDS_TOPIC_TRAITS(LinkFaultLog);
+ARMADA_DDS_TOPIC_TRAITS(ServiceReport);
 
 }  // namespace armada::dds
 

@@ -1,23 +1,26 @@
 #pragma once
-/// What every armada service shares: its options, the scenario, and the DDS entities of
-/// one run (domain with an explicit configuration, participant, partitioned
-/// publisher/subscriber, topics, QoS). Services adapt core objects to DDS; nothing here
-/// is used by the math libraries.
+/// What armada's services share: their options, the run's environment on one host (the
+/// scenario parsed once, the catalog, the DDS domain, the QoS of every topic family), and
+/// one service's DDS side (`run_context`: its own participant, publisher, subscriber,
+/// topics, events). Services adapt core objects to DDS; nothing here is used by the math
+/// libraries.
 #include <atomic>
 #include <cstdint>
 #include <deque>
+#include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
-#include <boost/asio/io_context.hpp>
-#include <boost/asio/signal_set.hpp>
+#include <boost/asio/any_io_executor.hpp>
+#include <spdlog/logger.h>
 
 #include "armada/dds/dds.hpp"
 #include "armada/error.hpp"
 #include "armada/scenario.hpp"
+#include "armada/services/catalog.hpp"
 
 namespace armada::svc {
 
@@ -45,6 +48,8 @@ inline constexpr std::uint32_t leader_sender = 0;
 inline constexpr std::uint32_t topology_sender = 1000;
 inline constexpr std::uint32_t logger_sender = 1001;
 inline constexpr std::uint32_t orchestrator_sender = 1002;
+/// The sender id of a service by name ("plant-2" -> 2, "logger" -> logger_sender).
+std::uint32_t sender_of(const std::string& service);
 
 /// Bounds of --lease [s] (see load_for_service).
 inline constexpr double min_lease_s = 0.1;
@@ -53,116 +58,157 @@ inline constexpr double max_lease_s = 3600.0;
 /// The scenario after command-line overrides (validated; also checks the lease: input_error).
 scenario load_for_service(const service_options& o);
 
-/// The DDS side of one run, for one service.
-class run_context {
-  // Declared first: members are built in this order, and the topics need pp_.
+/// Partition name of a run.
+std::string partition_of(const service_options& o);
+/// The Cyclone configuration a service uses (options.dds_config or the loopback one).
+std::string dds_config_of(const service_options& o);
+
+/// The run as the services of one host see it: options, the scenario (parsed once for
+/// every service of the process), its catalog, the DDS domain (one per process), and the
+/// QoS of each topic family.
+class run_env {
+public:
+  /// Loads the scenario (load_for_service) and creates the domain with dds_config_of(o).
+  /// Throws scenario_error, input_error, armada::dds::error.
+  explicit run_env(const service_options& o);
+  run_env(const run_env&) = delete;
+  run_env& operator=(const run_env&) = delete;
+
+  const service_options& options() const { return opt_; }
+  const scenario& sc() const { return sc_; }
+  const catalog& cat() const { return cat_; }
+  std::uint64_t run_id() const { return opt_.run_id; }
+  std::int64_t steps() const { return sc_.sim.duration / sc_.sim.step; }
+  bool lockstep() const { return sc_.mode == time_mode::lockstep; }
+  /// The run uses the distributed leader observer (every follower does).
+  bool observer() const { return !sc_.sim.followers.empty() && sc_.sim.followers.front().observer.has_value(); }
+  dds::domain& domain() { return domain_; }
+
+  /// Per-step state topics: reliable (writes outwait the lease); KEEP_ALL in lockstep
+  /// (nothing may be lost), KEEP_LAST 1 in realtime with a deadline; automatic liveliness
+  /// with the lease.
+  dds::qos state_qos() const;
+  /// What the logger reads state topics with: as state_qos, but KEEP_ALL in both modes.
+  dds::qos recording_qos() const;
+  /// Neighbour lists: reliable, TRANSIENT_LOCAL, every topology version.
+  dds::qos durable_qos() const;
+  /// The events topic: reliable, TRANSIENT_LOCAL (late joiners see the history).
+  dds::qos events_qos() const;
+  /// RunProgress: reliable, TRANSIENT_LOCAL, KEEP_LAST 1, liveliness by the lease.
+  dds::qos progress_qos() const;
+  /// End-of-run reports (LoopTiming, ServiceReport, LinkStats): reliable, TRANSIENT_LOCAL.
+  dds::qos report_qos(std::int32_t depth = 1) const;
+  /// LinkFaultLog: reliable, KEEP_ALL, no deadline (batches come every 100 steps).
+  dds::qos fault_log_qos() const;
+  /// Deadline on state readers and writers [wall time]; in lockstep how long a stalled
+  /// step waits before it is reported.
+  std::chrono::nanoseconds deadline() const;
+
+private:
   service_options opt_;
   scenario sc_;
-  std::uint32_t sender_;
-  std::string name_;
+  catalog cat_;
   dds::domain domain_;
+};
+
+/// Samples refused by reason (wire.hpp), and what a service took.
+struct intake_counts {
+  std::array<std::uint64_t, 6> rejected{};
+  std::uint64_t received = 0;
+};
+
+/// One service's DDS side: its own participant (so that a service can stop abruptly, as a
+/// crash does, without the others in the process), partitioned publisher and subscriber,
+/// the run's topics, its events, its peers' liveliness. Built and used on the thread the
+/// host runs the service on; `watch` handlers run on `executor`.
+class run_context {
+  run_env* env_;
+  std::string name_;
+  std::uint32_t sender_;
+  std::shared_ptr<spdlog::logger> log_;
   dds::participant pp_;
   dds::publisher pub_;
   dds::subscriber sub_;
 
 public:
-  /// Creates the domain (explicit configuration), participant and topics. Throws
-  /// armada::dds::error or scenario_error.
-  /// `name` is the service's name in events ("plant-2", "logger").
-  run_context(const service_options& o, std::uint32_t sender_id, std::string name);
+  /// Data arrival on any watched reader calls `on_data` on Cyclone's delivering thread (or
+  /// on the writing thread, for a writer in this process): it must be short and must not
+  /// call into DDS. Status changes (liveliness, deadlines) run on `executor`.
+  /// Throws armada::dds::error.
+  run_context(run_env& env, std::string name, std::shared_ptr<spdlog::logger> log, boost::asio::any_io_executor executor,
+              std::function<void()> on_data);
   ~run_context();
   run_context(const run_context&) = delete;
   run_context& operator=(const run_context&) = delete;
 
-  const scenario& sc() const { return sc_; }
-  const service_options& options() const { return opt_; }
+  run_env& env() { return *env_; }
+  const run_env& env() const { return *env_; }
+  const scenario& sc() const { return env_->sc(); }
+  const service_options& options() const { return env_->options(); }
+  const catalog& cat() const { return env_->cat(); }
   std::uint32_t sender() const { return sender_; }
   const std::string& name() const { return name_; }
-  std::uint64_t run_id() const { return opt_.run_id; }
-  std::int64_t steps() const { return sc_.sim.duration / sc_.sim.step; }
-  bool lockstep() const { return sc_.mode == time_mode::lockstep; }
-
-  /// QoS of the per-step state topics: reliable; KEEP_ALL in lockstep (nothing may be
-  /// lost), KEEP_LAST 1 in realtime; deadline (wall time) and automatic liveliness.
-  dds::qos state_qos() const;
-  /// QoS of the neighbour lists: reliable, TRANSIENT_LOCAL, KEEP_LAST 16 per follower.
-  dds::qos durable_qos() const;
-  /// Deadline on state readers and writers [wall time].
-  std::chrono::nanoseconds deadline() const;
+  spdlog::logger& log() { return *log_; }
+  std::uint64_t run_id() const { return env_->run_id(); }
+  std::int64_t steps() const { return env_->steps(); }
+  bool observer() const { return env_->observer(); }
 
   dds::participant& participant() { return pp_; }
   dds::publisher& pub() { return pub_; }
   dds::subscriber& sub() { return sub_; }
   // Per-robot streams have one topic per robot ("JointState_3"), so a sample travels only
-  // to the services that need it, not to every reader of the type: on a loaded 2-core host
-  // every delivery costs, and a follower needs one plant and a few neighbours of N.
+  // to the services that need it, not to every reader of the type.
   dds::topic<armada_LeaderState> leader_topic;
   dds::topic<armada_NeighbourList> neighbours_topic;
   dds::topic<armada_ServiceEvent> events_topic;
   dds::topic<armada_LoopTiming> timing_topic;
   dds::topic<armada_LinkStats> link_stats_topic;
   dds::topic<armada_LinkFaultLog> fault_log_topic;
+  dds::topic<armada_ServiceReport> report_topic;
   /// The logger's progress (ServiceEvent, see idl/armada.idl): durable, one sample.
   dds::topic<armada_ServiceEvent> progress_topic;
-  /// QoS of RunProgress: reliable, TRANSIENT_LOCAL, KEEP_LAST 1, liveliness by lease.
-  dds::qos progress_qos() const;
   dds::topic<armada_EndEffectorState>& ee_topic(int id) { return ee_topics_.at(static_cast<std::size_t>(id - 1)); }
   dds::topic<armada_JointState>& joint_topic(int id) { return joint_topics_.at(static_cast<std::size_t>(id - 1)); }
   dds::topic<armada_TorqueCommand>& torque_topic(int id) { return torque_topics_.at(static_cast<std::size_t>(id - 1)); }
-  /// Follower id's leader estimate (LeaderState, see idl/armada.idl).
-  dds::topic<armada_LeaderState>& estimate_topic(int id) { return estimate_topics_.at(static_cast<std::size_t>(id - 1)); }
-  /// The run uses the distributed leader observer (every follower does).
-  bool observer() const { return !sc_.sim.followers.empty() && sc_.sim.followers.front().observer.has_value(); }
-  /// Whether follower `id` reads the leader: always, or with the observer only if it has
-  /// b_i > 0 in some topology version.
-  bool reads_leader(int id) const;
   dds::topic<armada_ControllerDiagnostics>& diagnostics_topic(int id) {
     return diagnostics_topics_.at(static_cast<std::size_t>(id - 1));
   }
-
-  /// Set by SIGINT/SIGTERM (handled on the context's Asio thread).
-  bool stopping() const { return stop_.load(std::memory_order_relaxed); }
-  /// The signal that stopped this service (SIGINT or SIGTERM), or 0.
-  int stop_signal() const { return stop_signal_.load(); }
-  void request_stop() { stop_.store(true); }
-  /// The Asio loop that status listeners post to; runs on its own thread.
-  boost::asio::io_context& io() { return io_; }
+  /// Follower id's leader estimate (LeaderState, see idl/armada.idl).
+  dds::topic<armada_LeaderState>& estimate_topic(int id) { return estimate_topics_.at(static_cast<std::size_t>(id - 1)); }
 
   /// Publishes a ServiceEvent and logs it.
   void event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related = 0, double value = 0.0,
              std::uint64_t step = 0, const std::string& peer = {});
-
   /// Publishes the logger's progress on RunProgress (EVENT_INFO, "progress", step = k,
   /// value = t [s]) without logging it.
   void progress(std::int64_t k, double t);
 
   /// Reports the communication incidents of a reader or writer (liveliness changes,
-  /// missed deadlines, lost or rejected samples) as events and in the log, from the
-  /// context's Asio thread. `what` names the stream in the messages. If `on_data` is
-  /// set, it is called on Cyclone's delivery thread whenever the reader gets data
-  /// (`dds::data_delivery::inline_on_cyclone_thread`).
-  /// `peer` names the service that writes what `e` reads: when its writers lose
-  /// liveliness the event names it and `peer_lost(peer)` turns true until one is back.
-  void watch(const dds::entity& e, const std::string& what, dds::status_listener::data_handler on_data = {},
-             const std::string& peer = {});
+  /// missed deadlines, lost or rejected samples) as events; a reader's data arrival calls
+  /// the context's `on_data`. `what` names the stream in messages; `peer` names the
+  /// service that writes what `e` reads: when its writers lose liveliness the event names
+  /// it and `peer_lost(peer)` turns true until one is back.
+  /// `pending`, if given, is set on every data arrival before `on_data` runs.
+  void watch(const dds::entity& e, const std::string& what, const std::string& peer = {}, std::atomic<bool>* pending = nullptr);
   /// A watched reader of `peer` had live writers and has none now.
   bool peer_lost(const std::string& peer) const;
-  /// Rethrows the first exception an inline data handler (see `watch`) threw.
+  /// Rethrows the first exception a data handler threw.
   void rethrow_listener_errors() const;
 
-  /// Publishes this service's loop timing (durable, for the logger's summary), adding
-  /// the deadline misses its watched readers and writers reported.
-  void publish_timing(const std::string& service, std::uint64_t ticks, double p50_us, double p99_us, double max_us,
-                      std::uint64_t late_inputs);
   /// The service has run its last step: its streams end, so missed deadlines are no
   /// longer counted or reported from here on.
   void streams_ended() { streams_ended_.store(true); }
   /// DEADLINE_MISSED (requested or offered) reported so far on watched entities.
   std::uint64_t deadline_missed() const { return deadline_missed_.load(); }
-  /// QoS of LoopTiming: reliable, TRANSIENT_LOCAL, one per service.
-  static dds::qos timing_qos();
-  /// QoS of LinkFaultLog: reliable, KEEP_ALL, no deadline (batches come every 100 steps).
-  static dds::qos fault_log_qos() { return dds::qos().reliable(std::chrono::seconds(5)).keep_all(); }
+  /// What the service's inboxes took and refused (wire.hpp adds to it).
+  intake_counts& intake() { return intake_; }
+
+  /// Publishes the loop timing of a paced service (durable, for the logger's summary),
+  /// with the deadline misses its watched entities reported.
+  void publish_timing(std::uint64_t ticks, double p50_us, double p99_us, double max_us, std::uint64_t late_inputs);
+  /// Publishes this service's end-of-run report (ServiceReport, durable).
+  void publish_report(std::uint64_t steps, std::uint64_t inputs_lost, std::uint64_t inputs_resumed, std::uint64_t late_steps,
+                      std::uint64_t missed_steps);
 
   /// Fills a sample header for step k.
   armada_SampleHeader header(std::int64_t k) const;
@@ -173,15 +219,15 @@ private:
   std::vector<dds::topic<armada_TorqueCommand>> torque_topics_;
   std::vector<dds::topic<armada_ControllerDiagnostics>> diagnostics_topics_;
   std::vector<dds::topic<armada_LeaderState>> estimate_topics_;
-  std::atomic<bool> stop_{false};
-  std::atomic<int> stop_signal_{0};
+  boost::asio::any_io_executor executor_;
+  std::function<void()> on_data_;
   std::atomic<std::uint64_t> deadline_missed_{0};
   std::atomic<bool> streams_ended_{false};
-  boost::asio::io_context io_;
-  boost::asio::signal_set signals_;
-  std::thread io_thread_;
+  intake_counts intake_;
   std::optional<dds::writer<armada_ServiceEvent>> events_;
+  std::optional<dds::writer<armada_ServiceEvent>> progress_writer_;
   std::optional<dds::writer<armada_LoopTiming>> timing_writer_;
+  std::optional<dds::writer<armada_ServiceReport>> report_writer_;
   std::deque<dds::status_listener> listeners_;
   struct peer_watch {
     std::string peer;
@@ -190,12 +236,6 @@ private:
   };
   mutable std::mutex peers_mutex_;
   std::deque<peer_watch> peer_watches_;
-  std::optional<dds::writer<armada_ServiceEvent>> progress_writer_;
 };
-
-/// Partition name of a run.
-std::string partition_of(const service_options& o);
-/// The Cyclone configuration a service uses (options.dds_config or the loopback one).
-std::string dds_config_of(const service_options& o);
 
 }  // namespace armada::svc

@@ -1,5 +1,6 @@
 #pragma once
-/// `armada run`: every service of a run as its own process on this host.
+/// `armada run` and `armada launch`: start a run's services on this host, in one process
+/// (a component host) or each in a process of its own, and watch the run to its end.
 #include <cstdint>
 #include <iosfwd>
 #include <optional>
@@ -10,6 +11,14 @@
 #include "armada/services/context.hpp"
 
 namespace armada::svc {
+
+/// How a host runs its services: all in one process (each still its own DDS participant,
+/// delivery in memory, one executor thread) or each in a process of its own (DDS over UDP
+/// between them).
+enum class process_layout { single, per_service };
+const char* to_string(process_layout l);
+/// "single" | "per-service"; throws input_error naming `what` otherwise.
+process_layout parse_process_layout(const std::string& text, const std::string& what);
 
 struct run_command_options {
   std::string scenario_path;
@@ -25,6 +34,8 @@ struct run_command_options {
   std::string dds_config;     ///< a Cyclone XML or file URI for every service (replaces the generated one)
   std::string secure_dir;     ///< DDS Security files (deploy/security/make-certs.sh); overrides scenario security.dir
   bool force = false;         ///< replace the outputs of an earlier run in out_dir (else refuse)
+  /// --processes; unset: the manifest host's `processes`, else single.
+  std::optional<process_layout> processes;
 };
 
 /// Makes `out_dir` ready for a run: creates it; if it holds outputs of an earlier run
@@ -32,6 +43,11 @@ struct run_command_options {
 /// *.before-restart-N.* files), throws input_error naming them unless `force`, in which case
 /// they are removed (so one folder never mixes two runs). Other files are left alone.
 void prepare_out_dir(const std::string& out_dir, bool force);
+
+/// The layout a run on this host uses: `wanted`, except that DDS Security (an identity per
+/// service, from its process's configuration) needs per-service: then throws input_error if
+/// single was asked for explicitly (o.processes), else says so on `out`.
+process_layout layout_for(const run_command_options& o, const scenario& sc, process_layout wanted, std::ostream& out);
 
 /// The service options that a run's command-line overrides give (scenario, mode, rtf,
 /// duration, seed, lease); run id, domain and partition are the caller's.
@@ -52,6 +68,7 @@ struct service_plan {
   service_options so;                 ///< run id, domain, partition, dds_config, lease, overrides
   std::vector<std::string> services;  ///< names as in armada::service_names()
   std::string host;                   ///< for messages; empty: this machine runs everything
+  process_layout layout = process_layout::single;
 };
 
 /// Starts `plan.services` (each its own process, ARMADA_SERVICE=<name> in its
@@ -59,6 +76,10 @@ struct service_plan {
 /// here, else when the logger announces its end (STOPPED on the events topic) or every
 /// service here has exited. Injected crashes apply to the services started here. Stops
 /// every child on SIGINT/SIGTERM. Returns 0 if every service succeeded.
+/// Exit codes: 0 the run completed (in lockstep: exactly); 3 it completed, but a lockstep
+/// run that is not exact (inputs given up, steps recorded with samples missing, a second
+/// writer on a stream: summary.json run.exact false, run.exactness says why); 1 a service
+/// failed or the logger stopped early; 128 + signal when interrupted.
 int run_services(const run_command_options& o, const scenario& sc, const service_plan& plan, std::ostream& out);
 
 /// Starts topology, logger, plants, followers and leader in an isolated DDS domain and

@@ -1,6 +1,5 @@
 #pragma once
-/// The shared `main` of the service executables: parse the common options, set up
-/// logging, run the service, map exceptions to exit codes.
+/// The command-line options every service executable shares (see host_main in host.hpp).
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -34,30 +33,6 @@ inline void add_service_options(CLI::App& app, service_options& o, needs what) {
   if (what == needs::out) {
     app.add_option("--out", o.out_dir, "Output folder")->required();
     app.add_flag("!--no-mcap", o.record, "Do not record run.mcap (for benchmarks)");
-  }
-}
-
-/// Runs `fn(options)` as the service `name`. Exit codes: fn's result; 2 for bad input;
-/// 4 for a DDS or other runtime error.
-inline int service_main(int argc, char** argv, const std::string& name, needs what,
-                        const std::function<int(const service_options&)>& fn) {
-  CLI::App app{"armada service: " + name};
-  service_options o;
-  add_service_options(app, o, what);
-  CLI11_PARSE(app, argc, argv);
-  const std::string who = what == needs::id ? name + "-" + std::to_string(o.id) : name;
-  spdlog::set_pattern("[%H:%M:%S.%e] [" + who + "] [%l] %v");
-  try {
-    return fn(o);
-  } catch (const input_error& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const scenario_error& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 4;
   }
 }
 

@@ -4,6 +4,7 @@
 /// Inf, a step that goes backwards). Rejected samples are counted per reason.
 #include <Eigen/Core>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <deque>
@@ -70,8 +71,16 @@ public:
   using tap_fn = std::function<void(const T&, std::span<const std::byte>)>;
   void record_to(tap_fn tap) { tap_ = std::move(tap); }
 
+  /// Watches the reader (run_context::watch): its incidents are reported, and drain()
+  /// takes only after data arrived since the last drain.
+  void watch(const std::string& what, const std::string& peer = {}) {
+    ctx_->watch(reader_, what, peer, &pending_);
+    watched_ = true;
+  }
+
   template <class Handler>
   std::size_t drain(Handler&& handler) {
+    if (watched_ && !pending_.exchange(false)) return 0;  // nothing arrived since the last drain
     std::size_t accepted = 0;
     while (true) {
       const std::size_t got = tap_ ? reader_.take_serialized(buf_) : reader_.take(buf_);
@@ -79,6 +88,7 @@ public:
         if (!buf_.valid(i)) continue;
         const T& s = buf_[i];
         ++received_;
+        ++ctx_->intake().received;
         if (tap_) tap_(s, buf_.serialized(i));
         std::optional<reject> why;
         const std::uint64_t instance = (std::uint64_t{s.header.sender_id} << 32) | key_of(s);
@@ -111,6 +121,7 @@ private:
   void note(reject why, const armada_SampleHeader& h) {
     auto& c = rejected_.n[static_cast<std::size_t>(why)];
     ++c;
+    ++ctx_->intake().rejected[static_cast<std::size_t>(why)];
     if (!ordered_) return;  // never report on the events topic itself (it would feed back)
     if (c <= 3 || (c & (c - 1)) == 0)  // the first three, then at powers of two
       ctx_->event(armada_EVENT_WARNING,
@@ -126,6 +137,8 @@ private:
   std::map<std::uint64_t, std::uint64_t> last_;  // (sender << 32 | key) -> last step
   tap_fn tap_;
   bool ordered_;
+  std::atomic<bool> pending_{true};  // data may have arrived (set by the listener)
+  bool watched_ = false;
   reject_counts rejected_;
   std::uint64_t received_ = 0;
 };
@@ -149,6 +162,14 @@ public:
   const P* latest() {
     while (q_.size() > 1) q_.pop_front();
     return q_.empty() ? nullptr : &q_.front().second;
+  }
+  /// Whether the sample of step k is held (without dropping anything).
+  bool has(std::uint64_t k) const {
+    for (const auto& [s, p] : q_) {
+      if (s == k) return true;
+      if (s > k) return false;
+    }
+    return false;
   }
   /// Step of the oldest sample held.
   std::optional<std::uint64_t> oldest_step() const {

@@ -1,0 +1,85 @@
+#pragma once
+/// The service catalog of a run: every service, every topic, who writes it and who reads
+/// it, computed from the scenario in one place. Everything else derives from it: the
+/// number of readers a writer waits for before its first write, the logger's
+/// subscriptions, the DDS Security grants (`armada catalog SCENARIO --json`, read by
+/// deploy/security/make-certs.sh), the services/topics table in the docs, the
+/// participant counts of `armada launch`.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "armada/scenario.hpp"
+
+namespace armada::svc {
+
+/// How a topic's samples are kept (the QoS family; see run_env in context.hpp).
+enum class topic_kind {
+  state,     ///< per-step state: reliable, KEEP_ALL in lockstep / KEEP_LAST 1 in realtime, liveliness
+  durable,   ///< late joiners get the history: reliable, TRANSIENT_LOCAL
+  report,    ///< once per service at the end (durable, one per writer)
+  log,       ///< batches, reliable KEEP_ALL
+};
+
+struct topic_entry {
+  std::string name;                  ///< DDS topic name ("JointState_2")
+  std::string type;                  ///< IDL type ("armada::JointState")
+  std::vector<std::string> writers;  ///< services that write it
+  std::vector<std::string> readers;  ///< services that read it (the logger reads every topic)
+  topic_kind kind = topic_kind::state;
+  /// Every writer sends one sample per exchange step (the logger records it per step and
+  /// counts missing steps as gaps).
+  bool stepped = false;
+};
+
+/// One input of a service: a topic, the service that writes it, and whether a lockstep
+/// step waits for its sample of that step.
+struct input_port {
+  std::string topic;
+  std::string peer;
+  bool waits = false;
+};
+
+struct service_entry {
+  std::string name;                 ///< "leader", "topology", "logger", "plant-<i>", "follower-<i>"
+  std::vector<input_port> inputs;
+  std::vector<std::string> outputs;  ///< topic names it writes
+};
+
+class catalog {
+public:
+  /// The catalog of `sc`'s run (the orchestrator writes the events, reads progress and
+  /// events; it is listed as the service "orchestrator").
+  explicit catalog(const scenario& sc);
+
+  const std::vector<topic_entry>& topics() const { return topics_; }
+  const std::vector<service_entry>& services() const { return services_; }
+  /// Throws std::out_of_range naming the topic.
+  const topic_entry& topic(const std::string& name) const;
+  /// Null if the run has no such topic.
+  const topic_entry* find_topic(const std::string& name) const;
+  const service_entry& service(const std::string& name) const;
+  /// How many services read `topic` (what a writer of it waits for before its first write).
+  std::size_t reader_count(const std::string& topic) const { return this->topic(topic).readers.size(); }
+  bool reads(const std::string& service, const std::string& topic) const;
+
+  /// The catalog as JSON: {"services": [{name, inputs: [{topic, peer, waits}], outputs}],
+  /// "topics": [{name, type, kind, stepped, writers, readers}]}.
+  std::string json() const;
+  /// A Markdown table: topic, type, writer(s), readers.
+  std::string markdown() const;
+
+private:
+  void add_topic(std::string name, std::string type, topic_kind kind, bool stepped, std::vector<std::string> writers,
+                 std::vector<std::string> readers);
+  std::vector<topic_entry> topics_;
+  std::vector<service_entry> services_;
+};
+
+/// "plant-3" for (plant, 3).
+std::string service_name(const std::string& kind, int id);
+/// The kind ("plant") and id (3) of "plant-3"; id 0 for leader, topology, logger.
+std::pair<std::string, int> parse_service_name(const std::string& name);
+
+}  // namespace armada::svc

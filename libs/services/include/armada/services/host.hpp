@@ -1,0 +1,69 @@
+#pragma once
+/// The component host: any set of a run's services in this process, each with its own DDS
+/// participant, talking to each other only through DDS topics. One executor thread runs
+/// every service's steps and writes; data-available listeners only mark a service
+/// runnable (writing from inside a listener deadlocks in one process: local delivery is
+/// synchronous inside dds_write, which holds the writer's lock). A host of one service
+/// instead runs its steps on Cyclone's delivering thread, one thread hop less (the
+/// per-service layout). The run's mode picks the driver (lockstep or realtime); the
+/// services never know it, nor whether they run alone.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "armada/services/context.hpp"
+
+namespace armada::svc {
+
+struct host_options {
+  std::vector<std::string> services;  ///< as in armada::service_names(); each at most once
+  /// Empty: every service logs to stderr; else each to LOG_DIR/<service>.log (a restart to
+  /// <service>.restart-N.log).
+  std::string log_dir;
+  /// Handle SIGINT/SIGTERM itself (a process of its own); else the caller calls
+  /// request_stop().
+  bool handle_signals = true;
+};
+
+class component_host {
+public:
+  /// Parses the scenario once for every service here, creates the domain and the services.
+  /// `o.restart`: every service here is a restart after a crash (it joins where the run
+  /// is). Throws scenario_error, input_error (an unknown service), armada::dds::error.
+  component_host(const service_options& o, host_options h);
+  /// The same on an environment the caller owns (and shares: `armada run` in one process).
+  component_host(run_env& env, host_options h);
+  ~component_host();
+  component_host(const component_host&) = delete;
+  component_host& operator=(const component_host&) = delete;
+
+  /// Runs the services on the calling thread until the logger, if it runs here, has
+  /// written its outputs, or until stopped (request_stop, a signal), or until a service
+  /// fails. Returns the exit code: the logger's (0: the run is complete; 3: it stopped
+  /// early), 0 for a host without the logger, 4 if a service failed (it is named in the
+  /// log), 128 + signal when a signal stopped a run in progress.
+  int run();
+  /// Thread-safe: stops the run (the logger writes what it has recorded); run() returns.
+  void request_stop(int signal = 0);
+  /// Thread-safe: the service stops abruptly, as a crash would: its participant is
+  /// deleted without the end-of-run protocol (no reports, no stop event).
+  void kill(const std::string& service);
+  /// Thread-safe: re-creates a killed service as a restart (it joins where the run is).
+  void restart(const std::string& service);
+  /// Thread-safe: whether the service finished its last step (and its end-of-run reports).
+  bool finished(const std::string& service) const;
+
+  const run_env& env() const;
+
+private:
+  struct impl;
+  std::unique_ptr<impl> p_;
+};
+
+/// The standalone host's `main` (armada-host and every armada-SERVICE executable): parses
+/// the shared service options (plus --services for armada-host), sets up logging, runs a
+/// component_host, maps exceptions to exit codes (2 bad input, 4 runtime error).
+int host_main(int argc, char** argv, const std::string& program);
+
+}  // namespace armada::svc

@@ -1,0 +1,80 @@
+#pragma once
+/// Every sample the fault model delayed or dropped on a follower's links, published in
+/// batches (LinkFaultLog) for the recording, next to the data it concerns; and the links'
+/// counts at the end of the run (LinkStats).
+#include <optional>
+#include <vector>
+
+#include "armada/nodes.hpp"
+#include "armada/services/wire.hpp"
+
+namespace armada::svc {
+
+class fault_log {
+public:
+  /// `on`: the scenario has faults (else nothing is written).
+  fault_log(run_context& ctx, std::uint32_t id, bool on) : ctx_(&ctx), id_(id) {
+    if (on) w_.emplace(ctx.pub(), ctx.fault_log_topic, ctx.env().fault_log_qos());
+  }
+  /// Writers to match before the first step (none without faults).
+  const dds::writer<armada_LinkFaultLog>* writer() const { return w_ ? &*w_ : nullptr; }
+
+  void note(std::span<const follower_node::offer> offers, std::int64_t k) {
+    if (!w_) return;
+    for (const auto& o : offers) {
+      if (o.outcome.delay_steps && *o.outcome.delay_steps == 0) continue;
+      steps_.push_back(static_cast<std::uint64_t>(o.sent));
+      from_.push_back(o.from);
+      delay_.push_back(o.outcome.delay_steps ? static_cast<std::int32_t>(*o.outcome.delay_steps) : (o.outcome.cut ? -2 : -1));
+    }
+    if (steps_.size() >= 8192 - 64) flush(k);
+  }
+  void flush(std::int64_t k) {
+    if (!w_ || steps_.empty()) return;
+    armada_LinkFaultLog b{};
+    b.header = ctx_->header(k);
+    b.id = id_;
+    dds::borrow(b.sent_step, std::span<const std::uint64_t>(steps_));
+    dds::borrow(b.from_id, std::span<const std::uint32_t>(from_));
+    dds::borrow(b.delay_steps, std::span<const std::int32_t>(delay_));
+    w_->write(b);
+    steps_.clear();
+    from_.clear();
+    delay_.clear();
+  }
+
+  /// The links' counts for the run's summary (durable: the logger may read it after its
+  /// last step), and an event with the number dropped.
+  void publish_stats(const std::vector<std::pair<std::string, link_stats>>& links) {
+    if (!w_) return;
+    stats_writer_.emplace(ctx_->pub(), ctx_->link_stats_topic, ctx_->env().report_qos(32));
+    std::uint64_t dropped = 0;
+    for (const auto& [name, st] : links) {
+      armada_LinkStats s{};
+      s.header = ctx_->header(ctx_->steps());
+      s.id = id_;
+      std::snprintf(s.link, sizeof s.link, "%s", name.c_str());
+      s.sent = st.sent;
+      s.dropped = st.dropped;
+      s.cut = st.cut;
+      s.delay_steps_total = st.delay_steps_total;
+      s.delay_steps_max = st.delay_steps_max;
+      s.missing_steps = st.missing_steps;
+      stats_writer_->write(s);
+      dropped += st.dropped;
+    }
+    ctx_->event(armada_EVENT_FAULT_INJECTED, fmt::format("follower {}: the fault model dropped {} samples on its links", id_, dropped),
+                id_, static_cast<double>(dropped), static_cast<std::uint64_t>(ctx_->steps()));
+  }
+
+private:
+  run_context* ctx_;
+  std::uint32_t id_;
+  std::optional<dds::writer<armada_LinkFaultLog>> w_;
+  std::optional<dds::writer<armada_LinkStats>> stats_writer_;
+  std::vector<std::uint64_t> steps_;
+  std::vector<std::uint32_t> from_;
+  std::vector<std::int32_t> delay_;
+};
+
+}  // namespace armada::svc

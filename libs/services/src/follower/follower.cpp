@@ -1,0 +1,257 @@
+// The follower service: robot i's controller (follower_node) over DDS. Step k takes the
+// joint state of its plant, the end-effector states of the neighbours the topology lists
+// for step k, the leader's state (or, with the distributed observer, its neighbours'
+// leader estimates), and publishes the torque of step k.
+#include <map>
+
+#include "follower/fault_log.hpp"
+#include "follower/neighbour_lists.hpp"
+#include "runtime/step_input.hpp"
+#include "services.hpp"
+
+namespace armada::svc {
+
+namespace {
+
+class follower final : public component {
+public:
+  follower(run_context& ctx, int id)
+      : component(ctx),
+        id_(static_cast<std::uint32_t>(id)),
+        N_(ctx.sc().sim.followers.size()),
+        node_(follower_of(ctx, id), ctx.sc().sim.gravity, ctx.sc().sim.faults, ctx.sc().sim.step, true,
+              armada::make_leader(ctx.sc().sim.leader)->exosystem()),
+        lists_(ctx, id_),
+        joints_(ctx, ctx.joint_topic(id), ctx.env().state_qos(), "joint"),
+        own_(inputs_, "the joint state of plant " + std::to_string(id), service_name("plant", id)),
+        wt_(ctx.pub(), ctx.torque_topic(id), ctx.env().state_qos()),
+        wd_(ctx.pub(), ctx.diagnostics_topic(id), ctx.env().state_qos()),
+        faults_(ctx, id_, ctx.sc().sim.faults.any()),
+        sample_every_(ctx.sc().output.sample_period / ctx.sc().sim.step) {
+    joints_.watch("joint state of plant " + std::to_string(id), service_name("plant", id));
+    // With the distributed leader observer a follower with b_i = 0 (in every topology
+    // version) never subscribes to the leader: it estimates it from its neighbours.
+    if (ctx.cat().reads(ctx.name(), "LeaderState")) {
+      leaders_.emplace(ctx, ctx.leader_topic, ctx.env().state_qos(), "leader", 256);
+      leaders_->watch("leader state", "leader");
+      leader_.emplace(inputs_, "the leader state", "leader", "", [this](std::int64_t k) { return uses_leader(k); });
+    }
+    if (node_.observes()) west_.emplace(ctx.pub(), ctx.estimate_topic(id), ctx.env().state_qos());
+    last_est_.resize(N_ + 1);
+  }
+
+  std::optional<double> phase() const override { return 0.5; }
+  std::int64_t last_step() const override { return ctx_.steps(); }
+  std::string waiting_for(std::int64_t) const override { return fmt::format("inputs of follower {}", id_); }
+
+  /// The neighbour lists come from the topology service (durable), never from the
+  /// scenario; every neighbour it will ever need gets its readers now.
+  bool prepare() override {
+    if (!lists_.complete()) return false;
+    const std::string n = "_" + std::to_string(id_);
+    return all_readers_matched(ctx_, wt_, "TorqueCommand" + n) && all_readers_matched(ctx_, wd_, "ControllerDiagnostics" + n) &&
+           (!faults_.writer() || all_readers_matched(ctx_, *faults_.writer(), "LinkFaultLog")) &&
+           (!west_ || all_readers_matched(ctx_, *west_, "LeaderEstimate" + n));
+  }
+
+  std::optional<std::int64_t> join(const join_point& at) override {
+    std::int64_t first = 0;
+    if (at.restart) {
+      // Join where the run is: the first step at which every input has data (old steps of
+      // the leader and the neighbours went by before this service subscribed).
+      const auto patience = std::chrono::duration_cast<steady_clock::duration>(std::chrono::duration<double>(ctx_.sc().lockstep_timeout));
+      const auto f = first_step_with_data(at, patience, std::max<std::int64_t>(0, at.step),
+                                          [&](auto&& fn) { for_each_input(std::max<std::int64_t>(0, at.step), fn); });
+      if (!f) return std::nullopt;
+      first = *f;
+      ctx_.event(armada_EVENT_INFO, fmt::format("follower {} restarted: resuming from step {} with its initial estimate", id_, first),
+                 id_, 0.0, static_cast<std::uint64_t>(first));
+    }
+    const neighbour_lists::version* v0 = lists_.at(0);
+    ctx_.event(armada_EVENT_STARTED, fmt::format("follower {} started ({} neighbours, b = {})", id_, v0->nbs.size(), v0->b), id_);
+    if (west_) publish_estimate(first);  // v_i(first): the initial estimate
+    return first;
+  }
+
+  void drain() override {
+    lists_.drain([this](std::uint32_t j) { subscribe(j); });
+    joints_.drain(queue_joint(own_.queue(), id_, node_.dof()));
+    if (leaders_) leaders_->drain(queue_leader(leader_->queue()));
+    for (auto& [j, nb] : nbs_) {
+      nb->ees.drain(queue_ee(nb->ee.queue(), j));
+      if (nb->ests) nb->ests->drain(queue_leader(nb->est->queue(), j));
+    }
+  }
+
+  /// The plant went on without this controller (or restarted): join it there.
+  std::optional<std::int64_t> resync(std::int64_t k) override {
+    if (own_.queue().has(static_cast<std::uint64_t>(k)) || !own_.skipped(k) || !own_.queue().oldest_step()) return std::nullopt;
+    const auto to = static_cast<std::int64_t>(*own_.queue().oldest_step());
+    if (to <= k) return std::nullopt;
+    ctx_.event(armada_EVENT_INFO, fmt::format("follower {}: its plant is at step {}; going on from there (was at {})", id_, to, k), id_,
+               static_cast<double>(to - k), static_cast<std::uint64_t>(to), service_name("plant", static_cast<int>(id_)));
+    return to;
+  }
+
+  bool ready(std::int64_t k) override {
+    if (!own_.get(k) || !lists_.at(static_cast<std::uint64_t>(k))) return false;
+    bool ok = !uses_leader(k) || leader_->settled(k);
+    for_each_neighbour(k, [&](neighbour_in& nb, const neighbour&) { ok = ok && nb.ee.settled(k) && (!nb.est || nb.est->settled(k)); });
+    return ok;
+  }
+
+  void step(std::int64_t k) override;
+
+  bool finish(steady_clock::duration) override {
+    faults_.flush(ctx_.steps());
+    faults_.publish_stats(node_.link_statistics());
+    const std::uint64_t from_leader = leaders_ ? leaders_->received() : 0;
+    ctx_.event(armada_EVENT_STOPPED,
+               fmt::format("follower {} finished; it received {} leader samples{}", id_, from_leader,
+                           leaders_ ? "" : " (no leader subscription: it estimates the leader from its neighbours)"),
+               id_, static_cast<double>(from_leader), static_cast<std::uint64_t>(ctx_.steps()));
+    return true;
+  }
+
+private:
+  /// One neighbour j: its end effector and, with the observer, its leader estimate.
+  struct neighbour_in {
+    neighbour_in(follower& f, std::uint32_t j)
+        : ees(f.ctx_, f.ctx_.ee_topic(static_cast<int>(j)), f.ctx_.env().state_qos(), "end_effector", 256),
+          ee(f.inputs_, "the end effector of plant " + std::to_string(j), service_name("plant", static_cast<int>(j)), "",
+             [&f, j](std::int64_t k) { return f.lists_.lists(static_cast<std::uint64_t>(k), j); }) {
+      ees.watch("end effector of " + std::to_string(j), service_name("plant", static_cast<int>(j)));
+      if (!f.node_.observes()) return;
+      ests.emplace(f.ctx_, f.ctx_.estimate_topic(static_cast<int>(j)), f.ctx_.env().state_qos(), "leader estimate", 256);
+      ests->watch("leader estimate of " + std::to_string(j), service_name("follower", static_cast<int>(j)));
+      est.emplace(f.inputs_, "the leader estimate of follower " + std::to_string(j), service_name("follower", static_cast<int>(j)),
+                  "", [&f, j](std::int64_t k) { return f.lists_.lists(static_cast<std::uint64_t>(k), j); });
+    }
+    inbox<armada_EndEffectorState> ees;
+    step_input<ee_payload> ee;
+    std::optional<inbox<armada_LeaderState>> ests;
+    std::optional<step_input<leader_sample>> est;
+  };
+
+  void subscribe(std::uint32_t j) {
+    if (!nbs_.count(j)) nbs_.emplace(j, std::make_unique<neighbour_in>(*this, j));
+  }
+  /// The leader is an input of step k: always, or with the observer only where b_i > 0.
+  bool uses_leader(std::int64_t k) const {
+    if (!leader_) return false;
+    const neighbour_lists::version* v = lists_.at(static_cast<std::uint64_t>(k));
+    return !node_.observes() || (v && v->b > 0);
+  }
+  template <class F>
+  void for_each_neighbour(std::int64_t k, F&& fn) {
+    if (const neighbour_lists::version* v = lists_.at(static_cast<std::uint64_t>(k)))
+      for (const neighbour& nb : v->nbs) fn(*nbs_.at(static_cast<std::uint32_t>(nb.index + 1)), nb);
+  }
+  /// Every input queue of step k (for a restart's join).
+  template <class F>
+  void for_each_input(std::int64_t k, F&& fn) {
+    fn(own_.queue());
+    if (uses_leader(k)) fn(leader_->queue());
+    for_each_neighbour(k, [&](neighbour_in& nb, const neighbour&) {
+      fn(nb.ee.queue());
+      if (nb.est) fn(nb.est->queue());
+    });
+  }
+  void publish(std::int64_t k, const controller_output& out);
+  void publish_estimate(std::int64_t k);
+
+  std::uint32_t id_;
+  std::size_t N_;
+  follower_node node_;
+  neighbour_lists lists_;
+  const neighbour_lists::version* applied_ = nullptr;  // the list the node has
+  inbox<armada_JointState> joints_;
+  step_input<joint_payload> own_;
+  std::optional<inbox<armada_LeaderState>> leaders_;
+  std::optional<step_input<leader_sample>> leader_;
+  std::map<std::uint32_t, std::unique_ptr<neighbour_in>> nbs_;  // by 1-based neighbour id
+  dds::writer<armada_TorqueCommand> wt_;
+  dds::writer<armada_ControllerDiagnostics> wd_;
+  std::optional<dds::writer<armada_LeaderState>> west_;
+  fault_log faults_;
+  std::int64_t sample_every_;
+  std::vector<neighbour_sample> samples_;
+  std::vector<neighbour_estimate> est_inbox_;
+  std::vector<std::optional<exo_vector>> last_est_;  // a lost neighbour's estimate is held
+};
+
+void follower::step(std::int64_t k) {
+  const joint_payload* js = own_.get(k);
+  const neighbour_lists::version* lv = lists_.at(static_cast<std::uint64_t>(k));
+  if (lv != applied_) {
+    node_.set_graph(lv->nbs, lv->b);
+    applied_ = lv;
+  }
+  const leader_sample* got = leader_ ? leader_->get(k) : nullptr;  // (also drops what is no longer needed)
+  const leader_sample* L = uses_leader(k) ? got : nullptr;
+  const std::int64_t leader_sent = L ? static_cast<std::int64_t>(*leader_->front_step()) : 0;
+  samples_.clear();
+  est_inbox_.clear();
+  for_each_neighbour(k, [&](neighbour_in& nb, const neighbour& n) {
+    const ee_payload* e = nb.ee.get(k);
+    samples_.push_back(e ? neighbour_sample{&e->x, &e->xd, static_cast<std::int64_t>(*nb.ee.front_step())} : neighbour_sample{});
+    if (!nb.est) return;
+    const auto j = static_cast<std::size_t>(n.index + 1);
+    if (const leader_sample* est = nb.est->get(k)) last_est_[j] = est->v;
+    if (last_est_[j]) est_inbox_.push_back({n.weight, *last_est_[j]});
+  });
+  const bool was_diverged = node_.diverged();
+  const controller_output& out = node_.compute(k, js->q, js->qd, js->diverged, samples_, L, leader_sent);
+  faults_.note(node_.offers(), k);
+  if (!was_diverged && node_.diverged_at() == k)
+    ctx_.event(armada_EVENT_ERROR, fmt::format("follower {} diverged at t = {} s", id_, sim_time::at_step(k, ctx_.sc().sim.step).seconds()),
+               id_, sim_time::at_step(k, ctx_.sc().sim.step).seconds(), static_cast<std::uint64_t>(k));
+  publish(k, out);
+  node_.adapt(ctx_.sc().sim.step);
+  // The observer's end of step k: v_i(k + 1), published for step k + 1 (it runs on after
+  // the arm diverged: it keeps serving its neighbours).
+  if (node_.observes() && k < ctx_.steps()) {
+    node_.advance_observer(est_inbox_, L ? &L->v : nullptr);
+    publish_estimate(k + 1);
+  }
+}
+
+void follower::publish(std::int64_t k, const controller_output& out) {
+  if (k % protocol::fault_log_period_steps == protocol::fault_log_period_steps - 1) faults_.flush(k);
+  armada_TorqueCommand tc{};
+  tc.header = ctx_.header(k);
+  tc.id = id_;
+  borrow(tc.tau, out.tau);
+  tc.diverged = node_.diverged();
+  wt_.write(tc);
+  // Diagnostics at the output sample period (and the last step): they are for plots.
+  // The logger's statistics recompute sigma_min(J) from the joint state.
+  if (k % sample_every_ != 0 && k != ctx_.steps()) return;
+  armada_ControllerDiagnostics d{};
+  d.header = ctx_.header(k);
+  d.id = id_;
+  borrow(d.theta_hat, node_.theta_hat());
+  d.s_norm = out.s.norm();
+  borrow(d.e, out.e);
+  d.sigma_min_J = out.sigma_min;
+  d.subtask_error_norm = out.subtask_error;
+  d.singular = out.singular;
+  wd_.write(d);
+}
+
+void follower::publish_estimate(std::int64_t k) {
+  const leader_sample e = node_.estimate();
+  armada_LeaderState s{};
+  s.header = ctx_.header(k);
+  borrow(s.x_d, e.x);
+  borrow(s.xd_dot, e.xd);
+  borrow(s.xd_ddot, e.xdd);
+  borrow(s.v, node_.estimate_state());
+  west_->write(s);
+}
+
+}  // namespace
+
+std::unique_ptr<component> make_follower_service(run_context& ctx, int id) { return std::make_unique<follower>(ctx, id); }
+
+}  // namespace armada::svc

@@ -1,0 +1,96 @@
+#include "logger/analysis.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <optional>
+
+namespace armada::svc {
+
+std::vector<link_incidents> incidents_of(std::span<const logged_event> events) {
+  std::vector<link_incidents> out;
+  for (const logged_event& e : events) {
+    if (e.peer.empty() || e.service.empty() || e.kind == armada_EVENT_CRASH_INJECTED || e.kind == armada_EVENT_RESTARTED) continue;
+    auto it = std::find_if(out.begin(), out.end(), [&](const link_incidents& i) { return i.service == e.service && i.peer == e.peer; });
+    if (it == out.end()) it = out.insert(out.end(), link_incidents{e.service, e.peer});
+    switch (e.kind) {
+      case armada_EVENT_DEADLINE_MISSED: it->deadline_missed += static_cast<std::uint64_t>(e.value); break;
+      case armada_EVENT_LIVELINESS_CHANGED: ++it->liveliness_lost; break;
+      case armada_EVENT_INPUT_LOST: ++it->inputs_lost; break;
+      case armada_EVENT_INPUT_RESUMED: ++it->inputs_resumed; break;
+      default: break;
+    }
+  }
+  std::sort(out.begin(), out.end(),
+            [](const link_incidents& a, const link_incidents& b) { return std::tie(a.service, a.peer) < std::tie(b.service, b.peer); });
+  return out;
+}
+
+std::vector<crash_report> crashes_of(std::span<const logged_event> events, double limit_s) {
+  std::vector<crash_report> out;
+  for (const logged_event& kill : events) {
+    if (kill.kind != armada_EVENT_CRASH_INJECTED) continue;
+    crash_report c;
+    c.service = kill.peer;
+    c.at_s = kill.value;
+    c.limit_s = limit_s;
+    std::optional<double> restart_wall;
+    for (const logged_event& e : events) {
+      if (e.wall < kill.wall) continue;
+      if (e.kind == armada_EVENT_RESTARTED && e.peer == c.service && !restart_wall) {
+        restart_wall = e.wall;
+        c.down_s = e.value;
+      }
+      const bool noticed = e.peer == c.service && (e.kind == armada_EVENT_LIVELINESS_CHANGED || e.kind == armada_EVENT_INPUT_LOST);
+      if (noticed && e.service != c.service && (!restart_wall || e.wall < *restart_wall)) {
+        const std::string how = e.kind == armada_EVENT_LIVELINESS_CHANGED ? "liveliness" : "input_lost";
+        const bool known = std::any_of(c.detections.begin(), c.detections.end(),
+                                       [&](const crash_report::detection& d) { return d.by == e.service && d.how == how; });
+        if (!known) c.detections.push_back({e.service, how, e.wall - kill.wall});
+      }
+      // What the others did: the restarted service's reset and start, inputs from it back.
+      const bool own_restart = restart_wall && e.wall >= *restart_wall && e.service == c.service &&
+                               (e.kind == armada_EVENT_RESET || e.kind == armada_EVENT_STARTED);
+      if (own_restart || (e.kind == armada_EVENT_INPUT_RESUMED && e.peer == c.service))
+        c.notes.push_back(fmt::format("{} (+{:.3f} s)", e.text, e.wall - kill.wall));
+    }
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+exactness exactness_of(const exactness_facts& f) {
+  exactness x;
+  std::vector<std::string> losers, duplicated;
+  for (const service_account& a : f.reports) {
+    x.inputs_lost += a.inputs_lost;
+    if (a.inputs_lost > 0) losers.push_back(fmt::format("{} ({})", a.service, a.inputs_lost));
+    const std::uint64_t dup = a.rejected[4] + a.rejected[5];  // step_backwards, duplicate_step
+    x.duplicate_samples += dup;
+    if (dup > 0) duplicated.push_back(fmt::format("{} ({})", a.service, dup));
+  }
+  std::vector<std::string> silent;
+  for (const std::string& s : f.expected)
+    if (std::none_of(f.reports.begin(), f.reports.end(), [&](const service_account& a) { return a.service == s; })) silent.push_back(s);
+  x.services_unreported = silent.size();
+  x.steps_held = f.steps_held;
+  const std::int64_t want = f.last_step + 1 - f.first_step;
+  x.steps_missing = static_cast<std::uint64_t>(std::max<std::int64_t>(0, want - f.steps_recorded));
+  x.recording_gaps = f.recording_gaps;
+  auto join = [](const std::vector<std::string>& v) { return fmt::format("{}", fmt::join(v, ", ")); };
+  if (!f.crashes.empty()) x.reasons.push_back("the scenario injects crashes (" + join(f.crashes) + ")");
+  if (x.inputs_lost > 0)
+    x.reasons.push_back(fmt::format("{} lockstep inputs were given up (their samples did not come), by {}", x.inputs_lost, join(losers)));
+  if (x.steps_held > 0) x.reasons.push_back(fmt::format("{} steps were recorded with a stream held or missing", x.steps_held));
+  if (x.steps_missing > 0)
+    x.reasons.push_back(fmt::format("{} of the run's {} steps were not recorded", x.steps_missing, want));
+  if (x.duplicate_samples > 0)
+    x.reasons.push_back(fmt::format("{} samples came again or out of order (a second writer on a stream?), refused by {}",
+                                    x.duplicate_samples, join(duplicated)));
+  if (x.recording_gaps > 0) x.reasons.push_back(fmt::format("{} steps missing between recorded samples", x.recording_gaps));
+  if (!silent.empty()) x.reasons.push_back("no end-of-run report from " + join(silent));
+  x.exact = x.reasons.empty();
+  return x;
+}
+
+}  // namespace armada::svc

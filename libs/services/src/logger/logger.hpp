@@ -1,0 +1,76 @@
+#pragma once
+/// The logger service's parts: per robot its streams, the run's end-of-run reports, and
+/// the outputs (run.mcap, trajectory.csv, summary.json) with what a restart keeps.
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+
+#include "logger/analysis.hpp"
+#include "recording.hpp"
+#include "runtime/step_input.hpp"
+#include "services.hpp"
+
+namespace armada::svc {
+
+/// Robot i's streams as the logger records them: joint state, end effector and torque per
+/// step (waited for in lockstep), diagnostics and leader estimates (recorded only).
+struct logged_robot {
+  logged_robot(run_context& ctx, input_set& inputs, int id, const dds::qos& all);
+  std::uint32_t id;
+  int dof;
+  inbox<armada_JointState> joint;
+  inbox<armada_EndEffectorState> ee;
+  inbox<armada_TorqueCommand> torque;
+  inbox<armada_ControllerDiagnostics> diag;
+  std::optional<inbox<armada_LeaderState>> estimate;  // with the leader observer
+  step_input<joint_payload> jq;
+  step_input<ee_payload> eq;
+  step_input<torque_payload> tq;
+  std::optional<joint_payload> last_joint;
+  std::optional<ee_payload> last_ee;
+  std::optional<torque_payload> last_torque;
+  std::optional<sim_time> diverged;
+  planar_arm model;  // sigma_min(J) of the recorded joint states, with the controller's functions
+  arm_workspace ws;
+  Eigen::MatrixXd J;
+  void drain();
+};
+
+/// What every service reports at its end, collected for summary.json.
+struct end_reports {
+  explicit end_reports(run_context& ctx);
+  inbox<armada_ServiceEvent> events;
+  inbox<armada_LoopTiming> timings;
+  inbox<armada_LinkStats> links;
+  inbox<armada_LinkFaultLog> fault_logs;
+  inbox<armada_ServiceReport> reports;
+  inbox<armada_NeighbourList> lists;
+  std::vector<logged_event> log;                      // every event, in arrival order
+  std::map<std::string, loop_timing> timing;          // by service
+  std::map<std::string, link_stats> link_by_name;
+  std::set<std::uint32_t> link_reporters;             // followers whose link stats came
+  std::map<std::string, service_account> accounts;    // by service
+  void drain(spdlog::logger& log_to);
+};
+
+/// What the logger knows at the end, for summary.json's run section.
+struct run_facts {
+  run_context& ctx;
+  const end_reports& reports;
+  std::optional<recording_info> recording;
+  std::int64_t first_step, next_step;  ///< recorded steps first_step .. next_step - 1
+  std::uint64_t steps_held;
+  double wall_seconds;
+  std::uint64_t inputs_lost, inputs_resumed;  ///< the logger's own
+};
+/// summary.json's run section from the facts: timing, links, incidents, crashes, every
+/// service's account and, in lockstep, whether the run is exact.
+run_info assemble_run_info(const run_facts& f);
+
+/// Moves the outputs of the logger's earlier incarnation aside (run.mcap ->
+/// run.before-restart-1.mcap, ...; a killed logger's files stay readable); returns their
+/// new names.
+std::vector<std::string> move_outputs_aside(const std::filesystem::path& dir);
+
+}  // namespace armada::svc

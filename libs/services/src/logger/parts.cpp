@@ -1,0 +1,116 @@
+#include "logger/logger.hpp"
+
+namespace armada::svc {
+
+namespace {
+constexpr std::size_t batch = 512;  // the logger is off the critical path: it takes in batches
+}
+
+logged_robot::logged_robot(run_context& ctx, input_set& inputs, int i, const dds::qos& all)
+    : id(static_cast<std::uint32_t>(i)),
+      dof(static_cast<int>(follower_of(ctx, i).arm.links.size())),
+      joint(ctx, ctx.joint_topic(i), all, "joint", batch),
+      ee(ctx, ctx.ee_topic(i), all, "end_effector", batch),
+      torque(ctx, ctx.torque_topic(i), all, "torque", batch),
+      diag(ctx, ctx.diagnostics_topic(i), all, "diagnostics", batch),
+      jq(inputs, "the joint state of plant " + std::to_string(i), service_name("plant", i)),
+      eq(inputs, "the end effector of plant " + std::to_string(i), service_name("plant", i)),
+      tq(inputs, "the torque of follower " + std::to_string(i), service_name("follower", i), service_name("plant", i)),
+      model(link_lengths(follower_of(ctx, i).arm), ctx.sc().sim.gravity),
+      ws(model),
+      J(2, model.dof()) {
+  const std::string n = std::to_string(i);
+  joint.watch("joint state " + n, service_name("plant", i));
+  ee.watch("end effector " + n, service_name("plant", i));
+  torque.watch("torque " + n, service_name("follower", i));
+  diag.watch("diagnostics " + n, service_name("follower", i));
+  if (ctx.observer()) {
+    estimate.emplace(ctx, ctx.estimate_topic(i), all, "leader estimate", batch);
+    estimate->watch("leader estimate " + n, service_name("follower", i));
+  }
+}
+
+void logged_robot::drain() {
+  joint.drain(queue_joint(jq.queue(), id, dof));
+  ee.drain(queue_ee(eq.queue(), id));
+  torque.drain(queue_torque(tq.queue(), id, dof));
+  if (estimate) estimate->drain([&](const armada_LeaderState& s) { return check_leader(s, id); });
+  // Checked and counted; the statistics recompute sigma_min from the joint state.
+  diag.drain([&](const armada_ControllerDiagnostics& s) -> std::optional<reject> {
+    return s.id != id || s.header.sender_id != id ? std::optional<reject>(reject::unknown_sender) : std::nullopt;
+  });
+}
+
+end_reports::end_reports(run_context& ctx)
+    : events(ctx, ctx.events_topic, ctx.env().events_qos(), "events", 64, false),
+      timings(ctx, ctx.timing_topic, ctx.env().report_qos(), "timing", 64, false),
+      links(ctx, ctx.link_stats_topic, ctx.env().report_qos(32), "link stats", 64, false),
+      fault_logs(ctx, ctx.fault_log_topic, ctx.env().fault_log_qos(), "fault log", 16, false),
+      reports(ctx, ctx.report_topic, ctx.env().report_qos(), "service reports", 64, false),
+      lists(ctx, ctx.neighbours_topic, ctx.env().durable_qos(), "neighbours", 64, false) {
+  events.watch("events");
+  timings.watch("loop timing");
+  links.watch("link stats");
+  fault_logs.watch("fault log");
+  reports.watch("service reports");
+  lists.watch("neighbour lists", "topology");
+}
+
+void end_reports::drain(spdlog::logger& log_to) {
+  lists.drain([](const armada_NeighbourList&) -> std::optional<reject> { return std::nullopt; });
+  fault_logs.drain([](const armada_LinkFaultLog&) -> std::optional<reject> { return std::nullopt; });
+  timings.drain([&](const armada_LoopTiming& t) -> std::optional<reject> {
+    if (t.id != t.header.sender_id) return reject::unknown_sender;
+    timing[t.service] = {t.service, t.ticks, t.lateness_p50_us, t.lateness_p99_us, t.lateness_max_us, t.late_inputs, t.deadline_missed};
+    return std::nullopt;
+  });
+  links.drain([&](const armada_LinkStats& s) -> std::optional<reject> {
+    link_stats st;
+    st.sent = s.sent;
+    st.dropped = s.dropped;
+    st.cut = s.cut;
+    st.delay_steps_total = s.delay_steps_total;
+    st.delay_steps_max = s.delay_steps_max;
+    st.missing_steps = s.missing_steps;
+    link_by_name[s.link] = st;
+    link_reporters.insert(s.id);
+    return std::nullopt;
+  });
+  reports.drain([&](const armada_ServiceReport& r) -> std::optional<reject> {
+    service_account a;
+    a.service = r.service;
+    a.steps = r.steps;
+    a.received = r.received;
+    for (std::size_t i = 0; i < a.rejected.size(); ++i) a.rejected[i] = r.rejected[i];
+    a.inputs_lost = r.inputs_lost;
+    a.inputs_resumed = r.inputs_resumed;
+    a.late_steps = r.late_steps;
+    a.missed_steps = r.missed_steps;
+    a.deadline_missed = r.deadline_missed;
+    accounts[a.service] = a;  // a restarted service's report replaces its killed incarnation's
+    return std::nullopt;
+  });
+  events.drain([&](const armada_ServiceEvent& s) -> std::optional<reject> {
+    if (s.header.sender_id != logger_sender) log_to.info("event from {}: {}", s.service, s.text);
+    log.push_back({s.kind, s.service, s.peer, s.text, s.wall_time, s.value, s.header.step});
+    return std::nullopt;
+  });
+}
+
+std::vector<std::string> move_outputs_aside(const std::filesystem::path& dir) {
+  std::vector<std::string> moved;
+  for (const char* name : {"run.mcap", "trajectory.csv", "summary.json"}) {
+    const std::filesystem::path from = dir / name;
+    if (!std::filesystem::exists(from)) continue;
+    for (int n = 1;; ++n) {
+      const std::filesystem::path to = dir / (from.stem().string() + ".before-restart-" + std::to_string(n) + from.extension().string());
+      if (std::filesystem::exists(to)) continue;
+      std::filesystem::rename(from, to);
+      moved.push_back(to.filename().string());
+      break;
+    }
+  }
+  return moved;
+}
+
+}  // namespace armada::svc

@@ -1,0 +1,62 @@
+// summary.json's run section, from what the logger recorded and what every service reported.
+#include "logger/logger.hpp"
+
+namespace armada::svc {
+
+run_info assemble_run_info(const run_facts& f) {
+  const scenario& sc = f.ctx.sc();
+  const end_reports& r = f.reports;
+  const std::int64_t K = f.ctx.steps();
+  const std::size_t N = sc.sim.followers.size();
+  run_info info;
+  info.steps = std::min<std::int64_t>(f.next_step, K + 1) - f.first_step;
+  info.wall_seconds = f.wall_seconds;
+  info.mode = std::string("dds-") + to_string(sc.mode);
+  // Paced services' loop timing and the deadline misses every service was told of.
+  if (f.ctx.cat().find_topic("LoopTiming")) {
+    std::uint64_t missed = f.ctx.deadline_missed();
+    for (const auto& [service, t] : r.timing) {
+      missed += t.deadline_missed;
+      info.timing.push_back(t);
+    }
+    info.deadline_missed = missed;
+  }
+  info.incidents = incidents_of(r.log);
+  info.crashes = crashes_of(r.log, 2 * f.ctx.options().lease);
+  // Links in the order simulate lists them: per follower, the leader link, then by neighbour.
+  for (std::size_t i = 1; i <= N; ++i) {
+    const std::string suffix = "->" + std::to_string(i);
+    if (auto it = r.link_by_name.find("leader" + suffix); it != r.link_by_name.end()) info.links.push_back(*it);
+    for (std::size_t j = 1; j <= N; ++j)
+      if (auto it = r.link_by_name.find(std::to_string(j) + suffix); it != r.link_by_name.end()) info.links.push_back(*it);
+  }
+  info.recording = f.recording;
+  // Every service's own account, the logger's included.
+  for (const auto& [service, a] : r.accounts) info.services.push_back(a);
+  service_account mine;
+  mine.service = f.ctx.name();
+  mine.steps = static_cast<std::uint64_t>(std::max<std::int64_t>(0, f.next_step - f.first_step));
+  mine.received = f.ctx.intake().received;
+  mine.rejected = f.ctx.intake().rejected;
+  mine.deadline_missed = f.ctx.deadline_missed();
+  mine.inputs_lost = f.inputs_lost;
+  mine.inputs_resumed = f.inputs_resumed;
+  info.services.push_back(mine);
+  if (sc.mode == time_mode::lockstep) {
+    exactness_facts x;
+    x.reports = info.services;
+    for (const std::string& s : service_names(static_cast<int>(N)))
+      if (s != "logger") x.expected.push_back(s);
+    x.steps_held = f.steps_held;
+    x.first_step = f.first_step;
+    x.steps_recorded = info.steps;
+    x.last_step = K;
+    if (f.recording)
+      for (const recorded_stream& s : f.recording->streams) x.recording_gaps += s.gaps;
+    for (const crash_spec& c : sc.crashes) x.crashes.push_back(fmt::format("{} at {} s", c.service, c.at.seconds()));
+    info.exact = exactness_of(x);
+  }
+  return info;
+}
+
+}  // namespace armada::svc

@@ -1,0 +1,107 @@
+// The plant service: robot i's dynamics (plant_node). It publishes its joint state and its
+// end-effector state of step k, and step k integrates [t_k, t_k+1) with the torque of step
+// k held, then publishes the state of step k + 1.
+#include "services.hpp"
+#include "runtime/step_input.hpp"
+
+namespace armada::svc {
+
+namespace {
+
+class plant final : public component {
+public:
+  plant(run_context& ctx, int id)
+      : component(ctx),
+        id_(static_cast<std::uint32_t>(id)),
+        node_(follower_of(ctx, id), ctx.sc().sim.gravity),
+        torques_(ctx, ctx.torque_topic(id), ctx.env().state_qos(), "torque"),
+        // If the controller is gone (its torque given up), the drive switches the torque
+        // off (zero torque, like a drive's safe torque off: holding the last torque for
+        // seconds would fling the arm) and the plant keeps stepping.
+        torque_(inputs_, "the torque of follower " + std::to_string(id), service_name("follower", id)),
+        torque_off_{small_vector::Zero(node_.dof()), false},
+        wj_(ctx.pub(), ctx.joint_topic(id), ctx.env().state_qos()),
+        we_(ctx.pub(), ctx.ee_topic(id), ctx.env().state_qos()) {
+    torques_.watch("torque of follower " + std::to_string(id), service_name("follower", id));
+  }
+
+  std::optional<double> phase() const override { return 1.0; }
+  std::int64_t last_step() const override { return ctx_.steps() - 1; }
+  std::string waiting_for(std::int64_t) const override { return fmt::format("the torque of follower {}", id_); }
+
+  bool prepare() override {
+    return all_readers_matched(ctx_, wj_, "JointState_" + std::to_string(id_)) &&
+           all_readers_matched(ctx_, we_, "EndEffectorState_" + std::to_string(id_));
+  }
+
+  std::optional<std::int64_t> join(const join_point& at) override {
+    // A restart begins again from the initial state (a reset), at the step the run is at.
+    const std::int64_t first = at.restart ? std::min<std::int64_t>(last_step(), std::max<std::int64_t>(0, at.step)) : 0;
+    if (at.restart) {
+      node_.reset();
+      ctx_.event(armada_EVENT_RESET, fmt::format("plant {} restarted: reset to its initial state at step {}", id_, first), id_,
+                 sim_time::at_step(first, ctx_.sc().sim.step).seconds(), static_cast<std::uint64_t>(first));
+    }
+    ctx_.event(armada_EVENT_STARTED, fmt::format("plant {} started ({} joints)", id_, node_.dof()), id_);
+    publish(first);
+    return first;
+  }
+
+  void drain() override { torques_.drain(queue_torque(torque_.queue(), id_, node_.dof())); }
+  bool ready(std::int64_t k) override { return torque_.settled(k); }
+
+  void step(std::int64_t k) override {
+    const torque_payload* tau = torque_.get(k);
+    if (!tau || torque_.front_step() != static_cast<std::uint64_t>(k)) ++late_;
+    if (!tau && torque_.lost(k)) ++off_steps_;
+    if (!tau) tau = &torque_off_;
+    const sim_time next = sim_time::at_step(k + 1, ctx_.sc().sim.step);
+    if (node_.step(tau->tau, tau->diverged, ctx_.sc().sim.step, ctx_.sc().sim.substep) == plant_node::outcome::diverged)
+      ctx_.event(armada_EVENT_ERROR, fmt::format("plant {} diverged at t = {} s", id_, next.seconds()), id_, next.seconds(),
+                 static_cast<std::uint64_t>(k + 1));
+    publish(k + 1);
+  }
+
+  bool finish(steady_clock::duration) override {
+    if (off_steps_ > 0)
+      ctx_.event(armada_EVENT_WARNING, fmt::format("plant {} ran {} steps with the torque off (no controller)", id_, off_steps_),
+                 id_, static_cast<double>(off_steps_));
+    ctx_.event(armada_EVENT_STOPPED, fmt::format("plant {} finished", id_), id_, 0.0, static_cast<std::uint64_t>(ctx_.steps()));
+    return true;
+  }
+  std::uint64_t late_steps() const override { return late_; }
+
+private:
+  void publish(std::int64_t k) {
+    node_.end_effector(x_, xdot_);
+    armada_JointState js{};
+    js.header = ctx_.header(k);
+    js.id = id_;
+    borrow(js.q, node_.q());
+    borrow(js.q_dot, node_.qd());
+    js.diverged = node_.diverged();
+    wj_.write(js);
+    armada_EndEffectorState es{};
+    es.header = ctx_.header(k);
+    es.id = id_;
+    borrow(es.x, x_);
+    borrow(es.x_dot, xdot_);
+    we_.write(es);
+  }
+
+  std::uint32_t id_;
+  plant_node node_;
+  inbox<armada_TorqueCommand> torques_;
+  step_input<torque_payload> torque_;
+  const torque_payload torque_off_;
+  dds::writer<armada_JointState> wj_;
+  dds::writer<armada_EndEffectorState> we_;
+  Eigen::Vector2d x_, xdot_;
+  std::uint64_t late_ = 0, off_steps_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<component> make_plant_service(run_context& ctx, int id) { return std::make_unique<plant>(ctx, id); }
+
+}  // namespace armada::svc

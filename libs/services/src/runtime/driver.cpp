@@ -1,0 +1,88 @@
+#include "runtime/driver.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include "runtime/protocol.hpp"
+
+namespace armada::svc {
+
+bool driver::lifecycle(slot& s, const std::function<join_point()>& where) {
+  const auto now = steady_clock::now();
+  if (s.st == slot::state::preparing) {
+    if (!s.c->prepare()) return false;
+    s.st = slot::state::joining;
+    s.since = now;
+  }
+  if (s.st == slot::state::joining) {
+    join_point at = where();
+    if (at.step < 0) return false;  // where the run is is not known yet
+    at.restart = s.restart;
+    at.waited = now - s.since;
+    const std::optional<std::int64_t> first = s.c->join(at);
+    if (!first) return false;
+    s.next = *first;
+    s.st = slot::state::running;
+    s.since = s.progressed = now;
+  }
+  return s.st == slot::state::running;
+}
+
+void driver::run_steps(slot& s) {
+  component& c = *s.c;
+  input_set& in = c.inputs();
+  const std::int64_t last = c.last_step();
+  while (s.next <= last) {
+    const std::int64_t k = s.next;
+    in.seen(k);
+    if (const auto to = c.resync(k)) {
+      s.next = *to;
+      continue;
+    }
+    if (!may_step(s, k)) break;
+    if (!c.ready(k)) {
+      const auto stalled = steady_clock::now() - s.progressed;
+      if (in.may_give_up(stalled) && in.give_up(k, stalled)) continue;
+      break;
+    }
+    c.step(k);
+    ++s.next;
+    ++s.steps_run;
+    s.progressed = steady_clock::now();
+  }
+  if (s.next > last) begin_finish(s);
+}
+
+void driver::begin_finish(slot& s) {
+  s.st = slot::state::finishing;
+  s.since = steady_clock::now();
+  s.ctx->streams_ended();
+  finish(s);
+}
+
+void driver::finish(slot& s) {
+  if (!s.c->finish(steady_clock::now() - s.since)) return;
+  const input_set& in = s.c->inputs();
+  s.ctx->publish_report(static_cast<std::uint64_t>(s.steps_run), in.lost_count(), in.resumed_count(), s.c->late_steps(),
+                        s.missed);
+  s.exit_code = s.c->exit_code();
+  s.st = slot::state::done;
+}
+
+void driver::poll_at(slot& s, steady_clock::time_point at) {
+  if (!s.timer) s.timer = std::make_unique<boost::asio::steady_timer>(h_.io);
+  s.timer->expires_at(at);
+  s.timer->async_wait([this, &s](const boost::system::error_code& ec) {
+    if (!ec) h_.guarded(s, [this, &s] { poll(s); });
+  });
+}
+
+void driver::report_stall(slot& s, steady_clock::time_point now) {
+  const auto limit = h_.env.deadline();
+  if (now - s.progressed <= limit || now - s.stall_reported <= limit) return;
+  s.ctx->event(armada_EVENT_DEADLINE_MISSED,
+               fmt::format("step {}: still waiting for {}", s.next, s.c->waiting_for(s.next)), 0,
+               std::chrono::duration<double>(now - s.progressed).count(), static_cast<std::uint64_t>(s.next));
+  s.stall_reported = now;
+}
+
+}  // namespace armada::svc

@@ -1,0 +1,94 @@
+#pragma once
+/// The host's per-service state (a slot) and the drivers that step services: lockstep
+/// (step k runs once its inputs for k are in or given up) and realtime (each paced service
+/// at its tick; one that runs on its data, the logger, as soon as a step is complete or has
+/// waited a few periods). Internal to libs/services.
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/steady_timer.hpp>
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <vector>
+
+#include "runtime/component.hpp"
+#include "runtime/progress.hpp"
+
+namespace armada::svc {
+
+/// One service in a host.
+struct slot {
+  enum class state { preparing, joining, running, finishing, done, dead, failed };
+  std::string name;
+  bool restart = false;
+  int restarts = 0;
+  std::shared_ptr<spdlog::logger> log;
+  std::unique_ptr<run_context> ctx;
+  std::unique_ptr<component> c;
+  std::unique_ptr<run_progress> progress;  // lockstep pacing and restart joins
+  std::unique_ptr<inbox<armada_ServiceEvent>> start_events;  // realtime: the leader's announced start
+  std::mutex m;                            // held while the service runs (steps, takes, timers)
+  std::atomic<bool> queued{false};         // a poll is posted to the executor
+  std::atomic<bool> again{false};          // data came during its own poll: poll once more
+  std::atomic<state> st{state::preparing};
+  std::int64_t next = 0;                   // the next step to run
+  std::int64_t steps_run = 0;
+  steady_clock::time_point since{};        // when the current state began
+  steady_clock::time_point progressed{};   // when the last step ran (or the state began)
+  steady_clock::time_point stall_reported{};
+  steady_clock::time_point paced_at{};     // lockstep without the logger: the last paced step
+  // Realtime: the tick timer and its wake-up lateness [us]; ticks without the inputs.
+  std::unique_ptr<boost::asio::steady_timer> timer;
+  std::vector<double> lateness_us;
+  std::uint64_t missed = 0;
+  int exit_code = 0;
+};
+
+/// What a driver needs of its host.
+struct host_view {
+  boost::asio::io_context& io;
+  run_env& env;
+  /// Realtime: the run's start [s since the Unix epoch] once known.
+  std::optional<double>& start_epoch;
+  /// Runs `fn` on service `s` under its mutex, unless it is dead; an exception marks the
+  /// service failed (named in the log) and stops the host.
+  std::function<void(slot&, const std::function<void()>&)> guarded;
+};
+
+class driver {
+public:
+  explicit driver(host_view h) : h_(h) {}
+  virtual ~driver() = default;
+  /// Data arrived or a timer fired: take what is there, move the service on (under s.m).
+  virtual void poll(slot& s) = 0;
+  /// Every protocol::idle_period (under s.m): stalled steps, inputs to give up.
+  virtual void idle(slot& s) = 0;
+
+  /// How the inputs of a service are given up under this driver.
+  virtual input_set::policy policy() const = 0;
+
+protected:
+  /// prepare -> join -> running; true while steps may run. `where` says where the run is
+  /// (a join_point with step -1: not known yet, ask again).
+  bool lifecycle(slot& s, const std::function<join_point()>& where);
+  /// Runs every step that may run now; at the end begins finishing.
+  void run_steps(slot& s);
+  /// Whether step k may run now, apart from its inputs (lockstep: the progress window).
+  virtual bool may_step(slot& s, std::int64_t k) = 0;
+  /// The service ran its last step: its streams end, then finish().
+  virtual void begin_finish(slot& s);
+  /// finish() until the service is done; then its end-of-run report.
+  void finish(slot& s);
+  /// Polls `s` again at `at` (a timer of its own).
+  void poll_at(slot& s, steady_clock::time_point at);
+  /// Reports a step that waits longer than the run's deadline, at most once per deadline.
+  void report_stall(slot& s, steady_clock::time_point now);
+  host_view h_;
+};
+
+std::unique_ptr<driver> make_lockstep_driver(host_view h);
+std::unique_ptr<driver> make_realtime_driver(host_view h);
+
+}  // namespace armada::svc

@@ -1,0 +1,249 @@
+#include "armada/services/host.hpp"
+
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+#include <sys/prctl.h>
+
+#include <boost/asio/post.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <deque>
+#include <filesystem>
+
+#include "runtime/driver.hpp"
+#include "runtime/protocol.hpp"
+
+namespace armada::svc {
+
+std::unique_ptr<component> make_component(run_context& ctx);  // services.cpp
+
+namespace {
+thread_local const slot* current_slot = nullptr;  // the service this thread runs now
+}
+
+struct component_host::impl {
+  impl(std::unique_ptr<run_env> own, run_env& e, host_options h)
+      : owned_env(std::move(own)), hopt(std::move(h)), env(e), work(io.get_executor()), signals(io) {
+    const std::vector<std::string> known = service_names(static_cast<int>(env.sc().sim.followers.size()));
+    if (hopt.services.size() == 1 && hopt.services.front() == "all") hopt.services = known;
+    for (const std::string& name : hopt.services) {
+      if (std::find(known.begin(), known.end(), name) == known.end())
+        throw input_error("unknown service '" + name + "' (this scenario's services: " + fmt::format("{}", fmt::join(known, ", ")) + ")");
+      for (const slot& s : slots)
+        if (s.name == name) throw input_error("service '" + name + "' is given twice");
+      slots.emplace_back().name = name;
+    }
+    if (slots.empty()) throw input_error("no services to run");
+    const host_view view{io, env, start_epoch, [this](slot& s, const std::function<void()>& fn) { guarded(s, fn); }};
+    drv = env.lockstep() ? make_lockstep_driver(view) : make_realtime_driver(view);
+    for (slot& s : slots) create(s, env.options().restart);
+  }
+
+  ~impl() {
+    for (slot& s : slots) destroy(s);
+  }
+
+  /// A logger per service: its own file in log_dir, else stderr, with the service's name.
+  std::shared_ptr<spdlog::logger> make_log(const slot& s) {
+    spdlog::sink_ptr sink;
+    if (hopt.log_dir.empty()) {
+      sink = std::make_shared<spdlog::sinks::stderr_sink_mt>();
+    } else {
+      std::filesystem::create_directories(hopt.log_dir);
+      const std::string file = s.name + (s.restarts > 0 ? ".restart-" + std::to_string(s.restarts) : std::string()) + ".log";
+      sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>((std::filesystem::path(hopt.log_dir) / file).string(), true);
+    }
+    auto log = std::make_shared<spdlog::logger>(s.name, sink);
+    log->set_pattern("[%H:%M:%S.%e] [" + s.name + "] [%l] %v");
+    log->flush_on(spdlog::level::info);
+    return log;
+  }
+
+  /// Data arrived for `s`: one host service runs its steps right here, on Cyclone's
+  /// delivering thread (one thread hop less); several post to the one executor thread.
+  std::function<void()> on_data(slot& s) {
+    if (slots.size() == 1) return [this, &s] { kick(s); };
+    return [this, &s] {
+      if (!s.queued.exchange(true))
+        boost::asio::post(io, [this, &s] {
+          s.queued = false;
+          guarded(s, [this, &s] { drv->poll(s); });
+        });
+    };
+  }
+
+  /// A host of one service runs its steps right on Cyclone's delivering thread (one
+  /// thread hop less), but never waits there: if the service is busy (on another thread,
+  /// or this one: its own write delivered to its own reader), it is marked to poll again
+  /// when the holder lets go. Waiting inside a listener would deadlock: Cyclone does not
+  /// call a reader's listener while its previous call runs.
+  void kick(slot& s) {
+    s.again = true;
+    if (current_slot == &s) return;
+    while (s.again.load()) {
+      std::unique_lock lock(s.m, std::try_to_lock);
+      if (!lock) return;  // the holder polls again after it lets go
+      s.again = false;
+      run_locked(s, [this, &s] { drv->poll(s); });
+    }
+  }
+  void create(slot& s, bool restart) {
+    s.restart = restart;
+    s.log = make_log(s);
+    s.ctx = std::make_unique<run_context>(env, s.name, s.log, io.get_executor(), on_data(s));
+    s.c = make_component(*s.ctx);
+    s.c->inputs().set_policy(drv->policy());
+    if (env.lockstep() && s.name != "logger") s.progress = std::make_unique<run_progress>(*s.ctx);
+    s.next = 0;
+    s.steps_run = 0;
+    s.missed = 0;
+    s.lateness_us.clear();
+    s.since = s.progressed = steady_clock::now();
+    s.st = slot::state::preparing;
+  }
+
+  /// Deletes the service's DDS entities (its participant last), as a crash leaves them.
+  void destroy(slot& s) {
+    if (s.timer) s.timer->cancel();
+    s.timer.reset();
+    s.start_events.reset();
+    s.progress.reset();
+    s.c.reset();
+    s.ctx.reset();
+  }
+
+  void guarded(slot& s, const std::function<void()>& fn) {
+    {
+      std::lock_guard lock(s.m);
+      run_locked(s, fn);
+    }
+    if (s.again.load() && slots.size() == 1) kick(s);  // data came while it was held
+  }
+
+  /// Runs `fn` on service `s` (its mutex held); an exception marks it failed.
+  void run_locked(slot& s, const std::function<void()>& fn) {
+    if (!s.c || s.st == slot::state::dead || s.st == slot::state::failed) return;
+    current_slot = &s;
+    try {
+      s.ctx->rethrow_listener_errors();
+      fn();
+    } catch (const std::exception& e) {
+      (s.log ? s.log : spdlog::default_logger())->error("{} failed: {}", s.name, e.what());
+      s.st = slot::state::failed;
+      failed = true;
+      boost::asio::post(io, [this] { check_end(); });
+    }
+    current_slot = nullptr;
+  }
+
+  void idle() {
+    for (slot& s : slots) guarded(s, [this, &s] { drv->idle(s); });
+    check_end();
+    if (io.stopped()) return;
+    idle_timer->expires_after(protocol::idle_period);
+    idle_timer->async_wait([this](const boost::system::error_code& ec) {
+      if (!ec) idle();
+    });
+  }
+
+  /// The host ends when the logger (if here) is done, a service failed, or on a stop.
+  void check_end() {
+    bool end = failed || stop_signal.load() != 0 || stop_requested;
+    for (const slot& s : slots)
+      if (s.name == "logger" && s.st == slot::state::done) end = true;
+    if (end) {
+      work.reset();
+      io.stop();
+    }
+  }
+
+  void stop(int sig) {
+    stop_signal = sig;
+    stop_requested = true;
+    for (slot& s : slots) guarded(s, [&s] { s.c->stop(); });
+    check_end();
+  }
+
+  slot& find(const std::string& name) {
+    for (slot& s : slots)
+      if (s.name == name) return s;
+    throw input_error("no service '" + name + "' in this host");
+  }
+
+  std::unique_ptr<run_env> owned_env;
+  host_options hopt;
+  run_env& env;
+  boost::asio::io_context io;
+  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work;
+  boost::asio::signal_set signals;
+  std::unique_ptr<boost::asio::steady_timer> idle_timer;
+  std::optional<double> start_epoch;
+  std::deque<slot> slots;  // stable addresses: listeners and timers hold references
+  std::unique_ptr<driver> drv;
+  std::atomic<int> stop_signal{0};
+  bool stop_requested = false;
+  bool failed = false;
+};
+
+component_host::component_host(const service_options& o, host_options h) {
+  auto env = std::make_unique<run_env>(o);
+  run_env& e = *env;
+  p_ = std::make_unique<impl>(std::move(env), e, std::move(h));
+}
+component_host::component_host(run_env& env, host_options h) : p_(std::make_unique<impl>(nullptr, env, std::move(h))) {}
+component_host::~component_host() = default;
+
+const run_env& component_host::env() const { return p_->env; }
+
+int component_host::run() {
+  prctl(PR_SET_TIMERSLACK, 1UL);  // the default 50 us slack is a twentieth of a realtime period at RTF 1
+  if (p_->hopt.handle_signals) {
+    p_->signals.add(SIGINT);
+    p_->signals.add(SIGTERM);
+    p_->signals.async_wait([this](const boost::system::error_code& ec, int sig) {
+      if (ec) return;
+      spdlog::info("signal {}: stopping", sig);
+      p_->stop(sig);
+    });
+  }
+  p_->idle_timer = std::make_unique<boost::asio::steady_timer>(p_->io);
+  for (slot& s : p_->slots) boost::asio::post(p_->io, [this, &s] { p_->guarded(s, [this, &s] { p_->drv->poll(s); }); });
+  boost::asio::post(p_->io, [this] { p_->idle(); });
+  p_->io.run();
+  p_->signals.cancel();
+  if (p_->failed) return 4;
+  for (const slot& s : p_->slots)
+    if (s.name == "logger") return s.st == slot::state::done ? s.exit_code : 3;
+  return 0;
+}
+
+void component_host::request_stop(int signal) {
+  boost::asio::post(p_->io, [this, signal] { p_->stop(signal); });
+}
+
+void component_host::kill(const std::string& service) {
+  boost::asio::post(p_->io, [this, service] {
+    slot& s = p_->find(service);
+    std::lock_guard lock(s.m);
+    s.st = slot::state::dead;
+    p_->destroy(s);
+  });
+}
+
+void component_host::restart(const std::string& service) {
+  boost::asio::post(p_->io, [this, service] {
+    slot& s = p_->find(service);
+    std::lock_guard lock(s.m);
+    ++s.restarts;
+    p_->create(s, true);
+    boost::asio::post(p_->io, [this, &s] { p_->guarded(s, [this, &s] { p_->drv->poll(s); }); });
+  });
+}
+
+bool component_host::finished(const std::string& service) const {
+  for (const slot& s : p_->slots)
+    if (s.name == service) return s.st == slot::state::done;
+  return false;
+}
+
+}  // namespace armada::svc

@@ -1,0 +1,53 @@
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <sstream>
+
+#include "armada/services/host.hpp"
+#include "armada/services/service_main.hpp"
+
+namespace armada::svc {
+
+int host_main(int argc, char** argv, const std::string& program) {
+  CLI::App app{program == "host" ? "armada-host: a set of a run's services in one process"
+                                 : "armada service: " + program};
+  service_options o;
+  host_options h;
+  std::string list;
+  if (program == "host") {
+    add_service_options(app, o, needs::nothing);
+    app.add_option("--services", list, "Comma-separated services (leader, topology, logger, plant-I, follower-I), or 'all'")
+        ->required();
+    app.add_option("--out", o.out_dir, "Output folder (needed with the logger)");
+    app.add_flag("!--no-mcap", o.record, "Do not record run.mcap (for benchmarks)");
+    app.add_option("--log-dir", h.log_dir, "Write each service's log to DIR/<service>.log (default: stderr)");
+  } else {
+    add_service_options(app, o, program == "plant" || program == "follower" ? needs::id
+                                : program == "logger"                       ? needs::out
+                                                                             : needs::nothing);
+  }
+  CLI11_PARSE(app, argc, argv);
+  if (program == "host") {
+    std::stringstream ss(list);
+    for (std::string item; std::getline(ss, item, ',');)
+      if (!item.empty()) h.services.push_back(item);
+  } else {
+    h.services.push_back(program == "plant" || program == "follower" ? service_name(program, o.id) : program);
+  }
+  spdlog::set_pattern("[%H:%M:%S.%e] [" + (program == "host" ? std::string("host") : h.services.front()) + "] [%l] %v");
+  try {
+    component_host host(o, h);
+    return host.run();
+  } catch (const input_error& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const scenario_error& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 4;
+  }
+}
+
+}  // namespace armada::svc

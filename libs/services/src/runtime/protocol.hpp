@@ -1,0 +1,43 @@
+#pragma once
+/// The run protocol's constants, named once: how far services run ahead of the recording,
+/// how often the logger reports progress, how long a restart waits to learn where the run
+/// is, the depth of durable topics. Every service and driver uses these names.
+#include <chrono>
+#include <cstdint>
+
+namespace armada::svc::protocol {
+
+using namespace std::chrono_literals;
+
+/// Lockstep: no service runs more than this many steps ahead of the steps the logger has
+/// recorded (RunProgress). It bounds the leader (which needs no input) and every service
+/// whose inputs were given up, and so the memory a lagging logger's readers hold.
+inline constexpr std::int64_t progress_window = 128;
+/// Lockstep: while the logger is gone (no progress for `time.lockstep_timeout`, or its
+/// liveliness lost), services go on at this many times real time instead.
+inline constexpr double pace_without_logger = 5.0;
+/// The logger publishes its progress every this many recorded steps, or at least every
+/// `progress_interval`.
+inline constexpr std::int64_t progress_period_steps = 32;
+inline constexpr auto progress_interval = 500ms;
+/// A restarted service waits this long for the logger's progress (where the run is).
+inline constexpr auto restart_patience = 2s;
+/// Realtime: the leader announces a wall-clock start this far ahead, so every service
+/// is waiting, warm, when step 0 comes.
+inline constexpr auto realtime_start_delay = 1s;
+/// Durable depths: the events topic (late joiners see the run's history), the neighbour
+/// lists (every topology version), the end-of-run reports.
+inline constexpr std::int32_t events_depth = 256;
+inline constexpr std::int32_t neighbour_lists_depth = 16;
+inline constexpr std::int32_t link_stats_depth = 32;
+/// Lockstep: how long a service's step may wait before it is reported as stalled.
+inline constexpr auto stall_report_after = 2s;
+/// The logger writes trajectory.csv and closes run.mcap's chunk at least this often,
+/// so a killed logger loses at most this much.
+inline constexpr auto output_flush_interval = 250ms;
+/// The driver checks stalled inputs, timers and late peers this often when idle.
+inline constexpr auto idle_period = 20ms;
+/// A follower publishes its fault log (LinkFaultLog) every this many steps.
+inline constexpr std::int64_t fault_log_period_steps = 100;
+
+}  // namespace armada::svc::protocol

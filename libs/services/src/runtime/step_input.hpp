@@ -1,0 +1,61 @@
+#pragma once
+/// One per-step input of a service: the samples of one sender by step, and how a step
+/// uses them under the driver's policy (input_set): only the sample of that step
+/// (lockstep) or the newest up to it (realtime). Registered with the service's input_set,
+/// so that the driver can give it up when its sender is gone.
+#include <functional>
+#include <optional>
+
+#include "armada/services/wire.hpp"
+#include "runtime/inputs.hpp"
+
+namespace armada::svc {
+
+template <class P>
+class step_input {
+public:
+  /// `relevant(k)`: whether it is an input of step k at all (a follower's neighbour only
+  /// while the topology lists it); unset: always.
+  step_input(input_set& set, std::string what, std::string peer, std::string upstream = {},
+             std::function<bool(std::int64_t)> relevant = {})
+      : set_(&set) {
+    index_ = set.add(
+        std::move(what), std::move(peer), std::move(upstream),
+        [this, relevant = std::move(relevant)](std::int64_t k) { return (!relevant || relevant(k)) && missing(k); },
+        [this] { return q_.newest_step(); });
+  }
+  step_input(const step_input&) = delete;
+  step_input& operator=(const step_input&) = delete;
+
+  step_queue<P>& queue() { return q_; }
+  const step_queue<P>& queue() const { return q_; }
+
+  /// The sample step k uses: of step k (exact policy) or the newest up to k; null if none.
+  const P* get(std::int64_t k) {
+    const auto uk = static_cast<std::uint64_t>(k);
+    return set_->exact() ? q_.at(uk) : q_.at_or_before(uk);
+  }
+  /// The newest sample up to step k whatever the policy (what a lost stream is recorded as).
+  const P* held(std::int64_t k) { return q_.at_or_before(static_cast<std::uint64_t>(k)); }
+  /// The step of the sample get()/held() returned last (the oldest one queued).
+  std::optional<std::uint64_t> front_step() const { return q_.oldest_step(); }
+  /// Its sender is past step k (one writer per stream, reliable and in order: it
+  /// restarted there, so step k will never come).
+  bool skipped(std::int64_t k) const { return q_.newest_step() && *q_.newest_step() > static_cast<std::uint64_t>(k); }
+  /// Step k lacks this input's sample, and will get it (its sender is not past k).
+  bool missing(std::int64_t k) const { return !q_.has(static_cast<std::uint64_t>(k)) && !skipped(k); }
+  bool lost(std::int64_t k) const { return set_->lost(index_, k); }
+  /// Step k need not wait for it: its sample is there (as the policy reads it), its
+  /// sender is past k, or it is given up.
+  bool settled(std::int64_t k) {
+    return (set_->exact() ? q_.has(static_cast<std::uint64_t>(k)) : q_.at_or_before(static_cast<std::uint64_t>(k)) != nullptr) ||
+           skipped(k) || lost(k);
+  }
+
+private:
+  input_set* set_;
+  std::size_t index_ = 0;
+  step_queue<P> q_;
+};
+
+}  // namespace armada::svc
