@@ -21,7 +21,7 @@ src = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 scenario = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
 work = tempfile.mkdtemp(prefix="armada-bench-security-")
 certs = os.path.join(work, "certs")
-subprocess.run(["bash", os.path.join(src, "deploy/security/make-certs.sh"), certs], check=True, capture_output=True)
+subprocess.run(["bash", os.path.join(src, "deploy/security/make-certs.sh"), certs, "--armada", os.path.join(bindir, "armada")], check=True, capture_output=True)
 
 
 def step_us(secure, i):

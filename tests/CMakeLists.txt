@@ -7,6 +7,7 @@ target_include_directories(armada_test_alloc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(armada_test_alloc PRIVATE armada_warnings)
 add_subdirectory(unit)
 add_subdirectory(dds)
+add_subdirectory(services)
 add_subdirectory(e2e)
 add_subdirectory(record)
 add_subdirectory(report)

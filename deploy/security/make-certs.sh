@@ -9,30 +9,50 @@
 #   OUTDIR/SERVICE/cert.pem, key.pem             one identity per service: leader, topology, logger,
 #                                                plant-1..N, follower-1..N, orchestrator (the launcher)
 #   OUTDIR/SERVICE/permissions.xml, .p7s         its grant (subject CN=SERVICE,O=armada,C=NL): publish
-#                                                only its own topics, subscribe to any; signed by the CA
+#                                                only the topics the service catalog says it writes
+#                                                (`armada catalog SCENARIO --json`, or every topic a
+#                                                run of N followers may have: `armada catalog
+#                                                --followers N --json`), subscribe to any; signed by the CA
 #   OUTDIR/rogue/...                             for the tests: a forged follower-1 whose identity,
 #                                                permissions and governance are signed by ANOTHER CA
 #
-# usage: deploy/security/make-certs.sh OUTDIR [--followers N] [--days D]
+# usage: deploy/security/make-certs.sh OUTDIR [--scenario FILE | --followers N] [--armada BIN] [--days D]
+#   --scenario FILE  grants for that scenario's run (its catalog)
+#   --followers N    grants for any run of N followers (default 4)
+#   --armada BIN     the armada executable (default: $ARMADA, else build/bin/armada of this
+#                    checkout, else armada on PATH)
 # Then: armada run SCENARIO --out DIR --secure OUTDIR, or `security: {dir: OUTDIR}` in the
 # scenario (each service picks OUTDIR/$ARMADA_SERVICE/, which armada sets per service).
 # Keep OUTDIR/ca/ (the CA's private key) off the run machines: they need only the rest.
 set -euo pipefail
 
-usage() { echo "usage: $0 OUTDIR [--followers N] [--days D]" >&2; exit 2; }
+usage() { echo "usage: $0 OUTDIR [--scenario FILE | --followers N] [--armada BIN] [--days D]" >&2; exit 2; }
 [ $# -ge 1 ] || usage
 out=$1; shift
 followers=4
+scenario=
 days=3650
+here=$(cd "$(dirname "$0")/../.." && pwd)
+armada=${ARMADA:-}
 while [ $# -gt 0 ]; do
   case "$1" in
     --followers) followers=$2; shift 2 ;;
+    --scenario) scenario=$(cd "$(dirname "$2")" && pwd)/$(basename "$2"); shift 2 ;;
+    --armada) armada=$2; shift 2 ;;
     --days) days=$2; shift 2 ;;
     *) usage ;;
   esac
 done
 [[ "$followers" =~ ^[1-9][0-9]*$ ]] || { echo "--followers must be a positive integer" >&2; exit 2; }
 command -v openssl >/dev/null || { echo "openssl is missing (apt-get install openssl)" >&2; exit 1; }
+command -v python3 >/dev/null || { echo "python3 is missing (apt-get install python3)" >&2; exit 1; }
+if [ -z "$armada" ]; then
+  if [ -x "$here/build/bin/armada" ]; then armada=$here/build/bin/armada; else armada=$(command -v armada || true); fi
+fi
+[ -n "$armada" ] && [ -x "$armada" ] || { echo "make-certs: no armada executable (build it, or pass --armada BIN)" >&2; exit 1; }
+# The service catalog: who writes which topic (the grants come from it, never by hand).
+if [ -n "$scenario" ]; then catalog_json=$("$armada" catalog "$scenario" --json)
+else catalog_json=$("$armada" catalog --followers "$followers" --json); fi
 
 mkdir -p "$out/ca"
 out=$(cd "$out" && pwd)
@@ -129,15 +149,16 @@ cat > governance.xml <<XML
 XML
 sign_doc governance.xml governance.p7s ca
 
-common=(ServiceEvent LoopTiming)
-identity leader ca;       permissions leader ca LeaderState "${common[@]}"
-identity topology ca;     permissions topology ca NeighbourList "${common[@]}"
-identity logger ca;       permissions logger ca RunProgress "${common[@]}"
-identity orchestrator ca; permissions orchestrator ca ServiceEvent
-for i in $(seq 1 "$followers"); do
-  identity "plant-$i" ca;    permissions "plant-$i" ca "JointState_$i" "EndEffectorState_$i" "${common[@]}"
-  identity "follower-$i" ca; permissions "follower-$i" ca "TorqueCommand_$i" "ControllerDiagnostics_$i" LinkStats "${common[@]}"
-done
+# One identity per service of the catalog, granted to publish exactly its outputs.
+services=0
+while IFS=' ' read -r name topics; do
+  # shellcheck disable=SC2086 # topics are names without spaces, one argument each
+  identity "$name" ca; permissions "$name" ca $topics
+  services=$((services + 1))
+done < <(printf '%s' "$catalog_json" | python3 -c '
+import json, sys
+for s in json.load(sys.stdin)["services"]:
+    print(s["name"], " ".join(s["outputs"]))')
 
 # The rogue: a complete security folder of its own (OUTDIR/rogue, used like OUTDIR with
 # ARMADA_SERVICE=follower-1): an identity that claims to be follower-1, a grant for every
@@ -149,4 +170,4 @@ cp rogue/ca/ca.pem rogue/permissions_ca.pem
 sign_doc governance.xml rogue/governance.p7s rogue/ca
 ( cd rogue && identity follower-1 ca && permissions follower-1 ca '*' )
 
-echo "make-certs: CA, governance and $((3 + 2 * followers + 1)) identities (+ rogue) in $out"
+echo "make-certs: CA, governance and $services identities (+ rogue) in $out"

@@ -8,6 +8,7 @@
 
 #include "armada/commands.hpp"
 #include "armada/replay.hpp"
+#include "armada/services/catalog.hpp"
 #include "armada/services/orchestrator.hpp"
 #include "armada/error.hpp"
 
@@ -104,6 +105,15 @@ int main(int argc, char** argv) {
   exportc->add_option("recording", export_mcap, "The run's MCAP file")->required()->check(CLI::ExistingFile);
   exportc->add_option("--csv", export_dir, "Output folder for the CSV files")->required();
 
+  std::string catalog_scenario;
+  int catalog_followers = 0;
+  bool catalog_json = false;
+  auto* catalogc = app.add_subcommand("catalog", "Print the service catalog: every topic, who writes it, who reads it");
+  catalogc->add_option("scenario", catalog_scenario, "Scenario file (YAML)");
+  catalogc->add_option("--followers", catalog_followers, "Without a scenario: every topic any run of N followers may have")
+      ->check(CLI::Range(1, 1000));
+  catalogc->add_flag("--json", catalog_json, "JSON (services with inputs and outputs, topics with writers and readers)");
+
   std::string report_mcap, report_html;
   auto* reportc = app.add_subcommand("report", "Write a self-contained HTML report (the paper's figures) of a recording");
   reportc->add_option("recording", report_mcap, "The run's MCAP file")->required()->check(CLI::ExistingFile);
@@ -127,6 +137,14 @@ int main(int argc, char** argv) {
       return rc;
     }
     if (*launchc) return armada::svc::launch_command(launch, std::cout);
+    if (*catalogc) {
+      if (catalog_scenario.empty() == (catalog_followers == 0))
+        throw armada::input_error("catalog: give a scenario file or --followers N (one of them)");
+      const armada::svc::catalog c = catalog_scenario.empty() ? armada::svc::catalog::superset(catalog_followers)
+                                                              : armada::svc::catalog(armada::load_scenario(catalog_scenario));
+      std::cout << (catalog_json ? c.json() + "\n" : c.markdown());
+      return 0;
+    }
     if (*exportc) return armada::export_command(export_mcap, export_dir, std::cout);
     if (*sweepc) {
       auto parse_list = [](const std::string& text, const char* flag) {

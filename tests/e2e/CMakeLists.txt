@@ -24,18 +24,26 @@ add_test(NAME faults.sweep_dds
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_sweep)
 set_tests_properties(faults.sweep_dds PROPERTIES LABELS "e2e;faults" TIMEOUT 600)
 # One crash-and-restart run per service kind (scenario faults.crashes), and one crash
-# without restart (lockstep goes on without the dead controller).
-foreach(svc leader topology logger plant-2 follower-3)
-  add_test(NAME faults.crash.${svc}
-    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_run.py ${svc} $<TARGET_FILE_DIR:armada>
-            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_${svc})
-  set_tests_properties(faults.crash.${svc} PROPERTIES LABELS "e2e;faults" TIMEOUT 300)
+# without restart (lockstep goes on without the dead controller), in both layouts: every
+# service in one process (the default; a killed service's participant is deleted) and a
+# process per service (SIGKILL).
+foreach(layout single per-service)
+  set(suffix "")
+  if(layout STREQUAL "per-service")
+    set(suffix ".per_service")
+  endif()
+  foreach(svc leader topology logger plant-2 follower-3)
+    add_test(NAME faults.crash.${svc}${suffix}
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_run.py ${svc} $<TARGET_FILE_DIR:armada>
+              ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_${svc}_${layout} --processes ${layout})
+    set_tests_properties(faults.crash.${svc}${suffix} PROPERTIES LABELS "e2e;faults" TIMEOUT 300)
+  endforeach()
+  add_test(NAME faults.crash.follower-2_no_restart${suffix}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_run.py follower-2 $<TARGET_FILE_DIR:armada>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_follower-2_no_restart_${layout} --no-restart --processes ${layout})
+  set_tests_properties(faults.crash.follower-2_no_restart${suffix} PROPERTIES LABELS "e2e;faults" TIMEOUT 300)
+  add_test(NAME faults.crash.follower-3_realtime${suffix}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_run.py follower-3 $<TARGET_FILE_DIR:armada>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_follower-3_realtime_${layout} --realtime --processes ${layout})
+  set_tests_properties(faults.crash.follower-3_realtime${suffix} PROPERTIES LABELS "e2e;faults" TIMEOUT 300 RUN_SERIAL TRUE)
 endforeach()
-add_test(NAME faults.crash.follower-2_no_restart
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_run.py follower-2 $<TARGET_FILE_DIR:armada>
-          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_follower-2_no_restart --no-restart)
-set_tests_properties(faults.crash.follower-2_no_restart PROPERTIES LABELS "e2e;faults" TIMEOUT 300)
-add_test(NAME faults.crash.follower-3_realtime
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_run.py follower-3 $<TARGET_FILE_DIR:armada>
-          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_follower-3_realtime --realtime)
-set_tests_properties(faults.crash.follower-3_realtime PROPERTIES LABELS "e2e;faults" TIMEOUT 300 RUN_SERIAL TRUE)

@@ -2,7 +2,7 @@
 """Crash-and-restart tests: `armada run` with faults.crashes SIGKILLs one service mid-run
 (and restarts it), and the run must complete with the detection recorded in summary.json.
 
-usage: crash_run.py SERVICE BIN_DIR SOURCE_DIR WORK_DIR [--no-restart] [--realtime]
+usage: crash_run.py SERVICE BIN_DIR SOURCE_DIR WORK_DIR [--no-restart] [--realtime] [--processes single|per-service]
 SERVICE: leader | topology | logger | plant-2 | follower-3 (any service name of the run)
 """
 import csv
@@ -18,7 +18,10 @@ realtime = "--realtime" in sys.argv[5:]
 armada = os.path.join(bindir, "armada")
 os.makedirs(work, exist_ok=True)
 failures = []
-DURATION, KILL_AT, DOWN, LEASE, TIMEOUT = 8, 2.0, 1.5, 1.0, 2.0
+processes = sys.argv[sys.argv.index("--processes") + 1] if "--processes" in sys.argv else "single"
+# In one process lockstep runs ~10x faster than a process per service: the run must still
+# be going when the restart comes (1.5 s of wall time after the kill).
+DURATION, KILL_AT, DOWN, LEASE, TIMEOUT = (30 if processes == "single" and not realtime else 8), 2.0, 1.5, 1.0, 2.0
 
 
 def check(cond, what):
@@ -37,7 +40,8 @@ open(scenario, "w").write(text)
 out = os.path.join(work, "out")
 shutil.rmtree(out, ignore_errors=True)
 mode = ["--mode", "realtime", "--rtf", "1"] if realtime else []
-r = subprocess.run([armada, "run", scenario, "--out", out, "--no-progress", "--no-report", "--lease", str(LEASE), *mode],
+r = subprocess.run([armada, "run", scenario, "--out", out, "--no-progress", "--no-report", "--lease", str(LEASE), *mode,
+                    "--processes", processes],
                    capture_output=True, text=True, timeout=300)
 print(r.stdout[-3000:], r.stderr[-3000:])
 check(r.returncode == 0, f"armada run completes with {service} killed at t = {KILL_AT} s (rc {r.returncode})")

@@ -210,7 +210,15 @@ elif case == "bad_samples":
     check(inj.returncode == 0, "the injector published its samples: " + inj.stderr)
     rc = s.wait_logger(300)
     s.stop()
-    check(rc == 0, "the run completes")
+    # A sample of a step that came before (step_backwards) means a second writer on the
+    # stream: the run completes but cannot claim to be exact (logger exit 5, run.exact false).
+    check(rc == 5, f"the run completes and says it is not exact (logger exit {rc})")
+    summary = json.load(open(os.path.join(s.dir, "summary.json")))
+    reasons = summary["run"].get("exactness", {}).get("reasons", [])
+    check(summary["run"].get("exact") is False and any("came again or out of order" in r for r in reasons),
+          f"summary.json: run.exact false, because of the repeated steps ({reasons})")
+    dup = {a["service"]: a["rejected"]["step_backwards"] for a in summary["services"]}
+    check(dup.get("follower-1", 0) >= 1 and dup.get("logger", 0) >= 1, f"follower 1 and the logger count the backwards sample ({dup})")
     for who in ("follower-1", "logger"):
         log = s.log(who)
         for reason in ("not_finite", "wrong_dimension", "other_run", "unknown_sender", "step_backwards"):

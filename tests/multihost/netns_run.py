@@ -259,7 +259,7 @@ try:
     if args.case == "secure":
         certs = os.path.join(args.work, "certs")
         shutil.rmtree(certs, ignore_errors=True)
-        subprocess.run(["bash", os.path.join(args.src, "deploy/security/make-certs.sh"), certs], check=True)
+        subprocess.run(["bash", os.path.join(args.src, "deploy/security/make-certs.sh"), certs, "--armada", armada], check=True)
         secured = one_run(scenario, "secured", base + 2, reference, ["--secure", certs])
         cfg = open(os.path.join(args.work, "secured", "c", "cyclonedds.xml")).read()
         check("<Security>" in cfg, "the secured hosts' cyclonedds.xml has the <Security> section")

@@ -44,7 +44,7 @@ if not shutil.which("openssl"):
 shutil.rmtree(args.work, ignore_errors=True)
 os.makedirs(args.work)
 certs = os.path.join(args.work, "certs")
-subprocess.run(["bash", os.path.join(args.src, "deploy/security/make-certs.sh"), certs], check=True)
+subprocess.run(["bash", os.path.join(args.src, "deploy/security/make-certs.sh"), certs, "--armada", armada], check=True)
 
 r = subprocess.run([armada, "simulate", paper, "--duration", str(args.duration), "--out", os.path.join(args.work, "sim")],
                    capture_output=True, text=True)

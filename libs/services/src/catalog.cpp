@@ -52,10 +52,30 @@ void catalog::add_topic(std::string name, std::string type, topic_kind kind, boo
 
 catalog::catalog(const scenario& sc) {
   const simulation_config& sim = sc.sim;
-  const int N = static_cast<int>(sim.followers.size());
-  const bool observer = N > 0 && sim.followers.front().observer.has_value();
-  const bool faults = sim.faults.any();
-  const bool realtime = sc.mode == time_mode::realtime;
+  features f;
+  f.followers = static_cast<int>(sim.followers.size());
+  f.observer = f.followers > 0 && sim.followers.front().observer.has_value();
+  f.faults = sim.faults.any();
+  f.realtime = sc.mode == time_mode::realtime;
+  f.listens = [&sim](int i, int j) { return listens(sim, i, j); };
+  f.reads_leader = [&sim](int i) { return reads_leader(sim, i); };
+  build(f);
+}
+
+catalog catalog::superset(int followers) {
+  features f;
+  f.followers = followers;
+  f.observer = f.faults = f.realtime = true;
+  f.listens = [](int i, int j) { return i != j; };
+  f.reads_leader = [](int) { return true; };
+  catalog c;
+  c.build(f);
+  return c;
+}
+
+void catalog::build(const features& f) {
+  const int N = f.followers;
+  const bool observer = f.observer, faults = f.faults, realtime = f.realtime;
   auto plant = [](int i) { return service_name("plant", i); };
   auto follower = [](int i) { return service_name("follower", i); };
   const std::vector<std::string> all = service_names(N);
@@ -71,7 +91,7 @@ catalog::catalog(const scenario& sc) {
 
   std::vector<std::string> leader_readers;
   for (int i = 1; i <= N; ++i)
-    if (reads_leader(sim, i)) leader_readers.push_back(follower(i));
+    if (f.reads_leader(i)) leader_readers.push_back(follower(i));
   add_topic("LeaderState", "armada::LeaderState", topic_kind::state, true, {"leader"}, with_logger(leader_readers));
   std::vector<std::string> followers;
   for (int i = 1; i <= N; ++i) followers.push_back(follower(i));
@@ -97,7 +117,7 @@ catalog::catalog(const scenario& sc) {
     const std::string n = std::string("_").append(std::to_string(j));
     std::vector<std::string> listeners;
     for (int i = 1; i <= N; ++i)
-      if (i != j && listens(sim, i, j)) listeners.push_back(follower(i));
+      if (i != j && f.listens(i, j)) listeners.push_back(follower(i));
     add_topic("JointState" + n, "armada::JointState", topic_kind::state, true, {plant(j)}, {"logger", follower(j)});
     add_topic("EndEffectorState" + n, "armada::EndEffectorState", topic_kind::state, true, {plant(j)}, with_logger(listeners));
     add_topic("TorqueCommand" + n, "armada::TorqueCommand", topic_kind::state, true, {follower(j)}, {"logger", plant(j)});

@@ -123,7 +123,16 @@ run_context::run_context(run_env& env, std::string name, std::shared_ptr<spdlog:
     diagnostics_topics_.emplace_back(pp_, "ControllerDiagnostics" + suffix);
     estimate_topics_.emplace_back(pp_, "LeaderEstimate" + suffix);
   }
+  // Every writer this service needs at its end exists from the start: DDS entities must not
+  // be created from inside a listener, where a host of one service runs its steps.
   events_.emplace(pub_, events_topic, env.events_qos());
+  auto writes = [&](const char* topic) {
+    const topic_entry* t = cat().find_topic(topic);
+    return t && std::find(t->writers.begin(), t->writers.end(), name_) != t->writers.end();
+  };
+  if (writes("RunProgress")) progress_writer_.emplace(pub_, progress_topic, env.progress_qos());
+  if (writes("LoopTiming")) timing_writer_.emplace(pub_, timing_topic, env.report_qos());
+  if (writes("ServiceReport")) report_writer_.emplace(pub_, report_topic, env.report_qos());
 }
 
 run_context::~run_context() { listeners_.clear(); }
@@ -138,8 +147,7 @@ void run_context::progress(std::int64_t k, double t) {
   ev.value = t;
   ev.wall_time = wall_now();
   try {
-    if (!progress_writer_) progress_writer_.emplace(pub_, progress_topic, env_->progress_qos());
-    progress_writer_->write(ev);
+    if (progress_writer_) progress_writer_->write(ev);
   } catch (const std::exception& e) {
     log_->warn("could not publish progress: {}", e.what());
   }
@@ -218,8 +226,7 @@ void run_context::publish_timing(std::uint64_t ticks, double p50_us, double p99_
   t.late_inputs = late_inputs;
   t.deadline_missed = deadline_missed();
   try {
-    timing_writer_.emplace(pub_, timing_topic, env_->report_qos());
-    timing_writer_->write(t);
+    if (timing_writer_) timing_writer_->write(t);
   } catch (const std::exception& e) {
     log_->warn("could not publish the loop timing: {}", e.what());
   }
@@ -239,8 +246,7 @@ void run_context::publish_report(std::uint64_t steps, std::uint64_t inputs_lost,
   r.missed_steps = missed_steps;
   r.deadline_missed = deadline_missed();
   try {
-    report_writer_.emplace(pub_, report_topic, env_->report_qos());
-    report_writer_->write(r);
+    if (report_writer_) report_writer_->write(r);
   } catch (const std::exception& e) {
     log_->warn("could not publish the service report: {}", e.what());
   }

@@ -135,7 +135,7 @@ process_layout layout_for(const run_command_options& o, const scenario& sc, proc
   // DDS Security gives every service its own identity, from the configuration of its
   // process (ARMADA_SERVICE): one process per service.
   if (o.processes) throw input_error("--processes single: a run with DDS Security needs a process per service (--processes per-service)");
-  out << "DDS Security: every service gets its own identity, so each runs in a process of its own\n";
+  (void)out;  // the run's first line says "(a process each)"
   return process_layout::per_service;
 }
 

@@ -108,7 +108,9 @@ struct exactness {
   std::uint64_t steps_held = 0;        ///< steps the logger recorded with a stream held or missing
   std::uint64_t steps_missing = 0;     ///< steps of the run that were not recorded
   std::uint64_t duplicate_samples = 0; ///< samples refused as a repeated or backwards step (a second writer)
-  std::uint64_t recording_gaps = 0;    ///< steps missing between consecutive samples of per-step streams
+  /// Steps missing between consecutive samples of per-step streams in run.mcap (refused
+  /// samples are recorded too, so it is a count for the record, not a reason).
+  std::uint64_t recording_gaps = 0;
   std::uint64_t services_unreported = 0;  ///< services whose end-of-run report never came
 };
 

@@ -14,7 +14,9 @@ class fault_log {
 public:
   /// `on`: the scenario has faults (else nothing is written).
   fault_log(run_context& ctx, std::uint32_t id, bool on) : ctx_(&ctx), id_(id) {
-    if (on) w_.emplace(ctx.pub(), ctx.fault_log_topic, ctx.env().fault_log_qos());
+    if (!on) return;
+    w_.emplace(ctx.pub(), ctx.fault_log_topic, ctx.env().fault_log_qos());
+    stats_writer_.emplace(ctx.pub(), ctx.link_stats_topic, ctx.env().report_qos(32));
   }
   /// Writers to match before the first step (none without faults).
   const dds::writer<armada_LinkFaultLog>* writer() const { return w_ ? &*w_ : nullptr; }
@@ -47,7 +49,6 @@ public:
   /// last step), and an event with the number dropped.
   void publish_stats(const std::vector<std::pair<std::string, link_stats>>& links) {
     if (!w_) return;
-    stats_writer_.emplace(ctx_->pub(), ctx_->link_stats_topic, ctx_->env().report_qos(32));
     std::uint64_t dropped = 0;
     for (const auto& [name, st] : links) {
       armada_LinkStats s{};

@@ -64,7 +64,7 @@ public:
                                           [&](auto&& fn) { for_each_input(std::max<std::int64_t>(0, at.step), fn); });
       if (!f) return std::nullopt;
       first = *f;
-      ctx_.event(armada_EVENT_INFO, fmt::format("follower {} restarted: resuming from step {} with its initial estimate", id_, first),
+      ctx_.event(armada_EVENT_RESTARTED, fmt::format("follower {} restarted: resuming from step {} with its initial estimate", id_, first),
                  id_, 0.0, static_cast<std::uint64_t>(first));
     }
     const neighbour_lists::version* v0 = lists_.at(0);

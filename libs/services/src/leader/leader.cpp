@@ -19,7 +19,7 @@ public:
     // A restart joins where the run is (what the logger recorded last, or the next tick).
     const std::int64_t first = at.restart ? std::max<std::int64_t>(0, at.step) : 0;
     if (at.restart)
-      ctx_.event(armada_EVENT_INFO, fmt::format("leader restarted: publishing from step {}", first), 0, 0.0,
+      ctx_.event(armada_EVENT_RESTARTED, fmt::format("leader restarted: publishing from step {}", first), 0, 0.0,
                  static_cast<std::uint64_t>(first));
     else  // in realtime its value announces the run's start to every service
       ctx_.event(armada_EVENT_STARTED, fmt::format("leader started ({} steps)", ctx_.steps()), 0, at.start_epoch.value_or(0.0));

@@ -50,7 +50,7 @@ std::vector<crash_report> crashes_of(std::span<const logged_event> events, doubl
       }
       // What the others did: the restarted service's reset and start, inputs from it back.
       const bool own_restart = restart_wall && e.wall >= *restart_wall && e.service == c.service &&
-                               (e.kind == armada_EVENT_RESET || e.kind == armada_EVENT_STARTED);
+                               (e.kind == armada_EVENT_RESET || e.kind == armada_EVENT_STARTED || (e.kind == armada_EVENT_RESTARTED && e.peer.empty()));
       if (own_restart || (e.kind == armada_EVENT_INPUT_RESUMED && e.peer == c.service))
         c.notes.push_back(fmt::format("{} (+{:.3f} s)", e.text, e.wall - kill.wall));
     }
@@ -87,7 +87,6 @@ exactness exactness_of(const exactness_facts& f) {
   if (x.duplicate_samples > 0)
     x.reasons.push_back(fmt::format("{} samples came again or out of order (a second writer on a stream?), refused by {}",
                                     x.duplicate_samples, join(duplicated)));
-  if (x.recording_gaps > 0) x.reasons.push_back(fmt::format("{} steps missing between recorded samples", x.recording_gaps));
   if (!silent.empty()) x.reasons.push_back("no end-of-run report from " + join(silent));
   x.exact = x.reasons.empty();
   return x;

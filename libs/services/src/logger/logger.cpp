@@ -39,7 +39,7 @@ public:
     const auto first = first_step_with_data(at, protocol::restart_patience, 0, [&](auto&& fn) { for_each_queue(fn); });
     if (!first) return std::nullopt;
     first_step_ = *first;
-    ctx_.event(armada_EVENT_INFO, fmt::format("logger restarted: recording from step {}", first_step_), 0, 0.0,
+    ctx_.event(armada_EVENT_RESTARTED, fmt::format("logger restarted: recording from step {}", first_step_), 0, 0.0,
                static_cast<std::uint64_t>(first_step_));
     return first_step_;
   }
@@ -76,7 +76,7 @@ private:
   /// missing: a follower without inputs published none, and its plant held nothing).
   template <class P>
   static bool stream_ready(step_input<P>& in, const std::optional<P>& last, std::int64_t k, bool needs_value) {
-    const bool settled = in.queue().has(static_cast<std::uint64_t>(k)) || in.skipped(k) || in.lost(k);
+    const bool settled = in.has(k) || in.skipped(k) || in.lost(k);
     return settled && (!needs_value || last || in.held(k));
   }
   /// The value recorded for a stream at step k: its sample of the step, or the newest
@@ -85,7 +85,7 @@ private:
   static bool take_value(step_input<P>& in, std::optional<P>& last, std::int64_t k) {
     const P* v = in.held(k);
     if (v) last = *v;
-    return v && in.front_step() == static_cast<std::uint64_t>(k);
+    return v && in.fresh(k);
   }
   template <class F>
   void for_each_queue(F&& fn) {

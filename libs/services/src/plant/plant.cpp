@@ -1,6 +1,6 @@
-// The plant service: robot i's dynamics (plant_node). It publishes its joint state and its
-// end-effector state of step k, and step k integrates [t_k, t_k+1) with the torque of step
-// k held, then publishes the state of step k + 1.
+// The plant service: robot i's dynamics (plant_node). Its step k integrates [t_k-1, t_k)
+// with the torque of step k - 1 held (none at its first step) and publishes its joint
+// state and end-effector state of step k.
 #include "services.hpp"
 #include "runtime/step_input.hpp"
 
@@ -18,16 +18,16 @@ public:
         // If the controller is gone (its torque given up), the drive switches the torque
         // off (zero torque, like a drive's safe torque off: holding the last torque for
         // seconds would fling the arm) and the plant keeps stepping.
-        torque_(inputs_, "the torque of follower " + std::to_string(id), service_name("follower", id)),
+        torque_(inputs_, "the torque of follower " + std::to_string(id), service_name("follower", id), {}, {}, 1),
         torque_off_{small_vector::Zero(node_.dof()), false},
         wj_(ctx.pub(), ctx.joint_topic(id), ctx.env().state_qos()),
         we_(ctx.pub(), ctx.ee_topic(id), ctx.env().state_qos()) {
     torques_.watch("torque of follower " + std::to_string(id), service_name("follower", id));
   }
 
-  std::optional<double> phase() const override { return 1.0; }
-  std::int64_t last_step() const override { return ctx_.steps() - 1; }
-  std::string waiting_for(std::int64_t) const override { return fmt::format("the torque of follower {}", id_); }
+  std::optional<double> phase() const override { return 0.0; }
+  std::int64_t last_step() const override { return ctx_.steps(); }
+  std::string waiting_for(std::int64_t k) const override { return fmt::format("the torque of follower {} of step {}", id_, k - 1); }
 
   bool prepare() override {
     return all_readers_matched(ctx_, wj_, "JointState_" + std::to_string(id_)) &&
@@ -43,23 +43,25 @@ public:
                  sim_time::at_step(first, ctx_.sc().sim.step).seconds(), static_cast<std::uint64_t>(first));
     }
     ctx_.event(armada_EVENT_STARTED, fmt::format("plant {} started ({} joints)", id_, node_.dof()), id_);
-    publish(first);
+    first_ = first;
     return first;
   }
 
   void drain() override { torques_.drain(queue_torque(torque_.queue(), id_, node_.dof())); }
-  bool ready(std::int64_t k) override { return torque_.settled(k); }
+  bool ready(std::int64_t k) override { return k == first_ || torque_.settled(k); }
 
   void step(std::int64_t k) override {
-    const torque_payload* tau = torque_.get(k);
-    if (!tau || torque_.front_step() != static_cast<std::uint64_t>(k)) ++late_;
-    if (!tau && torque_.lost(k)) ++off_steps_;
-    if (!tau) tau = &torque_off_;
-    const sim_time next = sim_time::at_step(k + 1, ctx_.sc().sim.step);
-    if (node_.step(tau->tau, tau->diverged, ctx_.sc().sim.step, ctx_.sc().sim.substep) == plant_node::outcome::diverged)
-      ctx_.event(armada_EVENT_ERROR, fmt::format("plant {} diverged at t = {} s", id_, next.seconds()), id_, next.seconds(),
-                 static_cast<std::uint64_t>(k + 1));
-    publish(k + 1);
+    if (k > first_) {
+      const torque_payload* tau = torque_.get(k);
+      if (!tau || !torque_.fresh(k)) ++late_;
+      if (!tau && torque_.lost(k)) ++off_steps_;
+      if (!tau) tau = &torque_off_;
+      const sim_time t = sim_time::at_step(k, ctx_.sc().sim.step);
+      if (node_.step(tau->tau, tau->diverged, ctx_.sc().sim.step, ctx_.sc().sim.substep) == plant_node::outcome::diverged)
+        ctx_.event(armada_EVENT_ERROR, fmt::format("plant {} diverged at t = {} s", id_, t.seconds()), id_, t.seconds(),
+                   static_cast<std::uint64_t>(k));
+    }
+    publish(k);
   }
 
   bool finish(steady_clock::duration) override {
@@ -97,6 +99,7 @@ private:
   dds::writer<armada_JointState> wj_;
   dds::writer<armada_EndEffectorState> we_;
   Eigen::Vector2d x_, xdot_;
+  std::int64_t first_ = 0;
   std::uint64_t late_ = 0, off_steps_ = 0;
 };
 

@@ -54,10 +54,10 @@ public:
   /// The inputs the driver may give up on (see input_set).
   input_set& inputs() { return inputs_; }
 
-  /// Realtime: when its step k runs, in exchange periods after t_k (the leader 0, a
-  /// controller 0.5: the state of step k has arrived and its torque reaches the plant
-  /// before the plant's next tick; a plant 1: step k integrates [t_k, t_k+1) and
-  /// publishes the state of step k+1). None: it runs whenever its data arrive (the logger).
+  /// Realtime: when its step k runs, in exchange periods after t_k (the leader and the
+  /// plants 0: they publish the state of step k; a controller 0.5: the state of step k has
+  /// arrived and its torque reaches the plant before the plant's next tick). None: it runs
+  /// whenever its data arrive (the logger).
   virtual std::optional<double> phase() const = 0;
   /// The last step it runs.
   virtual std::int64_t last_step() const = 0;

@@ -32,6 +32,7 @@ struct slot {
   std::mutex m;                            // held while the service runs (steps, takes, timers)
   std::atomic<bool> queued{false};         // a poll is posted to the executor
   std::atomic<bool> again{false};          // data came during its own poll: poll once more
+  std::atomic<int> waiters{0};             // threads blocked on m (the executor: it must not starve)
   std::atomic<state> st{state::preparing};
   std::int64_t next = 0;                   // the next step to run
   std::int64_t steps_run = 0;

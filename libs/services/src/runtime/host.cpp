@@ -9,6 +9,7 @@
 #include <boost/asio/signal_set.hpp>
 #include <deque>
 #include <filesystem>
+#include <thread>
 
 #include "runtime/driver.hpp"
 #include "runtime/protocol.hpp"
@@ -80,7 +81,20 @@ struct component_host::impl {
   void kick(slot& s) {
     s.again = true;
     if (current_slot == &s) return;
+    // Only steps run in the listener; starting up and finishing create DDS entities and
+    // files, which must not happen inside a listener: those go to the executor thread.
+    // The executor thread never polls from inside a listener: it gets here from a write of
+    // its own (an event from a status handler) delivered locally, inside dds_write.
+    if (s.st != slot::state::running || std::this_thread::get_id() == executor_thread) {
+      if (!s.queued.exchange(true))
+        boost::asio::post(io, [this, &s] {
+          s.queued = false;
+          guarded(s, [this, &s] { drv->poll(s); });
+        });
+      return;
+    }
     while (s.again.load()) {
+      if (s.waiters.load() > 0) return;  // the executor thread waits for it: it polls next (no starving it)
       std::unique_lock lock(s.m, std::try_to_lock);
       if (!lock) return;  // the holder polls again after it lets go
       s.again = false;
@@ -94,6 +108,9 @@ struct component_host::impl {
     s.c = make_component(*s.ctx);
     s.c->inputs().set_policy(drv->policy());
     if (env.lockstep() && s.name != "logger") s.progress = std::make_unique<run_progress>(*s.ctx);
+    // Realtime: where the leader's announced start comes from (when it is not in this host).
+    if (!env.lockstep())
+      s.start_events = std::make_unique<inbox<armada_ServiceEvent>>(*s.ctx, s.ctx->events_topic, env.events_qos(), "events", 64, false);
     s.next = 0;
     s.steps_run = 0;
     s.missed = 0;
@@ -114,8 +131,11 @@ struct component_host::impl {
 
   void guarded(slot& s, const std::function<void()>& fn) {
     {
+      ++s.waiters;
       std::lock_guard lock(s.m);
+      --s.waiters;
       run_locked(s, fn);
+      if (s.again.exchange(false) && slots.size() == 1) run_locked(s, [this, &s] { drv->poll(s); });
     }
     if (s.again.load() && slots.size() == 1) kick(s);  // data came while it was held
   }
@@ -181,6 +201,7 @@ struct component_host::impl {
   std::deque<slot> slots;  // stable addresses: listeners and timers hold references
   std::unique_ptr<driver> drv;
   std::atomic<int> stop_signal{0};
+  std::thread::id executor_thread;
   bool stop_requested = false;
   bool failed = false;
 };
@@ -206,6 +227,7 @@ int component_host::run() {
       p_->stop(sig);
     });
   }
+  p_->executor_thread = std::this_thread::get_id();
   p_->idle_timer = std::make_unique<boost::asio::steady_timer>(p_->io);
   for (slot& s : p_->slots) boost::asio::post(p_->io, [this, &s] { p_->guarded(s, [this, &s] { p_->drv->poll(s); }); });
   boost::asio::post(p_->io, [this] { p_->idle(); });

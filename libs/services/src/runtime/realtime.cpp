@@ -58,9 +58,6 @@ private:
       h_.start_epoch = epoch_of(sys_clock::now() + protocol::realtime_start_delay);
       return h_.start_epoch;
     }
-    if (!s.start_events)
-      s.start_events = std::make_unique<inbox<armada_ServiceEvent>>(*s.ctx, s.ctx->events_topic, h_.env.events_qos(), "events", 64,
-                                                                    false);
     s.start_events->drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
       if (e.header.sender_id == leader_sender && e.kind == armada_EVENT_STARTED && e.value > 0) h_.start_epoch = e.value;
       return std::nullopt;

@@ -15,10 +15,12 @@ template <class P>
 class step_input {
 public:
   /// `relevant(k)`: whether it is an input of step k at all (a follower's neighbour only
-  /// while the topology lists it); unset: always.
+  /// while the topology lists it); unset: always. `lag`: step k uses the sample of step
+  /// k - lag (a plant's step k integrates with the torque of step k - 1); every `k` below
+  /// is the service's step.
   step_input(input_set& set, std::string what, std::string peer, std::string upstream = {},
-             std::function<bool(std::int64_t)> relevant = {})
-      : set_(&set) {
+             std::function<bool(std::int64_t)> relevant = {}, int lag = 0)
+      : set_(&set), lag_(lag) {
     index_ = set.add(
         std::move(what), std::move(peer), std::move(upstream),
         [this, relevant = std::move(relevant)](std::int64_t k) { return (!relevant || relevant(k)) && missing(k); },
@@ -30,30 +32,36 @@ public:
   step_queue<P>& queue() { return q_; }
   const step_queue<P>& queue() const { return q_; }
 
-  /// The sample step k uses: of step k (exact policy) or the newest up to k; null if none.
+  /// The sample step k uses: of step k - lag (exact policy) or the newest up to it; null if
+  /// none.
   const P* get(std::int64_t k) {
-    const auto uk = static_cast<std::uint64_t>(k);
+    if (k < lag_) return nullptr;
+    const auto uk = static_cast<std::uint64_t>(k - lag_);
     return set_->exact() ? q_.at(uk) : q_.at_or_before(uk);
   }
   /// The newest sample up to step k whatever the policy (what a lost stream is recorded as).
-  const P* held(std::int64_t k) { return q_.at_or_before(static_cast<std::uint64_t>(k)); }
+  const P* held(std::int64_t k) { return k < lag_ ? nullptr : q_.at_or_before(static_cast<std::uint64_t>(k - lag_)); }
+  /// Whether the sample get()/held() returned is the one of step k (not an older one).
+  bool fresh(std::int64_t k) const { return k >= lag_ && q_.oldest_step() == static_cast<std::uint64_t>(k - lag_); }
   /// The step of the sample get()/held() returned last (the oldest one queued).
   std::optional<std::uint64_t> front_step() const { return q_.oldest_step(); }
   /// Its sender is past step k (one writer per stream, reliable and in order: it
   /// restarted there, so step k will never come).
-  bool skipped(std::int64_t k) const { return q_.newest_step() && *q_.newest_step() > static_cast<std::uint64_t>(k); }
+  bool skipped(std::int64_t k) const {
+    return k >= lag_ && q_.newest_step() && *q_.newest_step() > static_cast<std::uint64_t>(k - lag_);
+  }
+  /// Whether the sample of step k (k - lag) is queued.
+  bool has(std::int64_t k) const { return k >= lag_ && q_.has(static_cast<std::uint64_t>(k - lag_)); }
   /// Step k lacks this input's sample, and will get it (its sender is not past k).
-  bool missing(std::int64_t k) const { return !q_.has(static_cast<std::uint64_t>(k)) && !skipped(k); }
+  bool missing(std::int64_t k) const { return k >= lag_ && !has(k) && !skipped(k); }
   bool lost(std::int64_t k) const { return set_->lost(index_, k); }
   /// Step k need not wait for it: its sample is there (as the policy reads it), its
   /// sender is past k, or it is given up.
-  bool settled(std::int64_t k) {
-    return (set_->exact() ? q_.has(static_cast<std::uint64_t>(k)) : q_.at_or_before(static_cast<std::uint64_t>(k)) != nullptr) ||
-           skipped(k) || lost(k);
-  }
+  bool settled(std::int64_t k) { return (set_->exact() ? has(k) : held(k) != nullptr) || skipped(k) || lost(k); }
 
 private:
   input_set* set_;
+  int lag_;
   std::size_t index_ = 0;
   step_queue<P> q_;
 };

@@ -6,6 +6,7 @@
 /// deploy/security/make-certs.sh), the services/topics table in the docs, the
 /// participant counts of `armada launch`.
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -52,6 +53,10 @@ public:
   /// The catalog of `sc`'s run (the orchestrator writes the events, reads progress and
   /// events; it is listed as the service "orchestrator").
   explicit catalog(const scenario& sc);
+  /// Every topic each service of a run of `followers` followers may write or read, whatever
+  /// the scenario (realtime, the leader observer, faults, every follower listening to every
+  /// other): what DDS Security grants are made from when no scenario is given.
+  static catalog superset(int followers);
 
   const std::vector<topic_entry>& topics() const { return topics_; }
   const std::vector<service_entry>& services() const { return services_; }
@@ -71,6 +76,14 @@ public:
   std::string markdown() const;
 
 private:
+  catalog() = default;
+  struct features {
+    int followers = 0;
+    bool observer = false, faults = false, realtime = false;
+    std::function<bool(int, int)> listens;  // follower i reads robot j (1-based)
+    std::function<bool(int)> reads_leader;
+  };
+  void build(const features& f);
   void add_topic(std::string name, std::string type, topic_kind kind, bool stepped, std::vector<std::string> writers,
                  std::vector<std::string> readers);
   std::vector<topic_entry> topics_;

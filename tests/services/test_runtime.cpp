@@ -1,0 +1,140 @@
+// The service runtime without processes: the inputs a lockstep step gives up on and gets
+// back, and a whole run in one component host equal to the in-process simulator. Each test
+// has its own DDS domain and partition.
+#include <gtest/gtest.h>
+
+#include <boost/asio/io_context.hpp>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "armada/recorder.hpp"
+#include "armada/services/host.hpp"
+#include "runtime/step_input.hpp"
+
+namespace {
+
+using namespace armada;
+using namespace armada::svc;
+using namespace std::chrono_literals;
+const std::filesystem::path source = ARMADA_SOURCE_DIR;
+
+/// Options of a run on a domain (200..229) and partition of this test alone.
+service_options isolated(const std::string& scenario) {
+  const auto* t = ::testing::UnitTest::GetInstance()->current_test_info();
+  const std::string name = std::string(t->test_suite_name()) + "." + t->name();
+  service_options o;
+  o.scenario_path = (source / scenario).string();
+  o.domain = 200 + static_cast<int>(std::hash<std::string>{}(name) % 30);
+  o.partition = "armada-test-" + name + "-" + std::to_string(getpid());
+  o.run_id = 42;
+  return o;
+}
+
+struct inputs_fixture : ::testing::Test {
+  inputs_fixture() : env(isolated("tests/scenarios/good-minimal.yaml")), ctx(env, "follower-2", spdlog::default_logger(), io.get_executor(), {}) {}
+  boost::asio::io_context io;
+  run_env env;
+  run_context ctx;
+  input_set set{ctx};
+};
+
+TEST_F(inputs_fixture, AStreamThatNeverSentIsWaitedForWhateverTheWait) {
+  set.set_policy({1s, true, true});
+  step_input<int> in(set, "the end effector of plant 1", "plant-1");
+  EXPECT_FALSE(in.settled(0));
+  EXPECT_FALSE(set.give_up(0, 1h)) << "a late service is not a dead one";
+  EXPECT_FALSE(in.lost(0));
+}
+
+TEST_F(inputs_fixture, GivenUpAfterTheTimeoutAndBackWithANewerSample) {
+  set.set_policy({1s, true, true});
+  step_input<int> in(set, "the end effector of plant 1", "plant-1");
+  in.queue().push(0, 10);
+  set.seen(0);
+  ASSERT_TRUE(in.settled(0));
+  EXPECT_EQ(*in.get(0), 10);
+  set.seen(1);
+  EXPECT_FALSE(in.settled(1));
+  EXPECT_FALSE(set.give_up(1, 999ms)) << "not yet";
+  EXPECT_TRUE(set.give_up(1, 1s));
+  EXPECT_TRUE(in.lost(1) && in.settled(1) && !in.get(1));
+  EXPECT_EQ(set.lost_count(), 1u);
+  set.seen(2);
+  EXPECT_TRUE(in.lost(2)) << "sticky: lost until it sends again";
+  in.queue().push(5, 50);  // its step 5 while the service is at step 7: too old to be back
+  set.seen(7);
+  EXPECT_TRUE(in.lost(7));
+  in.queue().push(6, 60);
+  set.seen(7);
+  EXPECT_FALSE(in.lost(7)) << "a sample of step k - 1 or later: back";
+  EXPECT_EQ(set.resumed_count(), 1u);
+}
+
+TEST_F(inputs_fixture, RealtimePolicyGivesUpForOneStepOnly) {
+  set.set_policy({200ms, false, false});
+  step_input<int> in(set, "the joint state of plant 2", "plant-2");
+  in.queue().push(0, 1);
+  set.seen(1);
+  EXPECT_EQ(*in.get(1), 1) << "realtime: the newest sample up to the step";
+  EXPECT_TRUE(in.settled(1));
+  EXPECT_TRUE(set.give_up(1, 250ms)) << "late for step 1 (it has no sample of step 1)";
+  EXPECT_TRUE(in.lost(1));
+  set.seen(2);
+  EXPECT_FALSE(in.lost(2)) << "the next step waits again";
+  EXPECT_EQ(set.lost_count(), 0u) << "late, not lost";
+}
+
+TEST_F(inputs_fixture, ALaggedInputIsTheSampleOfTheStepBefore) {
+  set.set_policy({1s, true, true});
+  step_input<int> in(set, "the torque of follower 2", "follower-2", {}, {}, 1);
+  in.queue().push(3, 30);
+  EXPECT_FALSE(in.missing(0)) << "step 0 needs no torque";
+  EXPECT_TRUE(in.has(4));
+  EXPECT_FALSE(in.has(3));
+  EXPECT_EQ(*in.get(4), 30);
+  EXPECT_TRUE(in.fresh(4));
+}
+
+std::string read(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(Host, AllServicesInOneProcessEqualTheSimulator) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("armada-host-test-" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  service_options o = isolated("tests/scenarios/good-minimal.yaml");
+  o.out_dir = (dir / "run").string();
+  o.record = false;
+  {
+    component_host host(o, {{"all"}, (dir / "run" / "logs").string(), false});
+    EXPECT_EQ(host.run(), 0);
+    EXPECT_TRUE(host.finished("leader") && host.finished("follower-2"));
+  }
+  const scenario sc = load_scenario(o.scenario_path);
+  {
+    run_recorder rec(sc, (dir / "sim.csv").string());
+    simulator sim(sc.sim);
+    sim.run(&rec);
+    rec.finish();
+  }
+  EXPECT_EQ(read(dir / "run" / "trajectory.csv"), read(dir / "sim.csv"));
+  std::ifstream summary(dir / "run" / "summary.json");
+  const std::string text((std::istreambuf_iterator<char>(summary)), {});
+  EXPECT_NE(text.find("\"exact\": true"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Host, RefusesUnknownAndRepeatedServices) {
+  const service_options o = isolated("tests/scenarios/good-minimal.yaml");
+  EXPECT_THROW(component_host(o, {{"plant-3"}, "", false}), input_error);
+  EXPECT_THROW(component_host(o, {{"leader", "leader"}, "", false}), input_error);
+}
+
+}  // namespace
