@@ -6,6 +6,7 @@
 
 namespace {
 
+using namespace armada;
 using namespace armada::svc;
 
 logged_event ev(armada_ServiceEventKind kind, std::string service, std::string peer, double wall, double value = 0,

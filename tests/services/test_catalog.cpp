@@ -59,8 +59,11 @@ TEST(Catalog, LockstepWaitsForPerStepInputsOnly) {
                           in.topic.rfind("TorqueCommand_", 0) == 0 || in.topic == "LeaderState";
     EXPECT_EQ(in.waits, per_step) << in.topic;
   }
-  for (const input_port& in : c.service("plant-2").inputs)
-    if (in.topic == "TorqueCommand_2") EXPECT_TRUE(in.waits && in.peer == "follower-2");
+  for (const input_port& in : c.service("plant-2").inputs) {
+    if (in.topic == "TorqueCommand_2") {
+      EXPECT_TRUE(in.waits && in.peer == "follower-2");
+    }
+  }
 }
 
 TEST(Catalog, SupersetGrantsEverythingAnyRunMayWrite) {

@@ -97,7 +97,7 @@ dds::qos run_env::fault_log_qos() const { return dds::qos().reliable(std::chrono
 
 // ---------------------------------------------------------------------------------------
 run_context::run_context(run_env& env, std::string name, std::shared_ptr<spdlog::logger> log,
-                         boost::asio::any_io_executor executor, std::function<void()> on_data)
+                         boost::asio::any_io_executor executor, std::function<void(bool step_input)> on_data)
     : env_(&env),
       name_(std::move(name)),
       sender_(sender_of(name_)),
@@ -160,7 +160,8 @@ bool run_context::peer_lost(const std::string& peer) const {
   return false;
 }
 
-void run_context::watch(const dds::entity& e, const std::string& what, const std::string& peer, std::atomic<bool>* pending) {
+void run_context::watch(const dds::entity& e, const std::string& what, const std::string& peer, std::atomic<bool>* pending,
+                        bool step_input) {
   peer_watch* pw = nullptr;
   if (!peer.empty()) {
     std::lock_guard lock(peers_mutex_);
@@ -187,7 +188,7 @@ void run_context::watch(const dds::entity& e, const std::string& what, const std
                     0, static_cast<double>(ev.not_alive_count), 0, peer);
             else if (ev.current_count_change > 0)
               log_->debug("{}: writer alive ({} alive)", what, ev.current_count);
-            if (on_data_) on_data_();  // a step may be able to go on without it now
+            if (on_data_) on_data_(false);  // a step may be able to go on without it now (on the executor)
             break;
           case dds::status_kind::requested_deadline_missed:
           case dds::status_kind::offered_deadline_missed:
@@ -201,9 +202,9 @@ void run_context::watch(const dds::entity& e, const std::string& what, const std
                   static_cast<double>(ev.total_count));
         }
       },
-      reader ? dds::status_listener::data_handler([this, pending] {
+      reader ? dds::status_listener::data_handler([this, pending, step_input] {
         if (pending) pending->store(true);
-        if (on_data_) on_data_();
+        if (on_data_) on_data_(step_input);
       })
              : dds::status_listener::data_handler{},
       mask,

@@ -23,7 +23,7 @@ logged_robot::logged_robot(run_context& ctx, input_set& inputs, int i, const dds
   joint.watch("joint state " + n, service_name("plant", i));
   ee.watch("end effector " + n, service_name("plant", i));
   torque.watch("torque " + n, service_name("follower", i));
-  diag.watch("diagnostics " + n, service_name("follower", i));
+  diag.watch("diagnostics " + n, service_name("follower", i), false);
   if (ctx.observer()) {
     estimate.emplace(ctx, ctx.estimate_topic(i), all, "leader estimate", batch);
     estimate->watch("leader estimate " + n, service_name("follower", i));
@@ -48,12 +48,12 @@ end_reports::end_reports(run_context& ctx)
       fault_logs(ctx, ctx.fault_log_topic, ctx.env().fault_log_qos(), "fault log", 16, false),
       reports(ctx, ctx.report_topic, ctx.env().report_qos(), "service reports", 64, false),
       lists(ctx, ctx.neighbours_topic, ctx.env().durable_qos(), "neighbours", 64, false) {
-  events.watch("events");
-  timings.watch("loop timing");
-  links.watch("link stats");
-  fault_logs.watch("fault log");
-  reports.watch("service reports");
-  lists.watch("neighbour lists", "topology");
+  events.watch("events", {}, false);
+  timings.watch("loop timing", {}, false);
+  links.watch("link stats", {}, false);
+  fault_logs.watch("fault log", {}, false);
+  reports.watch("service reports", {}, false);
+  lists.watch("neighbour lists", "topology", false);
 }
 
 void end_reports::drain(spdlog::logger& log_to) {

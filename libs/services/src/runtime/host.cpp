@@ -62,15 +62,20 @@ struct component_host::impl {
 
   /// Data arrived for `s`: one host service runs its steps right here, on Cyclone's
   /// delivering thread (one thread hop less); several post to the one executor thread.
-  std::function<void()> on_data(slot& s) {
-    if (slots.size() == 1) return [this, &s] { kick(s); };
-    return [this, &s] {
-      if (!s.queued.exchange(true))
-        boost::asio::post(io, [this, &s] {
-          s.queued = false;
-          guarded(s, [this, &s] { drv->poll(s); });
-        });
+  std::function<void(bool)> on_data(slot& s) {
+    return [this, &s](bool step_input) {
+      if (slots.size() == 1 && step_input) return kick(s);
+      post_poll(s);
     };
+  }
+
+  /// Polls `s` on the executor thread (at most one poll queued).
+  void post_poll(slot& s) {
+    if (!s.queued.exchange(true))
+      boost::asio::post(io, [this, &s] {
+        s.queued = false;
+        guarded(s, [this, &s] { drv->poll(s); });
+      });
   }
 
   /// A host of one service runs its steps right on Cyclone's delivering thread (one
@@ -85,14 +90,7 @@ struct component_host::impl {
     // files, which must not happen inside a listener: those go to the executor thread.
     // The executor thread never polls from inside a listener: it gets here from a write of
     // its own (an event from a status handler) delivered locally, inside dds_write.
-    if (s.st != slot::state::running || std::this_thread::get_id() == executor_thread) {
-      if (!s.queued.exchange(true))
-        boost::asio::post(io, [this, &s] {
-          s.queued = false;
-          guarded(s, [this, &s] { drv->poll(s); });
-        });
-      return;
-    }
+    if (s.st != slot::state::running || std::this_thread::get_id() == executor_thread) return post_poll(s);
     while (s.again.load()) {
       if (s.waiters.load() > 0) return;  // the executor thread waits for it: it polls next (no starving it)
       std::unique_lock lock(s.m, std::try_to_lock);

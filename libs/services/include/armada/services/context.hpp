@@ -136,7 +136,7 @@ public:
   /// call into DDS. Status changes (liveliness, deadlines) run on `executor`.
   /// Throws armada::dds::error.
   run_context(run_env& env, std::string name, std::shared_ptr<spdlog::logger> log, boost::asio::any_io_executor executor,
-              std::function<void()> on_data);
+              std::function<void(bool step_input)> on_data);
   ~run_context();
   run_context(const run_context&) = delete;
   run_context& operator=(const run_context&) = delete;
@@ -188,8 +188,13 @@ public:
   /// the context's `on_data`. `what` names the stream in messages; `peer` names the
   /// service that writes what `e` reads: when its writers lose liveliness the event names
   /// it and `peer_lost(peer)` turns true until one is back.
-  /// `pending`, if given, is set on every data arrival before `on_data` runs.
-  void watch(const dds::entity& e, const std::string& what, const std::string& peer = {}, std::atomic<bool>* pending = nullptr);
+  /// `pending`, if given, is set on every data arrival before `on_data(step_input)` runs.
+  /// `step_input`: a step may wait for this reader's data. Only those may run a step on
+  /// Cyclone's delivering thread; the others (events, reports, lists, progress: topics a
+  /// process may also write itself) must not, or a step's write inside their listener
+  /// and another thread's write of the same topic would wait for each other.
+  void watch(const dds::entity& e, const std::string& what, const std::string& peer = {}, std::atomic<bool>* pending = nullptr,
+             bool step_input = true);
   /// A watched reader of `peer` had live writers and has none now.
   bool peer_lost(const std::string& peer) const;
   /// Rethrows the first exception a data handler threw.
@@ -220,7 +225,7 @@ private:
   std::vector<dds::topic<armada_ControllerDiagnostics>> diagnostics_topics_;
   std::vector<dds::topic<armada_LeaderState>> estimate_topics_;
   boost::asio::any_io_executor executor_;
-  std::function<void()> on_data_;
+  std::function<void(bool step_input)> on_data_;
   std::atomic<std::uint64_t> deadline_missed_{0};
   std::atomic<bool> streams_ended_{false};
   intake_counts intake_;

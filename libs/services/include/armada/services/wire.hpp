@@ -72,9 +72,10 @@ public:
   void record_to(tap_fn tap) { tap_ = std::move(tap); }
 
   /// Watches the reader (run_context::watch): its incidents are reported, and drain()
-  /// takes only after data arrived since the last drain.
-  void watch(const std::string& what, const std::string& peer = {}) {
-    ctx_->watch(reader_, what, peer, &pending_);
+  /// takes only after data arrived since the last drain. `step_input`: a step may wait for
+  /// its data (see run_context::watch); else its arrival never runs a step on the spot.
+  void watch(const std::string& what, const std::string& peer = {}, bool step_input = true) {
+    ctx_->watch(reader_, what, peer, &pending_, step_input);
     watched_ = true;
   }
 
