@@ -13,6 +13,17 @@ foreach(case lockstep_equals_simulate observer mixed_dof topology_change two_run
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_${case})
   set_tests_properties(e2e.dds.${case} PROPERTIES LABELS e2e TIMEOUT 600)
 endforeach()
+# The same with every service in a process of its own.
+foreach(case lockstep_equals_simulate observer mixed_dof topology_change two_runs faults)
+  set(name e2e.dds.${case}.per_service)
+  if(case STREQUAL "faults")
+    set(name e2e.faults.lossy_lockstep.per_service)
+  endif()
+  add_test(NAME ${name}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_run.py ${case} $<TARGET_FILE_DIR:armada>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_${case}_per_service --processes per-service)
+  set_tests_properties(${name} PROPERTIES LABELS e2e TIMEOUT 600)
+endforeach()
 add_test(NAME e2e.faults.lossy_lockstep
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_run.py faults $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_faults)

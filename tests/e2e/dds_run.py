@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """End-to-end tests of the DDS services with the real binaries on localhost.
 
-usage: dds_run.py CASE BIN_DIR SOURCE_DIR WORK_DIR
+usage: dds_run.py CASE BIN_DIR SOURCE_DIR WORK_DIR [--processes single|per-service]
 CASE: lockstep_equals_simulate | observer | mixed_dof | sweep_dds | topology_change | two_runs | late_follower | killed_service | bad_samples | realtime | faults
 """
 import csv
@@ -14,6 +14,8 @@ import sys
 import time
 
 case, bindir, src, work = sys.argv[1:5]
+# The layout of `armada run` (the default: every service in one process).
+processes = sys.argv[sys.argv.index("--processes") + 1] if "--processes" in sys.argv else "single"
 armada = os.path.join(bindir, "armada")
 paper = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
 os.makedirs(work, exist_ok=True)
@@ -33,7 +35,7 @@ def simulate(duration, out, scenario=paper):
 
 
 def run(out, *extra, timeout=300, scenario=paper):
-    return subprocess.run([armada, "run", scenario, "--out", out, "--no-progress", "--force", *extra], capture_output=True, text=True,
+    return subprocess.run([armada, "run", scenario, "--out", out, "--no-progress", "--force", "--processes", processes, *extra], capture_output=True, text=True,
                           timeout=timeout)
 
 
@@ -156,7 +158,7 @@ elif case == "topology_change":
 elif case == "two_runs":
     ref = simulate(3, os.path.join(work, "sim"))
     outs = [os.path.join(work, f"run{k}") for k in (1, 2)]
-    procs = [subprocess.Popen([armada, "run", paper, "--out", o, "--duration", "3", "--no-progress", "--force"],
+    procs = [subprocess.Popen([armada, "run", paper, "--out", o, "--duration", "3", "--no-progress", "--force", "--processes", processes],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for o in outs]
     for k, p in enumerate(procs):
         _, err = p.communicate(timeout=300)

@@ -346,7 +346,9 @@ elif case == "killed_logger":
     out_dir = os.path.join(work, "run")
     shutil.rmtree(out_dir, ignore_errors=True)
     mcap = os.path.join(out_dir, "run.mcap")
-    cmd = [armada, "run", scenario, "--mode", "lockstep", "--duration", "30", "--out", out_dir, "--no-progress"]
+    # The logger in a process of its own, so that it alone can be killed (SIGKILL).
+    cmd = [armada, "run", scenario, "--mode", "lockstep", "--duration", "30", "--out", out_dir, "--no-progress",
+           "--processes", "per-service"]
     print("$ " + " ".join(cmd), flush=True)
     log = open(os.path.join(work, "armada-run.log"), "w")
     run = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)

@@ -154,6 +154,7 @@ void run_context::progress(std::int64_t k, double t) {
 }
 
 bool run_context::peer_lost(const std::string& peer) const {
+  if (lost_peers_.load(std::memory_order_acquire) == 0) return false;  // the step path: nobody is lost
   std::lock_guard lock(peers_mutex_);
   for (const auto& w : peer_watches_)
     if (w.peer == peer && w.seen_alive && w.alive == 0) return true;
@@ -177,8 +178,11 @@ void run_context::watch(const dds::entity& e, const std::string& what, const std
           case dds::status_kind::liveliness_changed:
             if (pw) {
               std::lock_guard lock(peers_mutex_);
+              const bool was_lost = pw->seen_alive && pw->alive == 0;
               pw->alive = ev.current_count;
               pw->seen_alive = pw->seen_alive || ev.current_count > 0;
+              const bool is_lost = pw->seen_alive && pw->alive == 0;
+              if (is_lost != was_lost) lost_peers_.fetch_add(is_lost ? 1 : -1, std::memory_order_release);
             }
             // A writer whose process died goes "not alive", or vanishes with its participant's lease.
             if (ev.not_alive_count_change > 0 || ev.current_count_change < 0)

@@ -42,6 +42,8 @@ struct slot {
   steady_clock::time_point paced_at{};     // lockstep without the logger: the last paced step
   // Realtime: the tick timer and its wake-up lateness [us]; ticks without the inputs.
   std::unique_ptr<boost::asio::steady_timer> timer;
+  std::unique_ptr<boost::asio::steady_timer> batch_timer;  // batched polls (see host.cpp)
+  bool batched = false;
   std::vector<double> lateness_us;
   std::uint64_t missed = 0;
   int exit_code = 0;

@@ -65,9 +65,26 @@ struct component_host::impl {
   std::function<void(bool)> on_data(slot& s) {
     return [this, &s](bool step_input) {
       if (slots.size() == 1 && step_input) return kick(s);
+      if (s.batched) return post_batched_poll(s);
       post_poll(s);
     };
   }
+
+  /// A service that runs on its data (the logger) beside others is polled at most every
+  /// batch_period, so that it takes many samples per poll: nothing waits for it but the
+  /// progress window, hundreds of steps ahead.
+  void post_batched_poll(slot& s) {
+    if (s.queued.exchange(true)) return;
+    boost::asio::post(io, [this, &s] {
+      if (!s.batch_timer) s.batch_timer = std::make_unique<boost::asio::steady_timer>(io);
+      s.batch_timer->expires_after(batch_period);
+      s.batch_timer->async_wait([this, &s](const boost::system::error_code& ec) {
+        s.queued = false;
+        if (!ec) guarded(s, [this, &s] { drv->poll(s); });
+      });
+    });
+  }
+  static constexpr auto batch_period = std::chrono::microseconds(500);
 
   /// Polls `s` on the executor thread (at most one poll queued).
   void post_poll(slot& s) {
@@ -105,6 +122,7 @@ struct component_host::impl {
     s.ctx = std::make_unique<run_context>(env, s.name, s.log, io.get_executor(), on_data(s));
     s.c = make_component(*s.ctx);
     s.c->inputs().set_policy(drv->policy());
+    s.batched = slots.size() > 1 && !s.c->phase();
     if (env.lockstep() && s.name != "logger") s.progress = std::make_unique<run_progress>(*s.ctx);
     // Realtime: where the leader's announced start comes from (when it is not in this host).
     if (!env.lockstep())
@@ -121,6 +139,8 @@ struct component_host::impl {
   void destroy(slot& s) {
     if (s.timer) s.timer->cancel();
     s.timer.reset();
+    if (s.batch_timer) s.batch_timer->cancel();
+    s.batch_timer.reset();
     s.start_events.reset();
     s.progress.reset();
     s.c.reset();
@@ -191,7 +211,7 @@ struct component_host::impl {
   std::unique_ptr<run_env> owned_env;
   host_options hopt;
   run_env& env;
-  boost::asio::io_context io;
+  boost::asio::io_context io{1};  // one thread runs it: posts from that thread need no lock
   boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work;
   boost::asio::signal_set signals;
   std::unique_ptr<boost::asio::steady_timer> idle_timer;

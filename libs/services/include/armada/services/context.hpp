@@ -240,6 +240,7 @@ private:
     std::uint32_t alive = 0;
   };
   mutable std::mutex peers_mutex_;
+  std::atomic<int> lost_peers_{0};  // watches whose peer is lost now
   std::deque<peer_watch> peer_watches_;
 };
 
