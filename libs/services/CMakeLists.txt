@@ -6,7 +6,7 @@ add_library(armada_services STATIC
   src/runtime/host.cpp src/runtime/host_main.cpp
   src/leader/leader.cpp src/topology/topology.cpp src/plant/plant.cpp src/follower/follower.cpp
   src/logger/logger.cpp src/logger/parts.cpp src/logger/summary.cpp src/logger/analysis.cpp
-  src/orchestrator.cpp src/service_sets.cpp src/cyclone_config.cpp src/launch.cpp)
+  src/orchestrator.cpp src/run_watch.cpp src/service_sets.cpp src/cyclone_config.cpp src/launch.cpp)
 target_include_directories(armada_services PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(armada_services PUBLIC armada_dds armada_output armada_record armada_idl_text armada_asio spdlog::spdlog
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json armada_warnings)

@@ -37,6 +37,9 @@ struct set_options {
   std::string bin_dir;     ///< where the armada-* executables are
 };
 
+/// The folder of this executable (where the armada-* executables are).
+std::string self_dir();
+
 /// Every service its own process (fork + exec of armada-SERVICE), output in logs/.
 std::unique_ptr<service_set> start_processes(const set_options& o);
 /// Every service in one component host on a thread of this process, sharing `env`.

@@ -1,0 +1,256 @@
+// `armada run` / `armada launch` on one host: start the services (in one process or each in
+// its own), then watch the run to its end: progress, errors, injected crashes, signals.
+#include <signal.h>
+#include <unistd.h>
+
+#include <boost/asio/io_context.hpp>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <thread>
+
+#include "armada/services/orchestrator.hpp"
+#include "armada/services/wire.hpp"
+#include "service_sets.hpp"
+
+namespace armada::svc {
+
+namespace {
+
+namespace fs = std::filesystem;
+using clock_type = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+std::atomic<int> g_signal{0};
+extern "C" void on_signal(int sig) { g_signal.store(sig); }
+
+/// Realtime: the loop timing of the paced services, from the summary the logger wrote.
+void print_timing(std::ostream& out, const fs::path& summary) {
+  try {
+    std::ifstream in(summary);
+    const auto doc = nlohmann::json::parse(in);
+    const auto& run = doc.at("run");
+    if (!run.contains("timing")) return;
+    double p50 = 0, p99 = 0, mx = 0;
+    std::size_t n = 0;
+    for (const auto& t : run.at("timing")) {
+      p50 = std::max(p50, t.at("lateness_p50_us").get<double>());
+      p99 = std::max(p99, t.at("lateness_p99_us").get<double>());
+      mx = std::max(mx, t.at("lateness_max_us").get<double>());
+      ++n;
+    }
+    out << "loop timing of " << n << " paced services (worst of each): wake-up lateness p50 " << std::fixed
+        << std::setprecision(0) << p50 << " us, p99 " << p99 << " us, max " << mx << " us; deadline misses "
+        << run.value("deadline_missed", std::uint64_t{0}) << "\n";
+  } catch (const std::exception& e) {
+    out << "no loop timing in " << summary.string() << ": " << e.what() << "\n";
+  }
+}
+
+/// A lockstep run that is not exact says so loudly, with summary.json's reasons.
+void print_inexact(std::ostream& err, const fs::path& summary) {
+  err << "NOT EXACT: this lockstep run is not what it claims (summary.json run.exact is false):\n";
+  try {
+    std::ifstream in(summary);
+    const auto doc = nlohmann::json::parse(in);
+    for (const auto& r : doc.at("run").at("exactness").at("reasons")) err << "  - " << r.get<std::string>() << "\n";
+  } catch (const std::exception& e) {
+    err << "  (no reasons in " << summary.string() << ": " << e.what() << ")\n";
+  }
+}
+
+/// The orchestrator's view of a run: its events and progress, the crashes to inject.
+class run_watch {
+public:
+  run_watch(const run_command_options& o, const scenario& sc, const service_plan& plan, run_env& env)
+      : o_(o), sc_(sc), plan_(plan),
+        ctx_(env, "orchestrator", spdlog::default_logger(), no_status_.get_executor(), {}),
+        events_(ctx_, ctx_.events_topic, env.events_qos(), "events", 64, false),
+        progress_(ctx_, ctx_.progress_topic, env.progress_qos(), "progress", 8, false),
+        tty_(isatty(2)) {
+    for (const crash_spec& c : sc.crashes)
+      if (here(c.service)) crashes_.push_back({c});
+  }
+  bool here(const std::string& name) const {
+    return std::find(plan_.services.begin(), plan_.services.end(), name) != plan_.services.end();
+  }
+  /// Killed by the scenario and not yet restarted: its exit is no failure.
+  bool crashed_on_purpose(const std::string& name) const {
+    return std::any_of(crashes_.begin(), crashes_.end(), [&](const pending_crash& p) { return p.spec.service == name && p.killed && !p.restarted; });
+  }
+
+  /// Takes progress and events: simulated time, the realtime start, the logger's end, errors.
+  void drain() {
+    progress_.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
+      if (e.header.sender_id == logger_sender) sim_t_ = e.value;
+      return std::nullopt;
+    });
+    events_.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
+      if (e.header.sender_id == leader_sender && e.kind == armada_EVENT_STARTED && e.value > 0 && !start_epoch_) start_epoch_ = e.value;
+      if (e.header.sender_id == logger_sender && e.kind == armada_EVENT_STOPPED) logger_stopped_ = true;
+      if (e.kind == armada_EVENT_ERROR) std::cerr << (tty_ ? "\r" : "") << "service " << e.service << ": " << e.text << "\n";
+      return std::nullopt;
+    });
+  }
+
+  /// Injected crashes (scenario faults.crashes): killed when the run reaches `at`,
+  /// restarted (as a restart) `restart_after` wall seconds later.
+  void inject_crashes(service_set& set) {
+    for (pending_crash& p : crashes_) {
+      const std::string& name = p.spec.service;
+      if (!p.killed && sim_t_ >= p.spec.at.seconds() && !set.status(name)) {
+        set.kill(name);
+        p.killed = true;
+        p.killed_at = clock_type::now();
+        ctx_.event(armada_EVENT_CRASH_INJECTED, fmt::format("killed {} at t = {:.3f} s", name, sim_t_), 0, sim_t_, 0, name);
+        std::cerr << (tty_ ? "\r" : "") << "fault: killed " << name << " at t = " << std::fixed << std::setprecision(2) << sim_t_
+                  << " s" << (p.spec.restart_after ? "" : " (no restart)") << "\n";
+      }
+      if (p.killed && !p.restarted && p.spec.restart_after &&
+          clock_type::now() - p.killed_at >= std::chrono::duration<double>(*p.spec.restart_after)) {
+        set.restart(name, start_epoch_);
+        p.restarted = true;
+        const double down = std::chrono::duration<double>(clock_type::now() - p.killed_at).count();
+        ctx_.event(armada_EVENT_RESTARTED, fmt::format("restarted {} after {:.3f} s", name, down), 0, down, 0, name);
+        std::cerr << (tty_ ? "\r" : "") << "fault: restarted " << name << " after " << std::setprecision(2) << down << " s\n";
+      }
+    }
+  }
+
+  /// Whether the run is over, and if a service failed (named on stderr).
+  enum class verdict { running, ended, failed };
+  verdict check(service_set& set, std::ostream& out) {
+    if (here("logger") && !crashed_on_purpose("logger") && set.status("logger")) return verdict::ended;
+    if (!here("logger") && logger_stopped_) {
+      out << "the logger announced the end of the run: stopping the services of this host\n";
+      return verdict::ended;
+    }
+    bool all_ended = true, failed = false;
+    for (const std::string& name : plan_.services) {
+      const std::optional<int> st = set.status(name);
+      all_ended = all_ended && st.has_value();
+      if (st && *st != 0 && !crashed_on_purpose(name)) {
+        std::cerr << (tty_ ? "\n" : "") << "service " << name << " exited with status " << *st << " (see " << set.log_of(name).string()
+                  << ")\n";
+        failed = true;
+      }
+    }
+    if (failed) return verdict::failed;
+    return !here("logger") && all_ended ? verdict::ended : verdict::running;
+  }
+
+  void print_progress(clock_type::time_point t0) {
+    const auto now = clock_type::now();
+    if (!o_.progress || now - last_print_ < 500ms) return;
+    last_print_ = now;
+    const double total = sc_.sim.duration.seconds();
+    const double wall = std::chrono::duration<double>(now - t0).count();
+    const double rtf = wall > 0 ? sim_t_ / wall : 0;
+    std::cerr << (tty_ ? "\r" : "") << "t = " << std::fixed << std::setprecision(2) << sim_t_ << " / " << total << " s, "
+              << std::setprecision(1) << rtf << "x real time, ETA "
+              << (rtf > 0 ? std::to_string(static_cast<int>((total - sim_t_) / rtf)) + " s" : std::string("?")) << (tty_ ? "   " : "\n")
+              << std::flush;
+  }
+  bool tty() const { return tty_; }
+
+private:
+  struct pending_crash {
+    crash_spec spec;
+    bool killed = false, restarted = false;
+    clock_type::time_point killed_at{};
+  };
+  const run_command_options& o_;
+  const scenario& sc_;
+  const service_plan& plan_;
+  boost::asio::io_context no_status_;  // it watches no statuses
+  run_context ctx_;
+  inbox<armada_ServiceEvent> events_, progress_;
+  std::vector<pending_crash> crashes_;
+  double sim_t_ = 0;
+  bool logger_stopped_ = false;       // the logger (on another host) announced the end of the run
+  std::optional<double> start_epoch_;  // realtime: the leader's announced start
+  clock_type::time_point last_print_{};
+  bool tty_;
+};
+
+/// After the run: the exit code from every service's status (the logger's 5: complete,
+/// but not exact).
+int final_code(service_set& set, const service_plan& plan, const run_watch& w, bool& inexact) {
+  int rc = 0;
+  for (const std::string& name : plan.services) {
+    const int st = set.status(name).value_or(0);
+    if (name == "logger" && st == 5) {
+      inexact = true;
+    } else if (st != 0 && st != 128 + SIGTERM && !w.crashed_on_purpose(name)) {
+      std::cerr << "service " << name << " exited with status " << st << " (see " << set.log_of(name).string() << ")\n";
+      rc = 1;
+    }
+  }
+  return rc == 0 && inexact ? 3 : rc;
+}
+
+}  // namespace
+
+int run_services(const run_command_options& o, const scenario& sc, const service_plan& plan, std::ostream& out) {
+  service_options so = plan.so;
+  so.out_dir = o.out_dir;  // the logger's, also when it runs in this process
+  so.record = o.record;
+  const fs::path dir(o.out_dir);
+  fs::create_directories(dir / "logs");
+  // How long a service may take to stop on SIGTERM before it is killed: its peers notice a
+  // dead one within the lease anyway.
+  const auto grace = std::chrono::milliseconds(static_cast<std::int64_t>(1000 * std::min(5.0, o.lease + 1.0)));
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  // With DDS Security the orchestrator is a participant of its own identity ("orchestrator").
+  ::setenv("ARMADA_SERVICE", "orchestrator", 1);
+  run_env env(so);
+  run_watch watch(o, sc, plan, env);
+  const set_options set_opts{plan.services, so, to_string(sc.mode), dir, o.bin_dir.empty() ? self_dir() : o.bin_dir};
+  std::unique_ptr<service_set> set = plan.layout == process_layout::single ? start_in_process(set_opts, env) : start_processes(set_opts);
+  out << "run " << so.run_id << ": " << plan.services.size() << " services" << (plan.host.empty() ? "" : " on host " + plan.host) << " ("
+      << (plan.layout == process_layout::single ? "one process" : "a process each") << ") on domain " << so.domain << ", partition "
+      << so.partition << ", mode " << to_string(sc.mode) << "; logs in " << (dir / "logs").string() << "\n"
+      << std::flush;  // a script reads the run id, domain and partition from this line while the run goes on
+  const auto t0 = clock_type::now();
+  int rc = 0;
+  while (true) {
+    watch.drain();
+    watch.inject_crashes(*set);
+    if (const int sig = g_signal.load()) {  // SIGINT/SIGTERM to this process (nothing else in it handles them)
+      std::cerr << (watch.tty() ? "\n" : "") << "interrupted (" << strsignal(sig) << "): stopping every service\n";
+      set->stop_all(grace);
+      rc = 128 + sig;
+      break;
+    }
+    const auto v = watch.check(*set, out);
+    if (v != run_watch::verdict::running) {
+      set->stop_all(grace);
+      rc = v == run_watch::verdict::failed ? 1 : 0;
+      break;
+    }
+    watch.print_progress(t0);
+    std::this_thread::sleep_for(plan.layout == process_layout::single ? 20ms : 100ms);
+  }
+  bool inexact = false;
+  if (rc == 0) rc = final_code(*set, plan, watch, inexact);
+  set.reset();
+  const double wall = std::chrono::duration<double>(clock_type::now() - t0).count();
+  if (o.progress && watch.tty()) std::cerr << "\n";
+  if (rc == 0 && sc.mode != time_mode::lockstep && watch.here("logger")) print_timing(out, dir / "summary.json");
+  if (inexact) print_inexact(std::cerr, dir / "summary.json");
+  out << (rc == 0 ? "completed" : rc == 3 ? "completed, NOT EXACT" : "FAILED") << " in " << std::fixed << std::setprecision(2) << wall
+      << " s wall; outputs in " << dir.string() << "\n";
+  return rc;
+}
+
+}  // namespace armada::svc
