@@ -64,15 +64,15 @@ struct component_host::impl {
   /// delivering thread (one thread hop less); several post to the one executor thread.
   std::function<void(bool)> on_data(slot& s) {
     return [this, &s](bool step_input) {
-      if (slots.size() == 1 && step_input) return kick(s);
       if (s.batched) return post_batched_poll(s);
+      if (slots.size() == 1 && step_input) return kick(s);
       post_poll(s);
     };
   }
 
-  /// A service that runs on its data (the logger) beside others is polled at most every
-  /// batch_period, so that it takes many samples per poll: nothing waits for it but the
-  /// progress window, hundreds of steps ahead.
+  /// A service that runs on its data (the logger) is polled at most every batch_period, on
+  /// the executor thread, so that it takes many samples per poll: nothing waits for it but
+  /// the progress window, over a hundred steps ahead.
   void post_batched_poll(slot& s) {
     if (s.queued.exchange(true)) return;
     boost::asio::post(io, [this, &s] {
@@ -84,7 +84,7 @@ struct component_host::impl {
       });
     });
   }
-  static constexpr auto batch_period = std::chrono::microseconds(500);
+  static constexpr auto batch_period = std::chrono::milliseconds(1);
 
   /// Polls `s` on the executor thread (at most one poll queued).
   void post_poll(slot& s) {
@@ -122,7 +122,7 @@ struct component_host::impl {
     s.ctx = std::make_unique<run_context>(env, s.name, s.log, io.get_executor(), on_data(s));
     s.c = make_component(*s.ctx);
     s.c->inputs().set_policy(drv->policy());
-    s.batched = slots.size() > 1 && !s.c->phase();
+    s.batched = !s.c->phase();
     if (env.lockstep() && s.name != "logger") s.progress = std::make_unique<run_progress>(*s.ctx);
     // Realtime: where the leader's announced start comes from (when it is not in this host).
     if (!env.lockstep())
