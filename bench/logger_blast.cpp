@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
     const std::size_t N = ctx.sc().sim.followers.size();
     const std::int64_t K = ctx.steps();
     const auto q = env.state_qos();
-    dds::writer<armada_LeaderState> wl(ctx.pub(), ctx.leader_topic, q);
+    dds::writer<armada_LeaderState> wl(ctx.pub(), ctx.leader_topic(), q);
     std::vector<dds::writer<armada_JointState>> wj;
     std::vector<dds::writer<armada_EndEffectorState>> we;
     std::vector<dds::writer<armada_TorqueCommand>> wt;

@@ -6,8 +6,10 @@ set_tests_properties(e2e.simulate_outputs PROPERTIES LABELS e2e TIMEOUT 300)
 
 add_executable(armada_inject armada_inject.cpp)
 target_link_libraries(armada_inject PRIVATE armada_services CLI11::CLI11 armada_warnings)
+add_executable(armada_forge armada_forge.cpp)
+target_link_libraries(armada_forge PRIVATE armada_services CLI11::CLI11 armada_warnings)
 
-foreach(case lockstep_equals_simulate observer mixed_dof topology_change two_runs late_follower killed_service bad_samples realtime)
+foreach(case lockstep_equals_simulate observer mixed_dof topology_change two_runs late_follower killed_service bad_samples realtime forged)
   add_test(NAME e2e.dds.${case}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_run.py ${case} $<TARGET_FILE_DIR:armada>
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_${case})

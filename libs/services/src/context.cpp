@@ -105,34 +105,24 @@ run_context::run_context(run_env& env, std::string name, std::shared_ptr<spdlog:
       pp_(env.domain()),
       pub_(pp_, partition_of(env.options())),
       sub_(pp_, partition_of(env.options())),
-      leader_topic(pp_),
-      neighbours_topic(pp_),
-      events_topic(pp_),
-      timing_topic(pp_),
-      link_stats_topic(pp_),
-      fault_log_topic(pp_),
-      report_topic(pp_),
-      progress_topic(pp_, "RunProgress"),
       executor_(std::move(executor)),
       on_data_(std::move(on_data)) {
-  for (std::size_t i = 1; i <= sc().sim.followers.size(); ++i) {
-    const std::string suffix = std::string("_").append(std::to_string(i));
-    ee_topics_.emplace_back(pp_, "EndEffectorState" + suffix);
-    joint_topics_.emplace_back(pp_, "JointState" + suffix);
-    torque_topics_.emplace_back(pp_, "TorqueCommand" + suffix);
-    diagnostics_topics_.emplace_back(pp_, "ControllerDiagnostics" + suffix);
-    estimate_topics_.emplace_back(pp_, "LeaderEstimate" + suffix);
-  }
+  const std::size_t n = sc().sim.followers.size();
+  ee_topics_.resize(n);
+  joint_topics_.resize(n);
+  torque_topics_.resize(n);
+  diagnostics_topics_.resize(n);
+  estimate_topics_.resize(n);
   // Every writer this service needs at its end exists from the start: DDS entities must not
   // be created from inside a listener, where a host of one service runs its steps.
-  events_.emplace(pub_, events_topic, env.events_qos());
+  events_.emplace(pub_, events_topic(), env.events_qos());
   auto writes = [&](const char* topic) {
     const topic_entry* t = cat().find_topic(topic);
     return t && std::find(t->writers.begin(), t->writers.end(), name_) != t->writers.end();
   };
-  if (writes("RunProgress")) progress_writer_.emplace(pub_, progress_topic, env.progress_qos());
-  if (writes("LoopTiming")) timing_writer_.emplace(pub_, timing_topic, env.report_qos());
-  if (writes("ServiceReport")) report_writer_.emplace(pub_, report_topic, env.report_qos());
+  if (writes("RunProgress")) progress_writer_.emplace(pub_, progress_topic(), env.progress_qos());
+  if (writes("LoopTiming")) timing_writer_.emplace(pub_, timing_topic(), env.report_qos());
+  if (writes("ServiceReport")) report_writer_.emplace(pub_, report_topic(), env.report_qos());
 }
 
 run_context::~run_context() { listeners_.clear(); }

@@ -15,8 +15,8 @@ public:
   /// `on`: the scenario has faults (else nothing is written).
   fault_log(run_context& ctx, std::uint32_t id, bool on) : ctx_(&ctx), id_(id) {
     if (!on) return;
-    w_.emplace(ctx.pub(), ctx.fault_log_topic, ctx.env().fault_log_qos());
-    stats_writer_.emplace(ctx.pub(), ctx.link_stats_topic, ctx.env().report_qos(32));
+    w_.emplace(ctx.pub(), ctx.fault_log_topic(), ctx.env().fault_log_qos());
+    stats_writer_.emplace(ctx.pub(), ctx.link_stats_topic(), ctx.env().report_qos(32));
   }
   /// Writers to match before the first step (none without faults).
   const dds::writer<armada_LinkFaultLog>* writer() const { return w_ ? &*w_ : nullptr; }

@@ -32,7 +32,7 @@ public:
     // With the distributed leader observer a follower with b_i = 0 (in every topology
     // version) never subscribes to the leader: it estimates it from its neighbours.
     if (ctx.cat().reads(ctx.name(), "LeaderState")) {
-      leaders_.emplace(ctx, ctx.leader_topic, ctx.env().state_qos(), "leader", 256);
+      leaders_.emplace(ctx, ctx.leader_topic(), ctx.env().state_qos(), "leader", 256);
       leaders_->watch("leader state", "leader");
       leader_.emplace(inputs_, "the leader state", "leader", "", [this](std::int64_t k) { return uses_leader(k); });
     }

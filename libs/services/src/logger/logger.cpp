@@ -15,7 +15,7 @@ public:
         dir_(ctx.options().out_dir),
         K_(ctx.steps()),
         all_(ctx.env().recording_qos()),
-        leaders_(ctx, ctx.leader_topic, all_, "leader", 512),
+        leaders_(ctx, ctx.leader_topic(), all_, "leader", 512),
         lq_(inputs_, "the leader state", "leader"),
         reports_(ctx) {
     if (dir_.empty()) throw input_error("the logger needs --out DIR");

@@ -42,12 +42,12 @@ void logged_robot::drain() {
 }
 
 end_reports::end_reports(run_context& ctx)
-    : events(ctx, ctx.events_topic, ctx.env().events_qos(), "events", 64, false),
-      timings(ctx, ctx.timing_topic, ctx.env().report_qos(), "timing", 64, false),
-      links(ctx, ctx.link_stats_topic, ctx.env().report_qos(32), "link stats", 64, false),
-      fault_logs(ctx, ctx.fault_log_topic, ctx.env().fault_log_qos(), "fault log", 16, false),
-      reports(ctx, ctx.report_topic, ctx.env().report_qos(), "service reports", 64, false),
-      lists(ctx, ctx.neighbours_topic, ctx.env().durable_qos(), "neighbours", 64, false) {
+    : events(ctx, ctx.events_topic(), ctx.env().events_qos(), "events", 64, false),
+      timings(ctx, ctx.timing_topic(), ctx.env().report_qos(), "timing", 64, false),
+      links(ctx, ctx.link_stats_topic(), ctx.env().report_qos(32), "link stats", 64, false),
+      fault_logs(ctx, ctx.fault_log_topic(), ctx.env().fault_log_qos(), "fault log", 16, false),
+      reports(ctx, ctx.report_topic(), ctx.env().report_qos(), "service reports", 64, false),
+      lists(ctx, ctx.neighbours_topic(), ctx.env().durable_qos(), "neighbours", 64, false) {
   events.watch("events", {}, false);
   timings.watch("loop timing", {}, false);
   links.watch("link stats", {}, false);

@@ -156,25 +156,26 @@ public:
   dds::participant& participant() { return pp_; }
   dds::publisher& pub() { return pub_; }
   dds::subscriber& sub() { return sub_; }
-  // Per-robot streams have one topic per robot ("JointState_3"), so a sample travels only
-  // to the services that need it, not to every reader of the type.
-  dds::topic<armada_LeaderState> leader_topic;
-  dds::topic<armada_NeighbourList> neighbours_topic;
-  dds::topic<armada_ServiceEvent> events_topic;
-  dds::topic<armada_LoopTiming> timing_topic;
-  dds::topic<armada_LinkStats> link_stats_topic;
-  dds::topic<armada_LinkFaultLog> fault_log_topic;
-  dds::topic<armada_ServiceReport> report_topic;
+  // The run's topics, each made on first use (a participant makes only those its service
+  // reads or writes: every topic costs type lookups). Per-robot streams have one topic per
+  // robot ("JointState_3"), so a sample travels only to the services that need it.
+  dds::topic<armada_LeaderState>& leader_topic() { return make(leader_topic_); }
+  dds::topic<armada_NeighbourList>& neighbours_topic() { return make(neighbours_topic_); }
+  dds::topic<armada_ServiceEvent>& events_topic() { return make(events_topic_); }
+  dds::topic<armada_LoopTiming>& timing_topic() { return make(timing_topic_); }
+  dds::topic<armada_LinkStats>& link_stats_topic() { return make(link_stats_topic_); }
+  dds::topic<armada_LinkFaultLog>& fault_log_topic() { return make(fault_log_topic_); }
+  dds::topic<armada_ServiceReport>& report_topic() { return make(report_topic_); }
   /// The logger's progress (ServiceEvent, see idl/armada.idl): durable, one sample.
-  dds::topic<armada_ServiceEvent> progress_topic;
-  dds::topic<armada_EndEffectorState>& ee_topic(int id) { return ee_topics_.at(static_cast<std::size_t>(id - 1)); }
-  dds::topic<armada_JointState>& joint_topic(int id) { return joint_topics_.at(static_cast<std::size_t>(id - 1)); }
-  dds::topic<armada_TorqueCommand>& torque_topic(int id) { return torque_topics_.at(static_cast<std::size_t>(id - 1)); }
+  dds::topic<armada_ServiceEvent>& progress_topic() { return make(progress_topic_, "RunProgress"); }
+  dds::topic<armada_EndEffectorState>& ee_topic(int id) { return make(robot(ee_topics_, id), "EndEffectorState", id); }
+  dds::topic<armada_JointState>& joint_topic(int id) { return make(robot(joint_topics_, id), "JointState", id); }
+  dds::topic<armada_TorqueCommand>& torque_topic(int id) { return make(robot(torque_topics_, id), "TorqueCommand", id); }
   dds::topic<armada_ControllerDiagnostics>& diagnostics_topic(int id) {
-    return diagnostics_topics_.at(static_cast<std::size_t>(id - 1));
+    return make(robot(diagnostics_topics_, id), "ControllerDiagnostics", id);
   }
   /// Follower id's leader estimate (LeaderState, see idl/armada.idl).
-  dds::topic<armada_LeaderState>& estimate_topic(int id) { return estimate_topics_.at(static_cast<std::size_t>(id - 1)); }
+  dds::topic<armada_LeaderState>& estimate_topic(int id) { return make(robot(estimate_topics_, id), "LeaderEstimate", id); }
 
   /// Publishes a ServiceEvent and logs it.
   void event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related = 0, double value = 0.0,
@@ -219,11 +220,38 @@ public:
   armada_SampleHeader header(std::int64_t k) const;
 
 private:
-  std::vector<dds::topic<armada_EndEffectorState>> ee_topics_;
-  std::vector<dds::topic<armada_JointState>> joint_topics_;
-  std::vector<dds::topic<armada_TorqueCommand>> torque_topics_;
-  std::vector<dds::topic<armada_ControllerDiagnostics>> diagnostics_topics_;
-  std::vector<dds::topic<armada_LeaderState>> estimate_topics_;
+  template <class T>
+  dds::topic<T>& make(std::optional<dds::topic<T>>& t) {
+    if (!t) t.emplace(pp_);
+    return *t;
+  }
+  template <class T>
+  dds::topic<T>& make(std::optional<dds::topic<T>>& t, const std::string& name) {
+    if (!t) t.emplace(pp_, name);
+    return *t;
+  }
+  template <class T>
+  dds::topic<T>& make(std::optional<dds::topic<T>>& t, const char* stem, int id) {
+    if (!t) t.emplace(pp_, std::string(stem) + "_" + std::to_string(id));
+    return *t;
+  }
+  /// Robot id's slot (1..N); throws std::out_of_range for another id.
+  template <class T>
+  std::optional<dds::topic<T>>& robot(std::vector<std::optional<dds::topic<T>>>& v, int id) {
+    return v.at(static_cast<std::size_t>(id - 1));
+  }
+  std::optional<dds::topic<armada_LeaderState>> leader_topic_;
+  std::optional<dds::topic<armada_NeighbourList>> neighbours_topic_;
+  std::optional<dds::topic<armada_ServiceEvent>> events_topic_, progress_topic_;
+  std::optional<dds::topic<armada_LoopTiming>> timing_topic_;
+  std::optional<dds::topic<armada_LinkStats>> link_stats_topic_;
+  std::optional<dds::topic<armada_LinkFaultLog>> fault_log_topic_;
+  std::optional<dds::topic<armada_ServiceReport>> report_topic_;
+  std::vector<std::optional<dds::topic<armada_EndEffectorState>>> ee_topics_;
+  std::vector<std::optional<dds::topic<armada_JointState>>> joint_topics_;
+  std::vector<std::optional<dds::topic<armada_TorqueCommand>>> torque_topics_;
+  std::vector<std::optional<dds::topic<armada_ControllerDiagnostics>>> diagnostics_topics_;
+  std::vector<std::optional<dds::topic<armada_LeaderState>>> estimate_topics_;
   boost::asio::any_io_executor executor_;
   std::function<void(bool step_input)> on_data_;
   std::atomic<std::uint64_t> deadline_missed_{0};
