@@ -6,6 +6,16 @@
 
 namespace armada {
 
+const char* to_string(plant_engine_kind e) { return e == plant_engine_kind::builtin ? "builtin" : "mujoco"; }
+const char* to_string(plant_integrator i) {
+  switch (i) {
+    case plant_integrator::rk4: return "RK4";
+    case plant_integrator::euler: return "Euler";
+    case plant_integrator::implicit: return "implicit";
+  }
+  return "?";
+}
+
 plant::plant(const planar_arm& model, Eigen::VectorXd theta, Eigen::VectorXd q0, Eigen::VectorXd qd0)
     : model_(&model), theta_(std::move(theta)), ws_(model) {
   const int n = model.dof();

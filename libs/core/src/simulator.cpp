@@ -23,13 +23,28 @@ void validate_timing(sim_duration step, sim_duration substep, sim_duration durat
   if (duration % step != 0) throw input_error("time.duration must be a whole multiple of time.step");
 }
 
+std::unique_ptr<plant_engine> make_builtin_plant(const follower_setup& s, const planar_arm& model) {
+  if (s.plant.engine != plant_engine_kind::builtin)
+    throw input_error("follower " + std::to_string(s.id) + ": plant engine " + to_string(s.plant.engine) +
+                      " needs a plant factory (simulation_config::make_plant, e.g. armada_plants' make_plant)");
+  if (s.plant.integrator != plant_integrator::rk4)
+    throw input_error("follower " + std::to_string(s.id) + ": the builtin plant integrates with RK4 only, not " +
+                      to_string(s.plant.integrator));
+  return std::make_unique<plant>(model, model.theta(s.arm), s.q0, s.qd0);
+}
+
 struct simulator::follower {
-  follower(const follower_setup& s, const Eigen::Vector2d& gravity)
-      : id(s.id), model(link_lengths(s.arm), gravity), plant_(model, model.theta(s.arm), s.q0, s.qd0),
-        ctrl(model, s.controller, s.theta_hat0), ws(model), J(2, model.dof()) {}
+  follower(const follower_setup& s, const Eigen::Vector2d& gravity, const plant_factory& make_plant)
+      : id(s.id), model(link_lengths(s.arm), gravity), plant_ptr(make_plant ? make_plant(s, model) : make_builtin_plant(s, model)),
+        plant_(*plant_ptr), ctrl(model, s.controller, s.theta_hat0), ws(model), J(2, model.dof()) {
+    if (plant_.dof() != model.dof())
+      throw input_error("follower " + std::to_string(id) + ": the plant has " + std::to_string(plant_.dof()) + " joints, the arm " +
+                        std::to_string(model.dof()));
+  }
   int id;
   planar_arm model;
-  plant plant_;
+  std::unique_ptr<plant_engine> plant_ptr;
+  plant_engine& plant_;
   adaptive_controller ctrl;
   arm_workspace ws;
   Eigen::MatrixXd J;
@@ -61,7 +76,7 @@ simulator::simulator(const simulation_config& cfg)
     if (g.size() != graph_.size()) throw input_error("a graph change must keep the number of followers");
   }
   for (std::size_t i = 0; i < cfg.followers.size(); ++i) {
-    f_.push_back(std::make_unique<follower>(cfg.followers[i], cfg.gravity));
+    f_.push_back(std::make_unique<follower>(cfg.followers[i], cfg.gravity, cfg.make_plant));
     if (cfg.faults.any()) f_.back()->links.emplace(cfg.followers[i].id, cfg_.faults, cfg.followers[i].missing, cfg.step);
   }
   setup_observers();

@@ -12,6 +12,7 @@
 /// Followers with b_i = 0 then never read the leader.
 /// The services run the same objects over DDS; only the transport differs.
 #include <Eigen/Core>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -37,7 +38,17 @@ struct follower_setup {
   /// Set: the distributed leader observer (observer.hpp) replaces the leader sample in the
   /// law. Given for every follower or for none; needs a leader with an exosystem.
   std::optional<observer_gains> observer;
+  plant_spec plant;  ///< which engine integrates this arm (builtin RK4 by default)
 };
+
+/// Builds the plant of one follower from its setup (arm, plant spec, q0, qd0) and the
+/// model the simulator made of it (lengths and gravity; it outlives the plant). Throws
+/// input_error for a spec it cannot build. libs/plants' `make_plant` is one.
+using plant_factory = std::function<std::unique_ptr<plant_engine>(const follower_setup&, const planar_arm&)>;
+
+/// The builtin engine for a follower whose `plant.engine` is builtin (RK4); throws
+/// input_error for any other engine or integrator (naming the follower).
+std::unique_ptr<plant_engine> make_builtin_plant(const follower_setup& s, const planar_arm& model);
 
 /// A new graph from simulated time `at` on (a multiple of the exchange step).
 struct graph_change {
@@ -57,6 +68,8 @@ struct simulation_config {
   std::vector<follower_setup> followers;
   std::vector<graph_change> graph_changes;  ///< in increasing `at`; each keeps a spanning tree
   fault_config faults;                      ///< communication faults on the links (none by default)
+  /// Builds each follower's plant; empty: make_builtin_plant (engine builtin only).
+  plant_factory make_plant;
 };
 
 /// x = f(q), xdot = J(q) qd. The one function every transport uses for the end-effector
