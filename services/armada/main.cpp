@@ -89,6 +89,12 @@ int main(int argc, char** argv) {
   bool sweep_dds = false;
   sweepc->add_flag("--dds", sweep_dds, "Run each cell over DDS (armada run, lockstep), one after another");
 
+  armada::mjcf_command_options mjcf;
+  auto* mjcfc = app.add_subcommand("mjcf", "Write the MuJoCo model (MJCF) generated for one follower of a scenario");
+  mjcfc->add_option("scenario", mjcf.scenario_path, "Scenario file (YAML)")->required();
+  mjcfc->add_option("--follower", mjcf.follower, "Follower id (1..N)")->required();
+  mjcfc->add_option("--out", mjcf.out_file, "The MJCF file to write")->required();
+
   std::string export_mcap, export_dir;
   auto* exportc = app.add_subcommand("export", "Write one tidy CSV per topic of a recording (run.mcap)");
   exportc->add_option("recording", export_mcap, "The run's MCAP file")->required()->check(CLI::ExistingFile);
@@ -154,6 +160,7 @@ int main(int argc, char** argv) {
       return armada::sweep_command(sw, std::cout);
     }
     if (*reportc) return armada::report_command(report_mcap, report_html, std::cout);
+    if (*mjcfc) return armada::mjcf_command(mjcf, std::cout);
     if (*compare) {
       const auto dash = seeds.find('-');
       if (dash == std::string::npos) throw armada::input_error("--seeds must look like A-B, got '" + seeds + "'");

@@ -39,3 +39,8 @@ add_test(NAME faults.crash.follower-3_realtime
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_run.py follower-3 $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_follower-3_realtime --realtime)
 set_tests_properties(faults.crash.follower-3_realtime PROPERTIES LABELS "e2e;faults" TIMEOUT 300 RUN_SERIAL TRUE)
+# MuJoCo plants through validate, mjcf, simulate, sweep and compare (short runs, in-process).
+add_test(NAME e2e.mujoco_commands
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/mujoco_commands.py $<TARGET_FILE:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mujoco_commands)
+set_tests_properties(e2e.mujoco_commands PROPERTIES LABELS e2e TIMEOUT 300)

@@ -10,6 +10,7 @@
 
 #include "armada/error.hpp"
 #include "armada/graph.hpp"
+#include "armada/plants.hpp"
 #include "armada/recorder.hpp"
 #include "armada/scenario.hpp"
 #include "armada/simulator.hpp"
@@ -68,7 +69,11 @@ int validate_command(const std::string& path, std::ostream& out) {
   out << "  followers: " << g.size() << "\n";
   for (const auto& f : sc.sim.followers)
     out << "    " << f.id << ": " << f.arm.links.size() << " links, controller " << to_string(f.controller.term)
-        << (f.controller.adapt ? ", adaptive" : ", adaptation off") << "\n";
+        << (f.controller.adapt ? ", adaptive" : ", adaptation off") << ", plant " << to_string(f.plant.engine)
+        << (f.plant.engine == plant_engine_kind::mujoco ? (f.plant.model.empty() ? " (generated model, " : " (" + f.plant.model + ", ") +
+                                                              to_string(f.plant.integrator) + ")"
+                                                        : std::string())
+        << "\n";
   out << "graph (receiver <- sender: weight)\n";
   for (int i = 0; i < g.size(); ++i) {
     if (g.leader_weights()[i] > 0) out << "  " << i + 1 << " <- leader: " << g.leader_weights()[i] << "\n";
@@ -103,6 +108,7 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
   if (o.duration > 0) override_duration(sc, o.duration);
   std::filesystem::create_directories(o.out_dir);
   const auto dir = std::filesystem::path(o.out_dir);
+  sc.sim.make_plant = make_plant;
   simulator sim(sc.sim);
   run_recorder rec(sc, (dir / "trajectory.csv").string());
   estimate_tee tee(rec, sim_time::at_step(sim.steps(), sc.sim.step));
@@ -142,8 +148,9 @@ int compare_command(const compare_options& o, std::ostream& out) {
     std::vector<int> diverged;
     std::string name;
     for (std::uint64_t seed = o.first_seed; seed <= o.last_seed; ++seed) {
-      const scenario sc = load_scenario(path, seed);
+      scenario sc = load_scenario(path, seed);
       name = sc.name;
+      sc.sim.make_plant = make_plant;
       simulator sim(sc.sim);
       run_recorder rec(sc, "");
       sim.run(&rec);

@@ -11,6 +11,7 @@
 
 #include "armada/commands.hpp"
 #include "armada/error.hpp"
+#include "armada/plants.hpp"
 #include "armada/recorder.hpp"
 #include "armada/report/report.hpp"
 #include "armada/scenario.hpp"
@@ -57,6 +58,7 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
   if (o.jobs < 1) throw input_error("--jobs must be >= 1");
   scenario base = load_scenario(o.scenario_path);  // bad input fails here, before any run
   if (o.duration > 0) override_duration(base, o.duration);
+  base.sim.make_plant = make_plant;
   std::vector<cell_result> cells;
   for (double d : o.delays)
     for (double l : o.losses) cells.push_back({d, l, {}, {}, 0, 0});
@@ -75,6 +77,15 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
     rule["delay"] = res.delay;
     rule["loss"] = res.loss;
     root["faults"]["links"].push_back(rule);
+    // The cell's file lives in another folder: relative model files must still be found.
+    auto absolute_model = [&](YAML::Node follower) {
+      if (!follower.IsMap() || !follower["plant"].IsMap() || !follower["plant"]["model"].IsScalar()) return;
+      const std::filesystem::path m(follower["plant"]["model"].as<std::string>());
+      if (m.is_relative())
+        follower["plant"]["model"] = std::filesystem::absolute(std::filesystem::path(o.scenario_path).parent_path() / m).lexically_normal().string();
+    };
+    absolute_model(root["follower_defaults"]);
+    for (YAML::Node f : root["followers"]) absolute_model(f);
     const auto cell_dir = dir / "cells" / ("delay-" + num(res.delay) + "-loss-" + num(res.loss));
     std::filesystem::create_directories(cell_dir);
     const auto file = cell_dir / "scenario.yaml";

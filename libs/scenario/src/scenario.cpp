@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <initializer_list>
@@ -16,6 +17,7 @@
 
 #include "armada/error.hpp"
 #include "armada/graph.hpp"
+#include "armada/plants.hpp"
 #include "armada/rng.hpp"
 #include "hosts_parse.hpp"
 
@@ -56,6 +58,7 @@ public:
     return s.size() > 60 ? s.substr(0, 57) + "..." : s;
   }
   const std::string& path() const { return path_; }
+  const std::string& file() const { return *file_; }
   const YAML::Node& node() const { return n_; }
   bool is_map() const { return n_.IsMap(); }
   bool is_seq() const { return n_.IsSequence(); }
@@ -355,8 +358,29 @@ observer_gains parse_leader_observer(const field& f) {
   return g;
 }
 
+/// plant: {engine: builtin | mujoco, model: FILE.xml, integrator: RK4 | Euler | implicit}.
+/// A relative model path is resolved against the scenario file's folder. The model itself
+/// is checked against the follower's arm by check_plant (libs/plants) once it is read.
+plant_spec parse_plant(const field& f) {
+  f.allow_keys({"engine", "model", "integrator"});
+  plant_spec p;
+  if (auto e = f.optional("engine")) p.engine = static_cast<plant_engine_kind>(e->as_choice({"builtin", "mujoco"}));
+  if (auto i = f.optional("integrator")) {
+    p.integrator = static_cast<plant_integrator>(i->as_choice({"RK4", "Euler", "implicit"}));
+    if (p.engine == plant_engine_kind::builtin && p.integrator != plant_integrator::rk4)
+      i->fail_value("the builtin engine integrates with RK4 only (Euler and implicit need engine: mujoco)");
+  }
+  if (auto m = f.optional("model")) {
+    if (p.engine != plant_engine_kind::mujoco) m->fail("a model file needs engine: mujoco");
+    const std::filesystem::path given(m->as_string());
+    if (given.empty()) m->fail_value("must be an MJCF file name");
+    p.model = (given.is_absolute() ? given : (std::filesystem::path(f.file()).parent_path() / given).lexically_normal()).string();
+  }
+  return p;
+}
+
 follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::Vector2d& gravity, double kp, int expected_id) {
-  f.allow_keys({"id", "links", "friction", "controller", "initial", "missing_data"});
+  f.allow_keys({"id", "links", "friction", "controller", "initial", "missing_data", "plant"});
   follower_setup s;
   const field idf = f["id"];
   const std::int64_t id = idf.as_int();
@@ -384,6 +408,10 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
 
   const planar_arm model(link_lengths(s.arm), gravity);
   const Eigen::VectorXd theta = with_field(links, [&] { return model.theta(s.arm); });
+  if (auto pl = f.optional("plant")) {
+    s.plant = parse_plant(*pl);
+    with_field(pl->has("model") ? (*pl)["model"] : *pl, [&] { check_plant(s, model); });
+  }
   s.controller = parse_controller(f["controller"], n, model.num_params(), kp);
   if (auto o = f["controller"].optional("leader_observer")) s.observer = parse_leader_observer(*o);
 

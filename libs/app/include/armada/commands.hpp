@@ -54,4 +54,15 @@ struct sweep_options {
 /// (heatmaps of each follower's tracking RMS and of divergence). Returns the exit code.
 int sweep_command(const sweep_options& o, std::ostream& out);
 
+struct mjcf_command_options {
+  std::string scenario_path;
+  int follower = 1;  ///< 1-based follower id
+  std::string out_file;
+};
+
+/// `armada mjcf SCENARIO --follower I --out FILE.xml`: writes the MJCF that a MuJoCo plant
+/// without `plant.model` runs for follower I (libs/mujoco's generator, checked by compiling
+/// it with MuJoCo), to open in MuJoCo's own tools. Returns the exit code.
+int mjcf_command(const mjcf_command_options& o, std::ostream& out);
+
 }  // namespace armada

@@ -1,0 +1,5 @@
+<mujoco model="not-mjcf">
+  <worldbody>
+    <robot name="upper"/>
+  </worldbody>
+</mujoco>
