@@ -11,3 +11,8 @@ target_link_libraries(armada_timer_floor PRIVATE armada_warnings)
 # Stands in for a run's services to measure the logger (bench/logger_throughput.py).
 add_executable(armada_logger_blast logger_blast.cpp)
 target_link_libraries(armada_logger_blast PRIVATE armada_services CLI11::CLI11 armada_warnings)
+
+# MuJoCo plants vs the builtin plant, measured in the same run: build/bin/armada_bench_mujoco
+add_executable(armada_bench_mujoco bench_mujoco.cpp)
+target_link_libraries(armada_bench_mujoco PRIVATE armada_scenario armada_plants benchmark::benchmark armada_warnings)
+target_compile_definitions(armada_bench_mujoco PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

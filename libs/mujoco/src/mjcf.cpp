@@ -21,15 +21,6 @@ std::string num(double v) {
 
 std::string vec3(double x, double y, double z) { return num(x) + " " + num(y) + " " + num(z); }
 
-const char* mjcf_integrator(plant_integrator i) {
-  switch (i) {
-    case plant_integrator::rk4: return "RK4";
-    case plant_integrator::euler: return "Euler";
-    case plant_integrator::implicit: return "implicit";
-  }
-  return "RK4";
-}
-
 std::string xml_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
@@ -74,8 +65,9 @@ std::string generate_mjcf(const arm_params& p, const Eigen::Vector2d& gravity, c
        "     viscous friction as joint damping, torques as generalized forces; no contacts. -->\n";
   x += "<mujoco model=\"" + xml_escape(o.name) + "\">\n";
   x += "  <compiler angle=\"radian\" inertiafromgeom=\"false\"/>\n";
+  // MJCF spells the integrators as the scenario does (RK4, Euler, implicit).
   x += "  <option timestep=\"" + num(o.timestep) + "\" gravity=\"" + vec3(gravity[0], gravity[1], 0.0) + "\" integrator=\"" +
-       mjcf_integrator(o.integrator) + "\">\n";
+       to_string(o.integrator) + "\">\n";
   x += "    <flag contact=\"disable\"/>\n";
   x += "  </option>\n";
   x += "  <default>\n";
