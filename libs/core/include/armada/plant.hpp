@@ -5,6 +5,8 @@
 /// libs/mujoco) implement `plant_engine` elsewhere and are chosen per follower by a
 /// `plant_spec`. A plant knows nothing of any controller.
 #include <Eigen/Core>
+#include <functional>
+#include <memory>
 #include <string>
 
 #include "armada/planar_arm.hpp"
@@ -82,5 +84,18 @@ private:
   arm_workspace ws_;
   Eigen::VectorXd a1_, a2_, a3_, a4_, qs_, vs_, vsum_;
 };
+
+struct follower_setup;  // simulator.hpp
+
+/// Builds the plant of one follower from its setup (arm, plant spec, q0, qd0) and the
+/// model made of it (lengths and gravity; it outlives the plant). Throws input_error for
+/// a spec it cannot build. libs/plants' `make_plant` is one; `simulation_config::make_plant`
+/// and `plant_node` take one.
+using plant_factory = std::function<std::unique_ptr<plant_engine>(const follower_setup&, const planar_arm&)>;
+
+/// The builtin engine for a follower whose `plant.engine` is builtin (RK4); throws
+/// input_error for any other engine or integrator (naming the follower). Defined with the
+/// simulator.
+std::unique_ptr<plant_engine> make_builtin_plant(const follower_setup& s, const planar_arm& model);
 
 }  // namespace armada

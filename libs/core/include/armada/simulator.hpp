@@ -12,7 +12,6 @@
 /// Followers with b_i = 0 then never read the leader.
 /// The services run the same objects over DDS; only the transport differs.
 #include <Eigen/Core>
-#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -22,6 +21,7 @@
 #include "armada/controller.hpp"
 #include "armada/graph.hpp"
 #include "armada/leader.hpp"
+#include "armada/nodes.hpp"
 #include "armada/observer.hpp"
 #include "armada/planar_arm.hpp"
 #include "armada/plant.hpp"
@@ -41,14 +41,6 @@ struct follower_setup {
   plant_spec plant;  ///< which engine integrates this arm (builtin RK4 by default)
 };
 
-/// Builds the plant of one follower from its setup (arm, plant spec, q0, qd0) and the
-/// model the simulator made of it (lengths and gravity; it outlives the plant). Throws
-/// input_error for a spec it cannot build. libs/plants' `make_plant` is one.
-using plant_factory = std::function<std::unique_ptr<plant_engine>(const follower_setup&, const planar_arm&)>;
-
-/// The builtin engine for a follower whose `plant.engine` is builtin (RK4); throws
-/// input_error for any other engine or integrator (naming the follower).
-std::unique_ptr<plant_engine> make_builtin_plant(const follower_setup& s, const planar_arm& model);
 
 /// A new graph from simulated time `at` on (a multiple of the exchange step).
 struct graph_change {
@@ -127,7 +119,6 @@ private:
   std::vector<std::unique_ptr<follower>> f_;
   std::vector<follower_view> views_;
   std::size_t next_change_ = 0;
-  Eigen::VectorXd leader_weights_;
   std::int64_t k_ = 0;
   std::int64_t steps_ = 0;
 };
