@@ -9,4 +9,4 @@ add_library(armada_services STATIC
   src/orchestrator.cpp src/run_watch.cpp src/service_sets.cpp src/cyclone_config.cpp src/launch.cpp)
 target_include_directories(armada_services PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(armada_services PUBLIC armada_dds armada_output armada_record armada_idl_text armada_asio spdlog::spdlog
-  PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json armada_warnings)
+  PRIVATE armada_plants CLI11::CLI11 nlohmann_json::nlohmann_json armada_warnings)

@@ -9,14 +9,14 @@ target_link_libraries(armada_inject PRIVATE armada_services CLI11::CLI11 armada_
 add_executable(armada_forge armada_forge.cpp)
 target_link_libraries(armada_forge PRIVATE armada_services CLI11::CLI11 armada_warnings)
 
-foreach(case lockstep_equals_simulate observer mixed_dof topology_change two_runs late_follower killed_service bad_samples realtime forged)
+foreach(case lockstep_equals_simulate observer mixed_dof topology_change two_runs late_follower killed_service bad_samples realtime forged mujoco)
   add_test(NAME e2e.dds.${case}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_run.py ${case} $<TARGET_FILE_DIR:armada>
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_${case})
   set_tests_properties(e2e.dds.${case} PROPERTIES LABELS e2e TIMEOUT 600)
 endforeach()
 # The same with every service in a process of its own.
-foreach(case lockstep_equals_simulate observer mixed_dof topology_change two_runs faults)
+foreach(case lockstep_equals_simulate observer mixed_dof topology_change two_runs faults mujoco)
   set(name e2e.dds.${case}.per_service)
   if(case STREQUAL "faults")
     set(name e2e.faults.lossy_lockstep.per_service)
@@ -60,3 +60,8 @@ foreach(layout single per-service)
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_follower-3_realtime_${layout} --realtime --processes ${layout})
   set_tests_properties(faults.crash.follower-3_realtime${suffix} PROPERTIES LABELS "e2e;faults" TIMEOUT 300 RUN_SERIAL TRUE)
 endforeach()
+# MuJoCo plants through validate, mjcf, simulate, sweep and compare (short runs, in-process).
+add_test(NAME e2e.mujoco_commands
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/mujoco_commands.py $<TARGET_FILE:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mujoco_commands)
+set_tests_properties(e2e.mujoco_commands PROPERTIES LABELS e2e TIMEOUT 300)

@@ -2,7 +2,7 @@
 """End-to-end tests of the DDS services with the real binaries on localhost.
 
 usage: dds_run.py CASE BIN_DIR SOURCE_DIR WORK_DIR [--processes single|per-service]
-CASE: forged | lockstep_equals_simulate | observer | mixed_dof | sweep_dds | topology_change | two_runs | late_follower | killed_service | bad_samples | realtime | faults
+CASE: forged | mujoco | lockstep_equals_simulate | observer | mixed_dof | sweep_dds | topology_change | two_runs | late_follower | killed_service | bad_samples | realtime | faults
 """
 import csv
 import json
@@ -145,6 +145,17 @@ elif case == "mixed_dof":
     check(open(os.path.join(out, "trajectory.csv")).read() == ref, "mixed-DOF lockstep trajectory.csv is byte-identical to simulate")
     fol = json.load(open(os.path.join(out, "summary.json")))["followers"]
     check(all(not f["diverged"] for f in fol), "no follower diverges")
+elif case == "mujoco":
+    # MuJoCo plants (the paper's example, known parameters) over DDS: the plant service
+    # integrates with MuJoCo, and lockstep equals simulate byte for byte.
+    sc = os.path.join(src, "deploy/scenarios/paper-example-4.1-mujoco.yaml")
+    out = os.path.join(work, "mujoco")
+    r = run(out, "--duration", "2", "--no-report", scenario=sc)
+    check(r.returncode == 0, "the MuJoCo run exits 0: " + r.stderr[-500:])
+    ref = simulate(2, os.path.join(work, "mujoco-sim"), scenario=sc)
+    check(open(os.path.join(out, "trajectory.csv")).read() == ref, "MuJoCo plants: lockstep trajectory.csv is byte-identical to simulate")
+    check(all("engine mujoco" in open(os.path.join(out, "logs", f"plant-{i}.log")).read() for i in range(1, 5)),
+          "every plant service integrates with MuJoCo (its start event says so)")
 elif case == "topology_change":
     scen = os.path.join(src, "tests/scenarios/topology-change.yaml")
     out = os.path.join(work, "run")

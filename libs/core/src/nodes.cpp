@@ -7,16 +7,20 @@
 
 namespace armada {
 
-plant_node::plant_node(const follower_setup& s, const Eigen::Vector2d& gravity)
+plant_node::plant_node(const follower_setup& s, const Eigen::Vector2d& gravity, const plant_factory& make_plant)
     : model_(link_lengths(s.arm), gravity),
-      plant_(model_, model_.theta(s.arm), s.q0, s.qd0),
+      plant_(make_plant ? make_plant(s, model_) : make_builtin_plant(s, model_)),
       q0_(s.q0),
       qd0_(s.qd0),
       ws_(model_),
-      J_(2, model_.dof()) {}
+      J_(2, model_.dof()) {
+  if (!plant_ || plant_->dof() != model_.dof())
+    throw input_error("follower " + std::to_string(s.id) + ": the plant factory gave no plant of " + std::to_string(model_.dof()) +
+                      " joints");
+}
 
 void plant_node::end_effector(Eigen::Vector2d& x, Eigen::Vector2d& xdot) {
-  end_effector_state(ws_, J_, plant_.q(), plant_.qd(), x, xdot);
+  end_effector_state(ws_, J_, plant_->q(), plant_->qd(), x, xdot);
 }
 
 plant_node::outcome plant_node::step(const Eigen::Ref<const Eigen::VectorXd>& tau, bool controller_diverged, sim_duration dt,
@@ -26,13 +30,13 @@ plant_node::outcome plant_node::step(const Eigen::Ref<const Eigen::VectorXd>& ta
     diverged_ = true;
     return outcome::halted;
   }
-  if (plant_.step(tau, dt, substep)) return outcome::stepped;
+  if (plant_->step(tau, dt, substep)) return outcome::stepped;
   diverged_ = true;
   return outcome::diverged;
 }
 
 void plant_node::reset() {
-  plant_.reset(q0_, qd0_);
+  plant_->reset(q0_, qd0_);
   diverged_ = false;
 }
 

@@ -23,9 +23,19 @@ void validate_timing(sim_duration step, sim_duration substep, sim_duration durat
   if (duration % step != 0) throw input_error("time.duration must be a whole multiple of time.step");
 }
 
+std::unique_ptr<plant_engine> make_builtin_plant(const follower_setup& s, const planar_arm& model) {
+  if (s.plant.engine != plant_engine_kind::builtin)
+    throw input_error("follower " + std::to_string(s.id) + ": plant engine " + to_string(s.plant.engine) +
+                      " needs a plant factory (simulation_config::make_plant, e.g. armada_plants' make_plant)");
+  if (s.plant.integrator != plant_integrator::rk4)
+    throw input_error("follower " + std::to_string(s.id) + ": the builtin plant integrates with RK4 only, not " +
+                      to_string(s.plant.integrator));
+  return std::make_unique<plant>(model, model.theta(s.arm), s.q0, s.qd0);
+}
+
 struct simulator::follower {
   follower(const follower_setup& s, const simulation_config& cfg, const std::optional<exosystem>& exo)
-      : id(s.id), plant(s, cfg.gravity), ctrl(s, cfg.gravity, cfg.faults, cfg.step, false, exo) {}
+      : id(s.id), plant(s, cfg.gravity, cfg.make_plant), ctrl(s, cfg.gravity, cfg.faults, cfg.step, false, exo) {}
   int id;
   plant_node plant;
   follower_node ctrl;

@@ -37,8 +37,9 @@ struct follower_setup;
 /// The robot of follower i: its dynamics (eq. 1), its end-effector state, divergence.
 class plant_node {
 public:
-  /// Throws input_error on an arm or initial state that does not fit.
-  plant_node(const follower_setup& s, const Eigen::Vector2d& gravity);
+  /// The plant is built by `make_plant` (empty: make_builtin_plant, engine builtin only).
+  /// Throws input_error on an arm, initial state or plant spec that does not fit.
+  plant_node(const follower_setup& s, const Eigen::Vector2d& gravity, const plant_factory& make_plant = {});
   plant_node(const plant_node&) = delete;
   plant_node& operator=(const plant_node&) = delete;
 
@@ -58,14 +59,14 @@ public:
   /// Back to the initial state, not diverged (a restarted plant).
   void reset();
 
-  const Eigen::VectorXd& q() const { return plant_.q(); }
-  const Eigen::VectorXd& qd() const { return plant_.qd(); }
+  const Eigen::VectorXd& q() const { return plant_->q(); }
+  const Eigen::VectorXd& qd() const { return plant_->qd(); }
   const planar_arm& model() const { return model_; }
   int dof() const { return model_.dof(); }
 
 private:
   planar_arm model_;
-  plant plant_;
+  std::unique_ptr<plant_engine> plant_;
   Eigen::VectorXd q0_, qd0_;
   arm_workspace ws_;
   Eigen::MatrixXd J_;

@@ -38,7 +38,9 @@ struct follower_setup {
   /// Set: the distributed leader observer (observer.hpp) replaces the leader sample in the
   /// law. Given for every follower or for none; needs a leader with an exosystem.
   std::optional<observer_gains> observer;
+  plant_spec plant;  ///< which engine integrates this arm (builtin RK4 by default)
 };
+
 
 /// A new graph from simulated time `at` on (a multiple of the exchange step).
 struct graph_change {
@@ -58,6 +60,8 @@ struct simulation_config {
   std::vector<follower_setup> followers;
   std::vector<graph_change> graph_changes;  ///< in increasing `at`; each keeps a spanning tree
   fault_config faults;                      ///< communication faults on the links (none by default)
+  /// Builds each follower's plant; empty: make_builtin_plant (engine builtin only).
+  plant_factory make_plant;
 };
 
 /// x = f(q), xdot = J(q) qd. The one function every transport uses for the end-effector

@@ -1,8 +1,9 @@
 // The plant service: robot i's dynamics (plant_node). Its step k integrates [t_k-1, t_k)
 // with the torque of step k - 1 held (none at its first step) and publishes its joint
 // state and end-effector state of step k.
-#include "services.hpp"
+#include "armada/plants.hpp"
 #include "runtime/step_input.hpp"
+#include "services.hpp"
 
 namespace armada::svc {
 
@@ -13,7 +14,7 @@ public:
   plant(run_context& ctx, int id)
       : component(ctx),
         id_(static_cast<std::uint32_t>(id)),
-        node_(follower_of(ctx, id), ctx.sc().sim.gravity),
+        node_(follower_of(ctx, id), ctx.sc().sim.gravity, make_plant),  // its engine: builtin RK4 or MuJoCo
         torques_(ctx, ctx.torque_topic(id), ctx.env().state_qos(), "torque"),
         // If the controller is gone (its torque given up), the drive switches the torque
         // off (zero torque, like a drive's safe torque off: holding the last torque for
@@ -42,7 +43,10 @@ public:
       ctx_.event(armada_EVENT_RESET, fmt::format("plant {} restarted: reset to its initial state at step {}", id_, first), id_,
                  sim_time::at_step(first, ctx_.sc().sim.step).seconds(), static_cast<std::uint64_t>(first));
     }
-    ctx_.event(armada_EVENT_STARTED, fmt::format("plant {} started ({} joints)", id_, node_.dof()), id_);
+    const plant_spec& spec = follower_of(ctx_, static_cast<int>(id_)).plant;
+    ctx_.event(armada_EVENT_STARTED,
+               fmt::format("plant {} started ({} joints, engine {}, {})", id_, node_.dof(), to_string(spec.engine), to_string(spec.integrator)),
+               id_);
     first_ = first;
     return first;
   }
