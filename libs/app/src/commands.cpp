@@ -21,7 +21,8 @@ namespace {
 void print_matrix(std::ostream& out, const Eigen::MatrixXd& m, const char* indent) {
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
     out << indent << '[';
-    for (Eigen::Index j = 0; j < m.cols(); ++j) out << (j ? ", " : "") << std::setw(6) << m(i, j);
+    // + 0.0 turns -0 (an off-diagonal -a_ij with a_ij = 0) into 0.
+    for (Eigen::Index j = 0; j < m.cols(); ++j) out << (j ? ", " : "") << std::setw(6) << m(i, j) + 0.0;
     out << "]\n";
   }
 }
@@ -61,6 +62,9 @@ private:
 
 int validate_command(const std::string& path, std::ostream& out) {
   const scenario sc = load_scenario(path);
+  // What simulate constructs, built and dropped: whatever it would refuse, validate
+  // refuses with the same message.
+  { const simulator check(sc.sim); }
   const network_graph g(sc.sim.adjacency, sc.sim.leader_weights);
   out << "scenario " << sc.name << " (" << path << ")\n";
   out << "  time: step " << sc.sim.step.seconds() << " s, RK4 sub-step " << sc.sim.substep.seconds() << " s, duration "
@@ -82,7 +86,11 @@ int validate_command(const std::string& path, std::ostream& out) {
   out << "eigenvalues of P H + H^T P:";
   for (Eigen::Index k = 0; k < ev.size(); ++k) out << ' ' << std::setprecision(6) << ev[k];
   out << (ev.minCoeff() > 0 ? "  (positive definite)\n" : "  (NOT positive definite)\n");
-  out << "spanning tree rooted at the leader: yes (every follower is reachable)\n";
+  const std::vector<int> unreachable = network_graph::unreachable(g.adjacency(), g.leader_weights());
+  if (unreachable.empty()) out << "spanning tree rooted at the leader: yes (every follower is reachable)\n";
+  else
+    out << "spanning tree rooted at the leader: NO (follower" << (unreachable.size() > 1 ? "s " : " ") << format_ids(unreachable)
+        << " cannot be reached)\n";
   if (!sc.sim.followers.empty() && sc.sim.followers.front().observer) {
     Eigen::VectorXd mu(static_cast<Eigen::Index>(sc.sim.followers.size()));
     for (std::size_t i = 0; i < sc.sim.followers.size(); ++i) mu[static_cast<Eigen::Index>(i)] = sc.sim.followers[i].observer->mu;
@@ -95,15 +103,15 @@ int validate_command(const std::string& path, std::ostream& out) {
       if (g.leader_weights()[i] > 0) out << ' ' << i + 1;
     out << " only\n";
   }
-  return ev.minCoeff() > 0 ? 0 : 1;
+  return ev.minCoeff() > 0 && unreachable.empty() ? 0 : 1;
 }
 
 int simulate_command(const simulate_options& o, std::ostream& out) {
   scenario sc = load_scenario(o.scenario_path, o.seed);
-  if (o.duration > 0) override_duration(sc, o.duration);
+  if (o.duration != 0.0) override_duration(sc, o.duration);  // 0: not given (the CLI refuses nan and <= 0)
+  simulator sim(sc.sim);  // refuses what validate refuses, before any output exists
   std::filesystem::create_directories(o.out_dir);
   const auto dir = std::filesystem::path(o.out_dir);
-  simulator sim(sc.sim);
   run_recorder rec(sc, (dir / "trajectory.csv").string());
   estimate_tee tee(rec, sim_time::at_step(sim.steps(), sc.sim.step));
   const auto t0 = std::chrono::steady_clock::now();
@@ -119,14 +127,35 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
       << sc.sim.duration.seconds() / wall << "x real time)\n";
   for (std::size_t i = 0; i < rec.statistics().size(); ++i) {
     const auto& s = rec.statistics()[i];
-    out << "  follower " << sc.sim.followers[i].id << ": final |e| " << std::setprecision(4) << s.last_e_norm() << " m";
-    if (!s.diverged()) out << ", RMS |e| last 10 s " << s.rms_tail() << " m";
-    if (auto tb = s.t_below(2)) out << ", |e| < 1e-3 from t = " << *tb << " s";
-    if (s.diverged()) out << ", DIVERGED at t = " << s.diverged()->seconds() << " s";
+    out << "  follower " << sc.sim.followers[i].id << ": " << std::setprecision(4);
+    if (!s.diverged()) {
+      out << "final |e| " << s.last_e_norm() << " m, RMS |e| last 10 s " << s.rms_tail() << " m";
+      if (auto tb = s.t_below(2)) out << ", |e| < 1e-3 from t = " << *tb << " s";
+    } else {
+      out << "DIVERGED at t = " << s.diverged()->seconds() << " s";
+      if (s.measured_steps() > 0) out << " (|e| " << s.last_e_norm() << " m at the last finite step)";
+      else out << " (at its first step: nothing measured)";
+    }
     out << "\n";
     if (tee.any())
       out << "    leader estimate: max |x_d_hat - x_d| " << std::setprecision(4) << tee.max(i) << " m, RMS last 10 s " << tee.rms_tail(i)
           << " m\n";
+  }
+  // Divergence is a result (the paper's gains diverge for many seeds), so the exit code
+  // stays 0; it is said loudly here and in summary.json (run.diverged).
+  std::vector<std::string> diverged;
+  for (std::size_t i = 0; i < rec.statistics().size(); ++i)
+    if (const auto d = rec.statistics()[i].diverged()) {
+      std::ostringstream os;
+      os << sc.sim.followers[i].id << " at t = " << d->seconds() << " s";
+      diverged.push_back(os.str());
+    }
+  if (!diverged.empty()) {
+    out << "DIVERGED: follower";
+    if (diverged.size() > 1) out << 's';
+    for (std::size_t k = 0; k < diverged.size(); ++k) out << (k ? ", " : " ") << diverged[k];
+    out << " (non-finite torque or state; its trajectory rows from then on are not a solution; summary.json reports null\n"
+           "  for what was not measured)\n";
   }
   out << "wrote " << (dir / "summary.json").string() << " and " << (dir / "trajectory.csv").string() << "\n";
   return 0;

@@ -51,12 +51,25 @@ std::string num(double v) {
 int sweep_command(const sweep_options& o, std::ostream& out) {
   if (o.delays.empty() || o.losses.empty()) throw input_error("--delay and --loss need at least one value each");
   for (double d : o.delays)
-    if (!(d >= 0) || !std::isfinite(d)) throw input_error("--delay: delays are seconds >= 0, got " + num(d));
+    if (!(d >= 0) || !std::isfinite(d) || d > 9.2e9) throw input_error("--delay: delays are seconds >= 0, got " + num(d));
   for (double l : o.losses)
     if (!(l >= 0 && l <= 1)) throw input_error("--loss: losses are fractions in [0, 1], got " + num(l));
   if (o.jobs < 1) throw input_error("--jobs must be >= 1");
   scenario base = load_scenario(o.scenario_path);  // bad input fails here, before any run
   if (o.duration > 0) override_duration(base, o.duration);
+  {
+    // The largest delay must fit the fault model's limits (armada/limits.hpp), as in a file.
+    scenario worst = base;
+    fault_rule r;
+    r.links.which = link_selector::group::neighbours;
+    r.fault.delay = sim_duration::from_seconds(*std::max_element(o.delays.begin(), o.delays.end()));
+    worst.sim.faults.rules.push_back(r);
+    try {
+      check_fault_limits(worst.sim);
+    } catch (const input_error& e) {
+      throw input_error(std::string("--delay: ") + e.what());
+    }
+  }
   std::vector<cell_result> cells;
   for (double d : o.delays)
     for (double l : o.losses) cells.push_back({d, l, {}, {}, 0, 0});
@@ -90,7 +103,7 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
     std::ifstream in(cell_dir / "summary.json");
     const auto doc = nlohmann::json::parse(in);
     for (const auto& f : doc.at("followers")) {
-      const bool div = f.at("diverged").get<bool>();
+      const bool div = !f.at("diverged").is_boolean() || f.at("diverged").get<bool>();  // false or the time
       res.diverged.push_back(div);
       res.rms.push_back(div || f.at("rms_e_last10").is_null() ? std::nullopt
                                                               : std::optional<double>(f.at("rms_e_last10").get<double>()));

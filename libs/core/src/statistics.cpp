@@ -11,6 +11,7 @@ tracking_statistics::tracking_statistics(sim_time end, sim_duration step, sim_du
 void tracking_statistics::add(sim_time t, double e_norm, double max_abs_tau, double sigma_min, bool singular) {
   last_t_ = t;
   last_e_ = e_norm;
+  ++measured_;
   for (std::size_t b = 0; b < bounds.size(); ++b)
     if (!(e_norm < bounds[b])) last_above_[b] = t;  // NaN counts as above
   if (t > window_start_) {

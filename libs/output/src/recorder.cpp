@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <charconv>
+#include <cmath>
 #include <fstream>
 #include <stdexcept>
 
@@ -115,6 +116,9 @@ void run_recorder::finish() {
 namespace {
 nlohmann::json vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 nlohmann::json opt(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+/// A measured figure, or null when nothing was measured or it is not finite (JSON has no
+/// NaN; nlohmann would write null anyway, but a placeholder must never look measured).
+nlohmann::json figure(bool measured, double v) { return measured && std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 }  // namespace
 
 void write_summary(const std::string& path, const scenario& sc, const std::vector<tracking_statistics>& stats,
@@ -127,14 +131,18 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
     json tb = json::object();
     const char* names[] = {"0.1", "0.01", "0.001"};
     for (std::size_t b = 0; b < tracking_statistics::bounds.size(); ++b) tb[names[b]] = opt(s.t_below(b));
+    // A diverged follower has no tail and no final error: null, not a misleading number.
+    // Its max_abs_tau / min_sigma_J cover the steps before the divergence (measured_steps
+    // of them); with none measured they are null.
+    const bool measured = s.measured_steps() > 0;
     followers.push_back({{"id", f.id},
                          {"t_below", tb},
-                         // A diverged follower has no meaningful tail: null, not a misleading 0.
-                         {"rms_e_last10", s.diverged() ? nlohmann::json(nullptr) : nlohmann::json(s.rms_tail())},
-                         {"final_e_norm", s.last_e_norm()},
-                         {"max_abs_tau", s.max_abs_tau()},
-                         {"min_sigma_J", s.min_sigma()},
+                         {"rms_e_last10", figure(!s.diverged() && s.tail_steps() > 0, s.rms_tail())},
+                         {"final_e_norm", figure(!s.diverged() && measured, s.last_e_norm())},
+                         {"max_abs_tau", figure(measured, s.max_abs_tau())},
+                         {"min_sigma_J", figure(measured, s.min_sigma())},
                          {"singular_steps", s.singular_steps()},
+                         {"measured_steps", s.measured_steps()},
                          {"diverged", s.diverged() ? json(s.diverged()->seconds()) : json(false)}});
     initial.push_back({{"id", f.id}, {"q", vec(f.q0)}, {"qd", vec(f.qd0)}, {"theta_hat", vec(f.theta_hat0)}});
   }
@@ -145,6 +153,11 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
               {"initial", initial},
               {"run", {{"mode", run.mode}, {"steps", run.steps}, {"wall_seconds", run.wall_seconds},
                        {"real_time_factor", run.wall_seconds > 0 ? json(sim_s / run.wall_seconds) : json(nullptr)}}}};
+  // Which followers diverged and when, in one place (also when none did: an empty list).
+  json diverged = json::array();
+  for (std::size_t i = 0; i < stats.size(); ++i)
+    if (const auto d = stats[i].diverged()) diverged.push_back({{"id", sc.sim.followers[i].id}, {"at", d->seconds()}});
+  doc["run"]["diverged"] = diverged;
   if (run.deadline_missed) doc["run"]["deadline_missed"] = *run.deadline_missed;
   if (!run.links.empty()) {
     json links = json::array();

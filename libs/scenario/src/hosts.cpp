@@ -47,7 +47,7 @@ struct node_ref {
     std::ostringstream os;
     os << file;
     const YAML::Mark m = n.Mark();
-    if (m.line >= 0) os << ':' << m.line + 1 << ':' << m.column + 1;
+    os << ':' << (m.line >= 0 ? m.line + 1 : 1) << ':' << (m.column >= 0 ? m.column + 1 : 1);
     os << ": " << path << ": " << problem;
     throw scenario_error(os.str());
   }
@@ -66,7 +66,7 @@ struct node_ref {
     std::set<std::string> seen;
     for (const auto& kv : n) {
       const std::string k = kv.first.Scalar();
-      const node_ref key{kv.first, path + "." + k, file};
+      const node_ref key{kv.first, join(k), file};
       if (!seen.insert(k).second) key.fail("duplicate key");
       bool ok = false;
       std::string list;
@@ -77,12 +77,19 @@ struct node_ref {
       if (!ok) key.fail("unknown key (allowed here: " + list + ")");
     }
   }
-  bool has(const char* key) const { return n[key].IsDefined() && !n[key].IsNull(); }
+  std::string join(const std::string& key) const { return path.empty() ? key : path + "." + key; }
+  bool has(const char* key) const { return n.IsMap() && n[key].IsDefined(); }
+  /// A key written with no value is refused, not taken as absent.
   node_ref operator[](const char* key) const {
     if (!has(key)) fail(std::string("missing required key '") + key + "'");
-    return {n[key], path + "." + key, file};
+    const node_ref v{n[key], join(key), file};
+    if (v.n.IsNull()) v.fail("has no value (remove the key to get its default, if it has one)");
+    return v;
   }
-  node_ref at(std::size_t i) const { return {n[i], path + "[" + std::to_string(i) + "]", file}; }
+  node_ref at(std::size_t i) const {
+    if (!n.IsSequence() || i >= n.size()) fail("must be a list");
+    return {n[i], path + "[" + std::to_string(i) + "]", file};
+  }
   std::string str() const {
     if (!n.IsScalar()) fail_value("must be a string");
     return n.Scalar();
@@ -116,8 +123,9 @@ std::string resolve(const std::string& p, const std::string& scenario_file) {
 
 deployment parse_deployment(const YAML::Node& root, const std::string& file, int n_followers) {
   deployment d;
-  if (root["dds"].IsDefined() && !root["dds"].IsNull()) {
-    const node_ref f{root["dds"], "dds", file};
+  const node_ref top{root, "", file};
+  if (top.has("dds")) {
+    const node_ref f = top["dds"];
     f.allow({"multicast", "interface", "config", "domain"});
     if (f.has("multicast")) d.dds.multicast = f["multicast"].boolean();
     if (f.has("interface")) {
@@ -134,14 +142,14 @@ deployment parse_deployment(const YAML::Node& root, const std::string& file, int
       d.dds.domain = v;
     }
   }
-  if (root["security"].IsDefined() && !root["security"].IsNull()) {
-    const node_ref f{root["security"], "security", file};
+  if (top.has("security")) {
+    const node_ref f = top["security"];
     f.allow({"dir"});
     d.security.dir = resolve(f["dir"].str(), file);
   }
-  if (!root["hosts"].IsDefined() || root["hosts"].IsNull()) return d;
+  if (!top.has("hosts")) return d;
 
-  const node_ref hs{root["hosts"], "hosts", file};
+  const node_ref hs = top["hosts"];
   if (!hs.n.IsSequence() || hs.n.size() == 0) hs.fail_value("must be a non-empty list of {name, address, services}");
   const std::vector<std::string> all = service_names(n_followers);
   const std::set<std::string> known(all.begin(), all.end());

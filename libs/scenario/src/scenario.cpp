@@ -1,5 +1,6 @@
 #include "armada/scenario.hpp"
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 
 #include "armada/error.hpp"
 #include "armada/graph.hpp"
+#include "armada/limits.hpp"
 #include "armada/rng.hpp"
 #include "hosts_parse.hpp"
 
@@ -33,23 +35,38 @@ const char* to_string(torque_term t) {
 
 namespace {
 
-/// A YAML node with the path that reached it, for error messages.
+/// Where a node is in the file: "FILE:LINE:COL" (the mark of a node yaml-cpp did not read
+/// from the text, e.g. the empty document's root, is taken as 1:1).
+std::string location(const std::string& file, const YAML::Mark& m) {
+  std::ostringstream os;
+  os << file << ':' << (m.line >= 0 ? m.line + 1 : 1) << ':' << (m.column >= 0 ? m.column + 1 : 1);
+  return os.str();
+}
+
+/// A number as the messages print it: shortest form that reads back the same.
+std::string num(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+/// A YAML node with the path that reached it, for error messages. A follower's node
+/// carries follower_defaults' node of the same path (`defaults`): keys missing from the
+/// node are looked up there, maps present in both merge recursively (the follower's keys
+/// win). Nothing is copied: every value keeps the mark of the text it was read from.
 class field {
 public:
-  field(YAML::Node node, std::string path, const std::string* file) : n_(std::move(node)), path_(std::move(path)), file_(file) {}
+  field(YAML::Node node, std::string path, const std::string* file, std::optional<YAML::Node> defaults = std::nullopt)
+      : n_(std::move(node)), d_(std::move(defaults)), path_(std::move(path)), file_(file) {}
 
   [[noreturn]] void fail(const std::string& problem) const {
-    std::ostringstream os;
-    os << *file_;
-    const YAML::Mark m = n_.Mark();
-    if (m.line >= 0) os << ':' << m.line + 1 << ':' << m.column + 1;
-    os << ": " << (path_.empty() ? "(top level)" : path_) << ": " << problem;
-    throw scenario_error(os.str());
+    throw scenario_error(location(*file_, n_.Mark()) + ": " + (path_.empty() ? "(top level)" : path_) + ": " + problem);
   }
   [[noreturn]] void fail_value(const std::string& problem) const { fail(problem + " (got '" + text() + "')"); }
 
   std::string text() const {
-    if (n_.IsScalar()) return n_.Scalar();
+    if (n_.IsScalar()) return n_.Scalar().size() > 60 ? n_.Scalar().substr(0, 57) + "..." : n_.Scalar();
+    if (n_.IsNull()) return "";
     YAML::Emitter e;
     e << YAML::Flow << n_;
     std::string s = e.c_str();
@@ -65,34 +82,32 @@ public:
   void expect_map() const {
     if (!n_.IsMap()) fail_value("must be a mapping");
   }
-  /// Rejects keys not in `allowed` and duplicate keys.
+  /// Rejects keys not in `allowed` and duplicate keys (of the node and of its defaults).
   void allow_keys(std::initializer_list<const char*> allowed) const {
     expect_map();
-    std::set<std::string> seen;
-    for (const auto& kv : n_) {
-      const std::string key = kv.first.Scalar();
-      field k(kv.first, join(key), file_);
-      if (!seen.insert(key).second) k.fail("duplicate key");
-      bool ok = false;
-      for (const char* a : allowed) ok = ok || key == a;
-      if (!ok) {
-        std::string list;
-        for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-        k.fail("unknown key (allowed here: " + list + ")");
-      }
-    }
+    check_keys(n_, allowed);
+    if (d_) check_keys(*d_, allowed);
   }
-  bool has(const char* key) const { return n_.IsMap() && n_[key].IsDefined(); }
+  bool has(const char* key) const { return (n_.IsMap() && n_[key].IsDefined()) || (d_ && (*d_)[key].IsDefined()); }
+  /// A required key. A key written with no value (`key:` or `key: ~`) is not "default": it
+  /// is refused, as an empty list is where a value is required.
   field operator[](const char* key) const {
     if (!has(key)) fail(std::string("missing required key '") + key + "'");
-    return field(n_[key], join(key), file_);
+    field c = child(key);
+    if (c.is_null()) c.fail("has no value (remove the key to get its default, if it has one)");
+    return c;
   }
+  /// An optional key: absent gives nullopt; present, it must have a value.
   std::optional<field> optional(const char* key) const {
-    if (!has(key) || n_[key].IsNull()) return std::nullopt;
-    return field(n_[key], join(key), file_);
+    if (!has(key)) return std::nullopt;
+    return (*this)[key];
   }
   std::size_t size() const { return n_.size(); }
-  field at(std::size_t i) const { return field(n_[i], path_ + "[" + std::to_string(i) + "]", file_); }
+  /// Entry i of a sequence (the caller checked is_seq() and i < size()).
+  field at(std::size_t i) const {
+    if (!n_.IsSequence() || i >= n_.size()) fail_value("must be a list");
+    return field(n_[i], path_ + "[" + std::to_string(i) + "]", file_);
+  }
 
   double as_double() const {
     if (!n_.IsScalar()) fail_value("must be a number");
@@ -113,6 +128,12 @@ public:
   double as_nonnegative() const {
     const double v = as_finite();
     if (v < 0.0) fail_value("must be >= 0");
+    return v;
+  }
+  /// A finite number in [lo, hi]; `what` says why the range (e.g. the limit's name).
+  double as_in_range(double lo, double hi, const std::string& what) const {
+    const double v = as_finite();
+    if (!(v >= lo && v <= hi)) fail_value("must be in [" + num(lo) + ", " + num(hi) + "]" + (what.empty() ? "" : " (" + what + ")"));
     return v;
   }
   std::int64_t as_int() const {
@@ -147,7 +168,20 @@ public:
     }
     fail_value("must be one of: " + list);
   }
-  sim_duration as_duration() const { return sim_duration::from_seconds(as_positive()); }
+  /// A simulated time span [s] > 0: a whole number of nanoseconds (the time resolution),
+  /// at most limits::max_sim_seconds.
+  sim_duration as_duration() const { return to_duration(as_positive()); }
+  /// As as_duration, 0 allowed.
+  sim_duration as_duration_or_zero() const { return to_duration(as_nonnegative()); }
+  /// `seconds` (read from this node) as a sim_duration, or the reason it is not one.
+  sim_duration to_duration(double seconds) const {
+    if (seconds > limits::max_sim_seconds) fail_value("must be at most " + num(limits::max_sim_seconds) + " s (what integer nanoseconds hold)");
+    const double ns = seconds * 1e9;
+    if (seconds > 0 && ns < 0.5) fail_value("is below the time resolution of 1 ns (it would round to 0)");
+    // Whole nanoseconds, up to the rounding of the decimal text (relative 1e-9 of the value).
+    if (std::fabs(ns - std::round(ns)) > 1e-3 + 1e-9 * ns) fail_value("must be a whole number of nanoseconds (the time resolution)");
+    return sim_duration::from_ns(std::llround(ns));
+  }
   /// A list of finite numbers; `expected` < 0 means any length >= 1.
   Eigen::VectorXd as_vector(Eigen::Index expected = -1) const {
     if (!n_.IsSequence()) fail_value("must be a list of numbers");
@@ -158,10 +192,11 @@ public:
     for (std::size_t i = 0; i < n_.size(); ++i) v[static_cast<Eigen::Index>(i)] = at(i).as_finite();
     return v;
   }
-  /// A list of rows, all of the same length.
-  Eigen::MatrixXd as_matrix() const {
+  /// A list of rows, all of the same length, at most `max_rows` rows.
+  Eigen::MatrixXd as_matrix(std::size_t max_rows) const {
     if (!n_.IsSequence() || n_.size() == 0) fail_value("must be a non-empty list of rows");
     const std::size_t rows = n_.size();
+    if (rows > max_rows) fail("has " + std::to_string(rows) + " rows, at most " + std::to_string(max_rows) + " are allowed");
     std::size_t cols = 0;
     Eigen::MatrixXd m;
     for (std::size_t i = 0; i < rows; ++i) {
@@ -169,6 +204,7 @@ public:
       if (!r.is_seq()) r.fail_value("must be a list of numbers (a matrix row)");
       if (i == 0) {
         cols = r.size();
+        if (cols > max_rows) r.fail("has " + std::to_string(cols) + " entries, at most " + std::to_string(max_rows) + " are allowed");
         m.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
       } else if (r.size() != cols) {
         r.fail_value("has " + std::to_string(r.size()) + " entries but row 0 has " + std::to_string(cols));
@@ -183,6 +219,9 @@ public:
     double v = 0;
     const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
     if (ec == std::errc() && p == s.data() + s.size()) return v;
+    // Out of range (overflow or underflow, subnormals included): strtod gives +-inf,
+    // a subnormal or +-0, which the callers then judge (finite? > 0?).
+    if (ec == std::errc::result_out_of_range && p == s.data() + s.size()) return std::strtod(s.c_str(), nullptr);
     if (s == ".inf" || s == "+.inf") return std::numeric_limits<double>::infinity();
     if (s == "-.inf") return -std::numeric_limits<double>::infinity();
     if (s == ".nan" || s == ".NaN") return std::numeric_limits<double>::quiet_NaN();
@@ -207,21 +246,89 @@ public:
 
 private:
   std::string join(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  /// The node of `key` (the caller checked has(key)), paired with the defaults' node of
+  /// the same key when both are maps.
+  field child(const char* key) const {
+    const YAML::Node own = n_.IsMap() ? n_[key] : YAML::Node(YAML::NodeType::Undefined);
+    if (!own.IsDefined()) return field((*d_)[key], join(key), file_);
+    if (d_ && own.IsMap()) {
+      const YAML::Node def = (*d_)[key];
+      if (def.IsDefined() && def.IsMap()) return field(own, join(key), file_, def);
+    }
+    return field(own, join(key), file_);
+  }
+  void check_keys(const YAML::Node& map, std::initializer_list<const char*> allowed) const {
+    std::set<std::string> seen;
+    for (const auto& kv : map) {
+      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : field(kv.first, "", file_).text();
+      field k(kv.first, join(key), file_);
+      if (!kv.first.IsScalar()) k.fail("a key must be a plain name");
+      if (!seen.insert(key).second) k.fail("duplicate key");
+      bool ok = false;
+      for (const char* a : allowed) ok = ok || key == a;
+      if (!ok) {
+        std::string list;
+        for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+        k.fail("unknown key (allowed here: " + list + ")");
+      }
+    }
+  }
   YAML::Node n_;
+  std::optional<YAML::Node> d_;
   std::string path_;
   const std::string* file_;
 };
 
-/// Recursively merges `defaults` under `node`: keys of `node` win; maps are merged.
-YAML::Node merge(const YAML::Node& defaults, const YAML::Node& node) {
-  if (!defaults.IsMap() || !node.IsMap()) return node;
-  YAML::Node out = YAML::Clone(node);
-  for (const auto& kv : defaults) {
-    const std::string key = kv.first.Scalar();
-    if (!node[key].IsDefined()) out[key] = kv.second;
-    else if (node[key].IsMap() && kv.second.IsMap()) out[key] = merge(kv.second, node[key]);
+/// Refuses a document whose walk would visit more nodes than the budget: aliases are
+/// followed (an alias of an alias of ... is how a small file becomes an exponential
+/// tree), and follower_defaults counts once more for every follower (it is merged under
+/// each). Iterative, so a self-referential alias cannot exhaust the stack; stops as soon
+/// as the budget is spent, so it costs at most the budget's visits.
+void check_expansion(const YAML::Node& root, const std::string& text, const std::string& file) {
+  const std::int64_t budget = limits::yaml_node_budget_floor + limits::yaml_nodes_per_byte * static_cast<std::int64_t>(text.size());
+  struct entry {
+    YAML::Node node;
+    std::size_t depth;
+    std::string label;
+  };
+  // Visits the tree under `top` (path `top_path`); returns the visits left, or fails at
+  // the node where the budget ran out.
+  auto walk = [&](const YAML::Node& top, const std::string& top_path, std::int64_t left, std::int64_t cost) {
+    std::vector<entry> todo{{top, 0, top_path}};
+    std::vector<std::string> path;
+    while (!todo.empty()) {
+      entry e = std::move(todo.back());
+      todo.pop_back();
+      path.resize(e.depth);
+      path.push_back(std::move(e.label));
+      left -= cost;
+      if (left < 0) {
+        std::string p;
+        for (const std::string& s : path) p += s;
+        field(e.node, p, &file)
+            .fail("the document expands to more than " + std::to_string(budget) +
+                  " YAML nodes (aliases followed, follower_defaults counted once per follower); at most " +
+                  std::to_string(limits::yaml_node_budget_floor) + " + " + std::to_string(limits::yaml_nodes_per_byte) +
+                  " per byte of the file are allowed");
+      }
+      if (e.node.IsMap()) {
+        for (const auto& kv : e.node) {
+          const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+          todo.push_back({kv.first, e.depth + 1, (path.size() == 1 && path[0].empty() ? "" : ".") + key});
+          todo.push_back({kv.second, e.depth + 1, (path.size() == 1 && path[0].empty() ? "" : ".") + key});
+        }
+      } else if (e.node.IsSequence()) {
+        for (std::size_t i = 0; i < e.node.size(); ++i) todo.push_back({e.node[i], e.depth + 1, "[" + std::to_string(i) + "]"});
+      }
+    }
+    return left;
+  };
+  std::int64_t left = walk(root, "", budget, 1);
+  if (root.IsMap()) {
+    const YAML::Node d = root["follower_defaults"], f = root["followers"];
+    if (d.IsDefined() && f.IsDefined() && f.IsSequence() && f.size() > 0)
+      walk(d, "follower_defaults", left, static_cast<std::int64_t>(std::min<std::size_t>(f.size(), static_cast<std::size_t>(budget))));
   }
-  return out;
 }
 
 /// Rethrows an input_error from core code with the field it concerns.
@@ -233,6 +340,9 @@ auto with_field(const field& f, F&& fn) -> decltype(fn()) {
     f.fail(e.what());
   } catch (const std::invalid_argument& e) {
     f.fail(e.what());
+  } catch (const YAML::Exception& e) {
+    // A yaml-cpp lookup the parser did not foresee: still an error at this node.
+    f.fail("cannot be read (" + e.msg + ")");
   }
 }
 
@@ -265,6 +375,7 @@ leader_config parse_leader(const field& f) {
       break;
     }
   }
+  with_field(f, [&] { return make_leader(c); });  // what the simulator would refuse
   return c;
 }
 
@@ -275,6 +386,7 @@ Eigen::VectorXd parse_initial_vector(const field& f, Eigen::Index n, std::uint64
     f.allow_keys({"uniform"});
     const Eigen::VectorXd r = f["uniform"].as_vector(2);
     if (!(r[0] < r[1])) f["uniform"].fail_value("must be [low, high] with low < high");
+    if (!std::isfinite(r[1] - r[0])) f["uniform"].fail_value("is too wide: high - low overflows");
     rng g(seed);
     Eigen::VectorXd v(n);
     for (Eigen::Index k = 0; k < n; ++k) v[k] = g.uniform(r[0], r[1]);
@@ -296,7 +408,7 @@ subtask_config parse_subtask(const field& f, Eigen::Index n) {
     case subtask_config::kind::paper_eq22: forbid({"K", "offset", "gain", "center"}); break;
     case subtask_config::kind::linear:
       forbid({"gain", "center"});
-      s.K = f["K"].as_matrix();
+      s.K = f["K"].as_matrix(static_cast<std::size_t>(limits::max_joints));
       if (auto o = f.optional("offset")) s.offset = o->as_vector(n);
       break;
     case subtask_config::kind::joint_centering:
@@ -308,7 +420,18 @@ subtask_config parse_subtask(const field& f, Eigen::Index n) {
   return s;
 }
 
-controller_config parse_controller(const field& f, Eigen::Index n, int np, double kp) {
+/// 1/gamma, refused unless both are finite normal numbers (a subnormal gamma's inverse
+/// overflows).
+double inverse_gain(const field& f, double gamma) {
+  const double inv = 1.0 / gamma;
+  if (!(gamma >= std::numeric_limits<double>::min()) || !std::isfinite(inv) || !(inv >= std::numeric_limits<double>::min()))
+    f.fail_value("must be a normal number in [" + num(std::numeric_limits<double>::min()) + ", " +
+                 num(1.0 / std::numeric_limits<double>::min()) + "] (the law uses 1/gamma)");
+  return inv;
+}
+
+/// `reach`: the arm's sum of link lengths [m], which bounds sigma(J) and so the damping.
+controller_config parse_controller(const field& f, Eigen::Index n, int np, double kp, double reach) {
   f.allow_keys({"variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask", "leader_observer"});
   controller_config c;
   c.kp = kp;
@@ -317,15 +440,19 @@ controller_config parse_controller(const field& f, Eigen::Index n, int np, doubl
     if (g->is_seq()) {
       const Eigen::VectorXd v = g->as_vector(np);
       if ((v.array() <= 0.0).any()) g->fail_value("entries must be > 0");
-      c.adaptation_gain = v.cwiseInverse();
+      c.adaptation_gain.resize(np);
+      for (int k = 0; k < np; ++k) c.adaptation_gain[k] = inverse_gain(g->at(static_cast<std::size_t>(k)), v[k]);
     } else {
-      c.adaptation_gain = Eigen::VectorXd::Constant(np, 1.0 / g->as_positive());
+      c.adaptation_gain = Eigen::VectorXd::Constant(np, inverse_gain(*g, g->as_positive()));
     }
   }
   if (auto a = f.optional("adapt")) c.adapt = a->as_bool();
   if (auto v = f.optional("ks")) c.ks = v->as_nonnegative();
-  if (auto v = f.optional("damping")) c.damping = v->as_nonnegative();
-  if (auto v = f.optional("singular_threshold")) c.singular_threshold = v->as_nonnegative();
+  // Both are lengths compared with sigma(J) <= the arm's reach: beyond it the law would
+  // only see lambda (J^+ ~ J^T / lambda^2 -> 0).
+  const std::string reach_text = "at most the arm's reach, the sum of its link lengths";
+  if (auto v = f.optional("damping")) c.damping = v->as_in_range(0.0, reach, reach_text);
+  if (auto v = f.optional("singular_threshold")) c.singular_threshold = v->as_in_range(0.0, reach, reach_text);
   if (auto v = f.optional("torque_limit")) c.torque_limit = v->as_positive();
   if (auto s = f.optional("subtask")) {
     c.subtask = parse_subtask(*s, n);
@@ -365,26 +492,38 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
   s.id = static_cast<int>(id);
   const field links = f["links"];
   if (!links.is_seq() || links.size() < 2) links.fail_value("must be a list of at least 2 links");
+  if (links.size() > static_cast<std::size_t>(limits::max_joints))
+    links.fail("follower " + std::to_string(id) + " has " + std::to_string(links.size()) + " links; at most " +
+               std::to_string(limits::max_joints) + " (max_joints) are supported");
+  double reach = 0.0;
   for (std::size_t a = 0; a < links.size(); ++a) {
     const field L = links.at(a);
     L.allow_keys({"mass", "length", "com", "inertia"});
     link_params p;
     p.mass = L["mass"].as_positive();
+    if (p.mass > limits::max_link_mass) L["mass"].fail_value("must be at most " + num(limits::max_link_mass) + " kg");
     p.length = L["length"].as_positive();
-    p.com = L.has("com") ? L["com"].as_finite() : 0.5 * p.length;
+    if (p.length > limits::max_link_length) L["length"].fail_value("must be at most " + num(limits::max_link_length) + " m");
+    p.com = L.has("com") ? L["com"].as_in_range(0.0, p.length, "the centre of mass lies on the link: 0 <= com <= length")
+                         : 0.5 * p.length;
     const field in = L["inertia"];
     if (in.is_scalar() && in.node().Scalar() == "uniform_rod") p.inertia = p.mass * p.length * p.length / 12.0;
-    else p.inertia = in.as_nonnegative();
+    else p.inertia = in.as_in_range(0.0, limits::max_link_inertia, "kg m^2 about the centre of mass");
     s.arm.links.push_back(p);
+    reach += p.length;
   }
   const auto n = static_cast<Eigen::Index>(s.arm.links.size());
-  const Eigen::VectorXd fr = f["friction"].as_vector(n);
-  if ((fr.array() < 0.0).any()) f["friction"].fail_value("entries must be >= 0");
+  const field frf = f["friction"];
+  const Eigen::VectorXd fr = frf.as_vector(n);
+  if ((fr.array() < 0.0).any()) frf.fail_value("entries must be >= 0");
+  for (Eigen::Index k = 0; k < n; ++k)
+    frf.at(static_cast<std::size_t>(k)).as_in_range(0.0, limits::max_friction, "viscous friction, N m s/rad");
   s.arm.friction.assign(fr.data(), fr.data() + fr.size());
 
   const planar_arm model(link_lengths(s.arm), gravity);
   const Eigen::VectorXd theta = with_field(links, [&] { return model.theta(s.arm); });
-  s.controller = parse_controller(f["controller"], n, model.num_params(), kp);
+  if (!theta.allFinite()) links.fail("the arm's dynamic parameters overflow (mass, length, inertia or gravity too large)");
+  s.controller = parse_controller(f["controller"], n, model.num_params(), kp, reach);
   if (auto o = f["controller"].optional("leader_observer")) s.observer = parse_leader_observer(*o);
 
   const field init = f["initial"];
@@ -404,21 +543,34 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
   return s;
 }
 
+/// The largest delay a link_fault can give a sample [s], in floating point (so that no
+/// integer nanosecond sum can overflow on the way).
+double worst_delay_seconds(const link_fault& lf) {
+  double worst = lf.delay.seconds();
+  if (lf.jitter == jitter_kind::uniform) worst += lf.jitter_amount.seconds();
+  if (lf.jitter == jitter_kind::normal) worst += 4 * lf.jitter_amount.seconds();
+  return worst;
+}
+
 /// A list of [from, to] windows in seconds (from < to).
 std::vector<time_window> parse_windows(const field& f) {
-  if (!f.is_seq()) f.fail_value("must be a list of [from, to] windows in seconds");
+  if (!f.is_seq() || f.size() == 0) f.fail_value("must be a non-empty list of [from, to] windows in seconds (remove the key for none)");
+  if (f.size() > static_cast<std::size_t>(limits::max_windows))
+    f.fail("has " + std::to_string(f.size()) + " windows, at most " + std::to_string(limits::max_windows) + " are allowed");
   std::vector<time_window> ws;
   for (std::size_t i = 0; i < f.size(); ++i) {
-    const Eigen::VectorXd w = f.at(i).as_vector(2);
-    if (!(w[0] >= 0) || !(w[1] > w[0])) f.at(i).fail_value("must be [from, to] with 0 <= from < to");
-    ws.push_back({sim_time::from_ns(sim_duration::from_seconds(w[0]).ns()), sim_time::from_ns(sim_duration::from_seconds(w[1]).ns())});
+    const field wf = f.at(i);
+    const Eigen::VectorXd w = wf.as_vector(2);
+    if (!(w[0] >= 0) || !(w[1] > w[0])) wf.fail_value("must be [from, to] with 0 <= from < to");
+    ws.push_back({sim_time::from_ns(wf.at(0).to_duration(w[0]).ns()), sim_time::from_ns(wf.at(1).to_duration(w[1]).ns())});
   }
   return ws;
 }
 
-link_fault parse_link_fault(const field& f) {
+/// `duration`: the run's; a delay (with its worst jitter) must be shorter.
+link_fault parse_link_fault(const field& f, sim_duration duration) {
   link_fault lf;
-  if (auto d = f.optional("delay")) lf.delay = sim_duration::from_seconds(d->as_nonnegative());
+  if (auto d = f.optional("delay")) lf.delay = d->as_duration_or_zero();
   if (auto j = f.optional("jitter")) {
     j->allow_keys({"kind", "amount", "reorder"});
     lf.jitter = static_cast<jitter_kind>(1 + (*j)["kind"].as_choice({"uniform", "normal"}));
@@ -445,11 +597,16 @@ link_fault parse_link_fault(const field& f) {
     lf.loss_bad = prob("loss_bad", 1.0);
   }
   if (auto d = f.optional("down")) lf.down = parse_windows(*d);
+  if (!(worst_delay_seconds(lf) < duration.seconds())) {
+    const field where = f.has("delay") ? f["delay"] : f["jitter"];
+    where.fail_value("the delay plus the worst jitter (" + num(worst_delay_seconds(lf)) + " s) must be shorter than time.duration (" +
+                     num(duration.seconds()) + " s): a sample delayed past the end never arrives");
+  }
   return lf;
 }
 
 std::vector<crash_spec> parse_crashes(const field& f, int n_followers, sim_duration duration) {
-  if (!f.is_seq()) f.fail_value("must be a list of {service, at, restart_after}");
+  if (!f.is_seq() || f.size() == 0) f.fail_value("must be a non-empty list of {service, at, restart_after} (remove the key for none)");
   std::vector<crash_spec> out;
   for (std::size_t i = 0; i < f.size(); ++i) {
     const field c = f.at(i);
@@ -469,7 +626,8 @@ std::vector<crash_spec> parse_crashes(const field& f, int n_followers, sim_durat
     }
     cs.at = c["at"].as_duration();
     if (cs.at >= duration) c["at"].fail_value("must be before the end of the run");
-    if (auto r = c.optional("restart_after")) cs.restart_after = r->as_positive();
+    if (auto r = c.optional("restart_after"))
+      cs.restart_after = r->as_in_range(std::numeric_limits<double>::min(), limits::max_wall_seconds, "wall seconds, at most a day");
     else if (cs.service == "logger")
       c.fail("the logger must restart (give restart_after): nothing else records the run");
     for (const crash_spec& o : out)
@@ -480,7 +638,7 @@ std::vector<crash_spec> parse_crashes(const field& f, int n_followers, sim_durat
   return out;
 }
 
-fault_config parse_faults(const field& f, std::uint64_t seed, int n_followers, const Eigen::MatrixXd& adjacency) {
+fault_config parse_faults(const field& f, std::uint64_t seed, int n_followers, const Eigen::MatrixXd& adjacency, sim_duration duration) {
   f.allow_keys({"seed", "links", "leader_silent", "crashes"});
   fault_config fc;
   fc.seed = seed;
@@ -491,7 +649,9 @@ fault_config parse_faults(const field& f, std::uint64_t seed, int n_followers, c
   }
   if (auto ls = f.optional("leader_silent")) fc.leader_silent = parse_windows(*ls);
   if (auto links = f.optional("links")) {
-    if (!links->is_seq()) links->fail_value("must be a list of link rules");
+    if (!links->is_seq() || links->size() == 0) links->fail_value("must be a non-empty list of link rules (remove the key for none)");
+    if (links->size() > static_cast<std::size_t>(limits::max_fault_rules))
+      links->fail("has " + std::to_string(links->size()) + " rules, at most " + std::to_string(limits::max_fault_rules) + " are allowed");
     for (std::size_t i = 0; i < links->size(); ++i) {
       const field r = links->at(i);
       r.allow_keys({"links", "from", "to", "delay", "jitter", "loss", "gilbert_elliott", "down"});
@@ -511,7 +671,7 @@ fault_config parse_faults(const field& f, std::uint64_t seed, int n_followers, c
         rule.links.from = static_cast<int>(from);
         rule.links.to = static_cast<int>(to);
       }
-      rule.fault = parse_link_fault(r);
+      rule.fault = parse_link_fault(r, duration);
       fc.rules.push_back(std::move(rule));
     }
   }
@@ -520,18 +680,48 @@ fault_config parse_faults(const field& f, std::uint64_t seed, int n_followers, c
 
 }  // namespace
 
-scenario parse_scenario(const std::string& text, const std::string& file, std::optional<std::uint64_t> seed) {
-  scenario sc;
-  sc.file = file;
-  sc.text = text;
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    std::ostringstream os;
-    os << file << ':' << e.mark.line + 1 << ':' << e.mark.column + 1 << ": YAML syntax error: " << e.msg;
-    throw scenario_error(os.str());
+void check_fault_limits(const simulation_config& cfg) {
+  if (!cfg.faults.any()) return;
+  const auto n = static_cast<int>(cfg.followers.size());
+  // Links a follower may receive over the run: its neighbours in any graph version.
+  Eigen::MatrixXd used = (cfg.adjacency.array() > 0.0).cast<double>();
+  for (const graph_change& c : cfg.graph_changes)
+    if (c.adjacency.rows() == used.rows() && c.adjacency.cols() == used.cols())
+      used = used.cwiseMax((c.adjacency.array() > 0.0).cast<double>().matrix());
+  auto steps_of = [&](const link_fault& lf, const std::string& link) {
+    const double worst = worst_delay_seconds(lf);
+    if (!(worst < cfg.duration.seconds()))
+      throw input_error("faults: link " + link + ": the delay plus the worst jitter (" + num(worst) +
+                        " s) must be shorter than time.duration (" + num(cfg.duration.seconds()) + " s)");
+    return lf.max_delay_steps(cfg.step) + 2;  // what the receiver reserves (faults.cpp)
+  };
+  std::int64_t in_flight = 0;
+  for (int i = 1; i <= n; ++i) {
+    in_flight += steps_of(cfg.faults.fault_of(link_kind::leader, 0, i), "leader->" + std::to_string(i));
+    for (int j = 1; j <= n && used.rows() == n; ++j)
+      if (used(i - 1, j - 1) > 0.0)
+        in_flight += steps_of(cfg.faults.fault_of(link_kind::neighbour, j, i), std::to_string(j) + "->" + std::to_string(i));
   }
+  if (in_flight > limits::max_samples_in_flight)
+    throw input_error("the delays would hold up to " + std::to_string(in_flight) + " samples in flight over all links (at most " +
+                      std::to_string(limits::max_samples_in_flight) + ", about 1 GB): shorten the delays or use a longer time.step");
+}
+
+namespace {
+
+/// Rows with more than limits::max_neighbours entries a_ij > 0, refused at `f`.
+void check_neighbours(const field& f, const Eigen::MatrixXd& adjacency) {
+  for (Eigen::Index i = 0; i < adjacency.rows(); ++i) {
+    const auto k = (adjacency.row(i).array() > 0.0).count();
+    if (k > limits::max_neighbours)
+      f.fail("follower " + std::to_string(i + 1) + " receives " + std::to_string(k) + " followers; at most " +
+             std::to_string(limits::max_neighbours) + " (max_neighbours, the wire's neighbour list) are supported");
+  }
+}
+
+/// The whole scenario from its document (sc.file and sc.text set). Throws scenario_error.
+void parse_document(const YAML::Node& root, scenario& sc, std::optional<std::uint64_t> seed) {
+  check_expansion(root, sc.text, sc.file);  // first: every later walk is then bounded
   const field top(root, "", &sc.file);
   if (!root.IsMap()) top.fail("the scenario must be a YAML mapping");
   top.allow_keys({"name", "description", "seed", "time", "gravity", "leader", "graph", "follower_defaults", "followers", "output",
@@ -552,32 +742,53 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   sc.sim.duration = t["duration"].as_duration();
   with_field(t, [&] { validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration); });
   if (auto m = t.optional("mode")) sc.mode = static_cast<time_mode>(m->as_choice({"lockstep", "realtime"}));
-  if (auto r = t.optional("realtime_factor")) sc.realtime_factor = r->as_positive();
+  if (auto r = t.optional("realtime_factor"))
+    sc.realtime_factor = r->as_in_range(limits::min_realtime_factor, limits::max_realtime_factor, "simulated seconds per wall second");
   if (auto d = t.optional("deadline_periods")) {
     sc.deadline_periods = d->as_positive();
     if (sc.deadline_periods < 1) d->fail_value("must be >= 1 (a deadline shorter than one exchange period always misses)");
+    const double wall = sc.deadline_periods * sc.sim.step.seconds() / sc.realtime_factor;
+    if (!(wall <= limits::max_wall_seconds))
+      d->fail_value("gives a deadline of " + num(wall) + " s of wall time (periods x time.step / realtime_factor); at most " +
+                    num(limits::max_wall_seconds) + " s");
   }
-  if (auto lt = t.optional("lockstep_timeout")) sc.lockstep_timeout = lt->as_positive();
+  if (auto lt = t.optional("lockstep_timeout"))
+    sc.lockstep_timeout = lt->as_in_range(1e-3, limits::max_wall_seconds, "wall seconds, at most a day");
 
-  if (auto g = top.optional("gravity")) sc.sim.gravity = g->as_vector(2);
+  if (auto gr = top.optional("gravity")) {
+    sc.sim.gravity = gr->as_vector(2);
+    if (!(sc.sim.gravity.norm() <= limits::max_gravity))
+      gr->fail_value("must have a magnitude of at most " + num(limits::max_gravity) + " m/s^2");
+  }
   sc.sim.leader = parse_leader(top["leader"]);
 
   const field g = top["graph"];
   g.allow_keys({"adjacency", "leader_weights", "H", "P", "changes"});
+  const auto max_n = static_cast<std::size_t>(limits::max_followers);
   auto parse_graph = [&](const field& gf) {
     if (gf.has("H")) {
       if (gf.has("adjacency") || gf.has("leader_weights")) gf["H"].fail("give either H or adjacency + leader_weights, not both");
       const field h = gf["H"];
-      return with_field(h, [&] { return network_graph::from_H(h.as_matrix()); });
+      const network_graph ng = with_field(h, [&] { return network_graph::from_H(h.as_matrix(max_n)); });
+      check_neighbours(h, ng.adjacency());
+      return ng;
     }
-    const Eigen::MatrixXd A = gf["adjacency"].as_matrix();
-    const Eigen::VectorXd b = gf["leader_weights"].as_vector();
-    return with_field(gf, [&] { return network_graph(A, b); });
+    const field a = gf["adjacency"];
+    const Eigen::MatrixXd A = a.as_matrix(max_n);
+    const field bf = gf["leader_weights"];
+    if (bf.is_seq() && bf.size() > max_n)
+      bf.fail("has " + std::to_string(bf.size()) + " entries, at most " + std::to_string(max_n) + " followers are allowed");
+    const Eigen::VectorXd b = bf.as_vector();
+    const network_graph ng = with_field(gf, [&] { return network_graph(A, b); });
+    check_neighbours(a, ng.adjacency());
+    return ng;
   };
   const network_graph graph = parse_graph(g);
   if (auto ch = g.optional("changes")) {
-    if (!ch->is_seq()) ch->fail_value("must be a list of {at, adjacency, leader_weights} or {at, H}");
-    if (ch->size() > 15) ch->fail("at most 15 topology changes");
+    if (!ch->is_seq() || ch->size() == 0)
+      ch->fail_value("must be a non-empty list of {at, adjacency, leader_weights} or {at, H} (remove the key for none)");
+    if (ch->size() > static_cast<std::size_t>(limits::max_graph_changes))
+      ch->fail("at most " + std::to_string(limits::max_graph_changes) + " topology changes");
     sim_duration last = sim_duration::from_ns(0);
     for (std::size_t i = 0; i < ch->size(); ++i) {
       const field c = ch->at(i);
@@ -602,8 +813,10 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   if (auto p = g.optional("P")) {
     sc.P_given = true;
     if (p->is_scalar()) sc.P = p->as_positive() * Eigen::MatrixXd::Identity(N, N);
-    else if (p->size() > 0 && p->at(0).is_seq()) sc.P = p->as_matrix();
-    else sc.P = p->as_vector(N).asDiagonal();
+    else if (p->is_seq() && p->size() > 0 && p->at(0).is_seq()) sc.P = p->as_matrix(max_n);
+    else if (p->is_seq()) sc.P = p->as_vector(N).asDiagonal();
+    else p->fail_value("must be a number, a list of " + std::to_string(N) + " diagonal entries or a " + std::to_string(N) + "x" +
+                       std::to_string(N) + " matrix");
     if (sc.P.rows() != N || sc.P.cols() != N)
       p->fail_value("must be " + std::to_string(N) + "x" + std::to_string(N));
     if (!sc.P.isDiagonal(0.0))
@@ -622,7 +835,7 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   for (std::size_t i = 0; i < fl.size(); ++i) {
     field one = fl.at(i);
     one.expect_map();
-    if (defaults) one = field(merge(defaults->node(), one.node()), one.path(), &sc.file);
+    if (defaults) one = field(one.node(), one.path(), &sc.file, defaults->node());
     sc.sim.followers.push_back(parse_follower(one, sc.seed, sc.sim.gravity, sc.P(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i)),
                                               static_cast<int>(i) + 1));
   }
@@ -631,7 +844,8 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   // faults added later (armada sweep) draw as they would from the file.
   sc.sim.faults.seed = stream_seed(sc.seed, 0xFA0175);
   if (auto fs = top.optional("faults")) {
-    sc.sim.faults = parse_faults(*fs, stream_seed(sc.seed, 0xFA0175), static_cast<int>(N), sc.sim.adjacency);
+    sc.sim.faults = parse_faults(*fs, stream_seed(sc.seed, 0xFA0175), static_cast<int>(N), sc.sim.adjacency, sc.sim.duration);
+    with_field(fs->has("links") ? (*fs)["links"] : *fs, [&] { check_fault_limits(sc.sim); });
     if (auto cr = fs->optional("crashes")) sc.crashes = parse_crashes(*cr, static_cast<int>(N), sc.sim.duration);
   }
 
@@ -642,7 +856,8 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
     const bool all = std::all_of(sc.sim.followers.begin(), sc.sim.followers.end(), [](const follower_setup& s) { return s.observer.has_value(); });
     std::size_t at = 0;
     while (at < sc.sim.followers.size() && sc.sim.followers[at].observer.has_value() != all) ++at;
-    const field one = fl.at(at);
+    field one = fl.at(at);
+    if (defaults) one = field(one.node(), one.path(), &sc.file, defaults->node());
     auto written = [](const field& f) -> std::optional<field> {
       if (!f.has("controller")) return std::nullopt;
       const field c = f["controller"];
@@ -662,12 +877,52 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
     }
   }
   sc.deploy = parse_deployment(root, sc.file, static_cast<int>(N));
-  return sc;
+}
+
+}  // namespace
+
+scenario parse_scenario(const std::string& text, const std::string& file, std::optional<std::uint64_t> seed) {
+  scenario sc;
+  sc.file = file;
+  sc.text = text;
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {
+    throw scenario_error(location(file, e.mark) + ": YAML syntax error: nested deeper than " + std::to_string(e.depth()) + " levels");
+  } catch (const YAML::Exception& e) {
+    throw scenario_error(location(file, e.mark) + ": YAML syntax error: " + e.msg);
+  }
+  try {
+    parse_document(root, sc, seed);
+    return sc;
+  } catch (const YAML::Exception& e) {
+    // A yaml-cpp lookup no field guarded: never let it out without a location.
+    throw scenario_error(location(file, e.mark) + ": cannot be read (" + e.msg + ")");
+  }
 }
 
 void override_duration(scenario& sc, double seconds) {
-  sc.sim.duration = sim_duration::from_seconds(seconds);
-  validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration);
+  if (!std::isfinite(seconds) || !(seconds > 0) || seconds > limits::max_sim_seconds)
+    throw input_error("--duration: must be a number of seconds in (0, " + num(limits::max_sim_seconds) + "] (got " + num(seconds) + ")");
+  const double ns = seconds * 1e9;
+  if (ns < 0.5 || std::fabs(ns - std::round(ns)) > 1e-3 + 1e-9 * ns)
+    throw input_error("--duration: must be a whole number of nanoseconds (got " + num(seconds) + ")");
+  sc.sim.duration = sim_duration::from_ns(std::llround(ns));
+  try {
+    validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration);
+  } catch (const input_error& e) {
+    throw input_error(std::string("--duration ") + num(seconds) + ": " + e.what());
+  }
+  for (const graph_change& c : sc.sim.graph_changes)
+    if (c.at >= sc.sim.duration)
+      throw input_error("--duration " + num(seconds) + ": graph.changes has a change at " + num(c.at.seconds()) +
+                        " s, not before the end of the run");
+  try {
+    check_fault_limits(sc.sim);
+  } catch (const input_error& e) {
+    throw input_error(std::string("--duration ") + num(seconds) + ": " + e.what());
+  }
 }
 
 scenario load_scenario(const std::string& path, std::optional<std::uint64_t> seed) {

@@ -1,5 +1,7 @@
 #pragma once
-/// Per-follower tracking figures over a run, fed once per exchange step.
+/// Per-follower tracking figures over a run, fed once per exchange step. A follower that
+/// diverged is fed no more steps: its figures cover the steps before its divergence, and
+/// measured_steps() says how many (0: none, so there is no figure at all).
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -22,8 +24,12 @@ public:
   /// Time after which |e| stayed below bounds[b] until the end; empty if it was above
   /// at the last step (or nothing was added).
   std::optional<double> t_below(std::size_t b) const;
-  /// RMS of |e| over the samples with t > end - window.
+  /// RMS of |e| over the samples with t > end - window (0 if there were none).
   double rms_tail() const;
+  /// Samples that went into rms_tail().
+  std::int64_t tail_steps() const { return tail_count_; }
+  /// Steps added (0: none, and the figures below mean nothing).
+  std::int64_t measured_steps() const { return measured_; }
   double max_abs_tau() const { return max_tau_; }
   double min_sigma() const { return min_sigma_; }
   std::int64_t singular_steps() const { return singular_steps_; }
@@ -42,6 +48,7 @@ private:
   double min_sigma_ = 1e300;
   double last_e_ = 0.0;
   std::int64_t singular_steps_ = 0;
+  std::int64_t measured_ = 0;
   std::optional<sim_time> diverged_;
 };
 

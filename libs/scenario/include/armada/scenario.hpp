@@ -67,6 +67,12 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
 /// Throws input_error.
 void override_duration(scenario& sc, double seconds);
 
+/// Checks what the fault model of `cfg` will hold in memory: every link's delay plus its
+/// worst jitter shorter than the run, and at most limits::max_samples_in_flight samples
+/// in flight over all links (armada/limits.hpp). The parser runs it on every scenario;
+/// code that adds fault rules (armada sweep) runs it again. Throws input_error.
+void check_fault_limits(const simulation_config& cfg);
+
 const char* to_string(time_mode m);
 const char* to_string(torque_term t);
 
