@@ -1,6 +1,7 @@
 // armada: validate scenarios, run the paper's system (in-process or over DDS), read recordings.
 #include <CLI/CLI.hpp>
 
+#include <charconv>
 #include <exception>
 #include <filesystem>
 #include <sstream>
@@ -9,6 +10,7 @@
 #include "armada/commands.hpp"
 #include "armada/replay.hpp"
 #include "armada/services/orchestrator.hpp"
+#include "armada/services/service_main.hpp"
 #include "armada/error.hpp"
 
 int main(int argc, char** argv) {
@@ -23,9 +25,10 @@ int main(int argc, char** argv) {
   auto* simulate = app.add_subcommand("simulate", "Run a scenario in-process (the reference result)");
   simulate->add_option("scenario", sim.scenario_path, "Scenario file (YAML)")->required();
   simulate->add_option("--out", sim.out_dir, "Output folder for summary.json and trajectory.csv")->required();
-  simulate->add_option("--duration", sim.duration, "Override time.duration [s]")->check(CLI::PositiveNumber);
+  simulate->add_option("--duration", sim.duration, "Override time.duration [s]")->check(armada::svc::finite_positive(" [s]"));
   std::uint64_t seed = 0;
-  auto* seed_opt = simulate->add_option("--seed", seed, "Override the scenario's seed (changes the random initial values)");
+  auto* seed_opt = simulate->add_option("--seed", seed, "Override the scenario's seed (changes the random initial values)")
+                       ->check(armada::svc::uint64_digits());
 
   armada::compare_options cmp;
   std::string seeds = "1-20";
@@ -41,9 +44,10 @@ int main(int argc, char** argv) {
           "--mode", [&run](const std::string& m) { run.mode = m == "lockstep" ? armada::time_mode::lockstep : armada::time_mode::realtime; },
           "lockstep | realtime (overrides time.mode)")
       ->check(CLI::IsMember({"lockstep", "realtime"}));
-  runc->add_option("--rtf", run.rtf, "Real-time factor for realtime mode")->check(CLI::PositiveNumber);
-  runc->add_option("--duration", run.duration, "Override time.duration [s]")->check(CLI::PositiveNumber);
-  runc->add_option("--seed", run.seed, "Override the scenario's seed");
+  runc->add_option("--rtf", run.rtf, "Real-time factor for realtime mode")
+      ->check(armada::svc::finite_in(armada::limits::min_realtime_factor, armada::limits::max_realtime_factor));
+  runc->add_option("--duration", run.duration, "Override time.duration [s]")->check(armada::svc::finite_positive(" [s]"));
+  runc->add_option("--seed", run.seed, "Override the scenario's seed")->check(armada::svc::uint64_digits());
   runc->add_option("--lease", run.lease, "DDS participant lease [s]")->check(CLI::PositiveNumber);
   runc->add_flag("!--no-progress", run.progress, "Do not print progress");
   runc->add_flag("!--no-mcap", run.record, "Do not record run.mcap (and so no report.html)");
@@ -61,15 +65,16 @@ int main(int argc, char** argv) {
   launchc->add_option("--out", launch.run.out_dir, "Output folder (logs/, cyclonedds.xml; the logger's host: summary.json, trajectory.csv, run.mcap)")
       ->required();
   launchc->add_option("--run-id", launch.run_id, "Run id, the same on every host (default: derived from the scenario text and the overrides)")
-      ->check(CLI::PositiveNumber);
+      ->check(armada::svc::uint64_digits() & CLI::PositiveNumber);
   launchc->add_option("--domain", launch.domain, "DDS domain id (default: dds.domain, else 1 + run id % 99)")->check(CLI::Range(0, 232));
   launchc->add_option_function<std::string>(
           "--mode", [&launch](const std::string& m) { launch.run.mode = m == "lockstep" ? armada::time_mode::lockstep : armada::time_mode::realtime; },
           "lockstep | realtime (overrides time.mode; the same on every host)")
       ->check(CLI::IsMember({"lockstep", "realtime"}));
-  launchc->add_option("--rtf", launch.run.rtf, "Real-time factor for realtime mode")->check(CLI::PositiveNumber);
-  launchc->add_option("--duration", launch.run.duration, "Override time.duration [s]")->check(CLI::PositiveNumber);
-  launchc->add_option("--seed", launch.run.seed, "Override the scenario's seed");
+  launchc->add_option("--rtf", launch.run.rtf, "Real-time factor for realtime mode")
+      ->check(armada::svc::finite_in(armada::limits::min_realtime_factor, armada::limits::max_realtime_factor));
+  launchc->add_option("--duration", launch.run.duration, "Override time.duration [s]")->check(armada::svc::finite_positive(" [s]"));
+  launchc->add_option("--seed", launch.run.seed, "Override the scenario's seed")->check(armada::svc::uint64_digits());
   launchc->add_option("--lease", launch.run.lease, "DDS participant lease [s]")->check(CLI::PositiveNumber);
   launchc->add_option("--dds-config", launch.run.dds_config, "Your own Cyclone DDS XML or file (replaces the generated one)");
   launchc->add_option("--secure", launch.run.secure_dir, "DDS Security files (deploy/security/make-certs.sh; overrides security.dir)")
@@ -85,7 +90,7 @@ int main(int argc, char** argv) {
   sweepc->add_option("--loss", sweep_losses, "Loss fractions, comma-separated, e.g. 0,0.1,0.3")->required();
   sweepc->add_option("--out", sw.out_dir, "Output folder (sweep.csv, sweep.html)")->required();
   sweepc->add_option("--jobs", sw.jobs, "Runs in parallel")->check(CLI::PositiveNumber);
-  sweepc->add_option("--duration", sw.duration, "Override time.duration [s]")->check(CLI::PositiveNumber);
+  sweepc->add_option("--duration", sw.duration, "Override time.duration [s]")->check(armada::svc::finite_positive(" [s]"));
   bool sweep_dds = false;
   sweepc->add_flag("--dds", sweep_dds, "Run each cell over DDS (armada run, lockstep), one after another");
 
@@ -157,8 +162,15 @@ int main(int argc, char** argv) {
     if (*compare) {
       const auto dash = seeds.find('-');
       if (dash == std::string::npos) throw armada::input_error("--seeds must look like A-B, got '" + seeds + "'");
-      cmp.first_seed = std::stoull(seeds.substr(0, dash));
-      cmp.last_seed = std::stoull(seeds.substr(dash + 1));
+      auto seed_of = [&seeds](const std::string& part) {
+        std::uint64_t v = 0;
+        const auto [p, ec] = std::from_chars(part.data(), part.data() + part.size(), v);
+        if (part.empty() || part[0] < '0' || part[0] > '9' || ec != std::errc() || p != part.data() + part.size())
+          throw armada::input_error("--seeds must look like A-B with A and B integers 0.." + std::to_string(UINT64_MAX) + ", got '" + seeds + "'");
+        return v;
+      };
+      cmp.first_seed = seed_of(seeds.substr(0, dash));
+      cmp.last_seed = seed_of(seeds.substr(dash + 1));
       return armada::compare_command(cmp, std::cout);
     }
   } catch (const std::exception& e) {

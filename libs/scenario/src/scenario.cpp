@@ -363,6 +363,8 @@ leader_config parse_leader(const field& f) {
       c.position = f["position"].as_vector(2);
       const field terms = f["terms"];
       if (!terms.is_seq() || terms.size() == 0) terms.fail_value("must be a non-empty list of terms");
+      if (terms.size() > static_cast<std::size_t>(limits::max_leader_terms))
+        terms.fail("has " + std::to_string(terms.size()) + " terms, at most " + std::to_string(limits::max_leader_terms) + " are allowed");
       for (std::size_t i = 0; i < terms.size(); ++i) {
         const field t = terms.at(i);
         t.allow_keys({"amplitude", "omega", "phase"});

@@ -4,24 +4,70 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <charconv>
+#include <cmath>
+#include <cstdint>
 #include <exception>
 #include <functional>
 #include <string>
 
+#include "armada/limits.hpp"
 #include "armada/services/context.hpp"
 
 namespace armada::svc {
+
+/// Numeric option checks shared by every executable. CLI11 2.1 alone lets `nan` through
+/// PositiveNumber (every comparison with NaN is false) and reads an unsigned integer with
+/// strtoull, which turns `-1` into 2^64 - 1 and saturates 2^64 to it.
+///
+/// A finite number > 0 (`what` names the unit in the error).
+inline CLI::Validator finite_positive(const std::string& what = "") {
+  return CLI::Validator(
+      [what](std::string& text) -> std::string {
+        double v = 0;
+        const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (ec != std::errc() || p != text.data() + text.size() || !std::isfinite(v) || !(v > 0))
+          return "must be a finite number > 0" + what + " (got '" + text + "')";
+        return {};
+      },
+      "POSITIVE");
+}
+/// A finite number in [lo, hi].
+inline CLI::Validator finite_in(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        double v = 0;
+        const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (ec != std::errc() || p != text.data() + text.size() || !(v >= lo && v <= hi))
+          return "must be a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "] (got '" + text + "')";
+        return {};
+      },
+      "NUMBER");
+}
+/// An unsigned 64-bit integer in decimal digits: 0 .. 2^64 - 1 (seeds, run ids).
+inline CLI::Validator uint64_digits() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        std::uint64_t v = 0;
+        const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (text.empty() || text[0] < '0' || text[0] > '9' || ec != std::errc() || p != text.data() + text.size())
+          return "must be an integer 0.." + std::to_string(UINT64_MAX) + " in decimal digits (got '" + text + "')";
+        return {};
+      },
+      "UINT64");
+}
 
 enum class needs { id, out, nothing };
 
 inline void add_service_options(CLI::App& app, service_options& o, needs what) {
   app.add_option("--scenario", o.scenario_path, "Scenario file (YAML)")->required();
-  app.add_option("--run-id", o.run_id, "Run id carried by every sample")->capture_default_str();
+  app.add_option("--run-id", o.run_id, "Run id carried by every sample")->check(uint64_digits())->capture_default_str();
   app.add_option("--domain", o.domain, "DDS domain id (0..232)")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--partition", o.partition, "DDS partition (default armada-RUNID)");
-  app.add_option("--seed", o.seed, "Override the scenario's seed");
-  app.add_option("--duration", o.duration, "Override time.duration [s]")->check(CLI::PositiveNumber);
-  app.add_option("--rtf", o.rtf, "Real-time factor (realtime mode)")->check(CLI::PositiveNumber);
+  app.add_option("--seed", o.seed, "Override the scenario's seed")->check(uint64_digits());
+  app.add_option("--duration", o.duration, "Override time.duration [s]")->check(finite_positive(" [s]"));
+  app.add_option("--rtf", o.rtf, "Real-time factor (realtime mode)")
+      ->check(finite_in(limits::min_realtime_factor, limits::max_realtime_factor));
   app.add_option_function<std::string>(
          "--mode", [&o](const std::string& m) { o.mode = m == "lockstep" ? time_mode::lockstep : time_mode::realtime; },
          "lockstep | realtime (overrides time.mode)")
@@ -29,7 +75,8 @@ inline void add_service_options(CLI::App& app, service_options& o, needs what) {
   app.add_option("--dds-config", o.dds_config, "Cyclone DDS XML or file URI (default: isolated loopback)");
   app.add_option("--lease", o.lease, "Participant lease [s]")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_flag("--restart", o.restart, "This is a restart after a crash: join the run where it is");
-  app.add_option("--start-epoch", o.start_epoch, "Realtime restart: the run's start time [s since the Unix epoch]");
+  app.add_option("--start-epoch", o.start_epoch, "Realtime restart: the run's start time [s since the Unix epoch]")
+      ->check(finite_positive(" [s]"));
   if (what == needs::id) app.add_option("--id", o.id, "Follower/plant id (1..N)")->required();
   if (what == needs::out) {
     app.add_option("--out", o.out_dir, "Output folder")->required();
