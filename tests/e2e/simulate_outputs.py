@@ -91,5 +91,75 @@ check(r4.returncode == 2, "a bad scenario exits 2")
 check(bad in r4.stderr and "time.step: must be > 0" in r4.stderr, "the error names the file and the field")
 check(not os.path.exists(os.path.join(out4, "summary.json")), "no output for a bad scenario")
 
+# validate prints 0, never -0, in H (an off-diagonal -a_ij with a_ij = 0 of a graph given
+# by its adjacency; before: "[     1,     -0]").
+vm = run("validate", os.path.join(src, "tests/scenarios/good-minimal.yaml"))
+h_block = vm.stdout.split("H = L + B")[1].split("P (")[0]
+check(vm.returncode == 0 and "[     1,      0]" in h_block, "validate prints H's zeros as 0: " + h_block.strip())
+check(re.search(r"(?<![0-9.e])-0(?![0-9.])", h_block) is None, "validate prints no -0 in H")
+
+# Whatever simulate refuses, validate refuses with the same message; a refused simulate
+# leaves nothing in --out. Every bad scenario file, both commands.
+bad_dir = os.path.join(src, "tests/scenarios/bad")
+for name in sorted(os.listdir(bad_dir)):
+    if not name.endswith(".yaml") or name.startswith("hosts-"):
+        continue
+    path = os.path.join(bad_dir, name)
+    outd = os.path.join(work, "refused", name)
+    rv = run("validate", path)
+    rs = run("simulate", path, "--out", outd)
+    same = rv.returncode == 2 and rs.returncode == 2 and rv.stderr == rs.stderr and rv.stderr.startswith("armada: error: " + path + ":")
+    check(same, f"{name}: validate and simulate refuse it alike (exit {rv.returncode}/{rs.returncode}): {rv.stderr.strip()[:120]}")
+    check(not os.path.exists(outd) or not os.listdir(outd), f"{name}: a refused simulate leaves no output")
+
+# A diverged run: exit 0 (divergence is a result), said on the terminal and in summary.json
+# (run.diverged), and no number that was not measured.
+out5 = os.path.join(work, "diverged")
+r5 = run("simulate", paper, "--out", out5, "--seed", "1", "--duration", "4")
+check(r5.returncode == 0, "a diverging run exits 0")
+check("DIVERGED: follower 2 at t = 0.312 s" in r5.stdout, "the terminal names the diverged followers and times: " + r5.stdout[-300:])
+s5 = json.load(open(os.path.join(out5, "summary.json")))
+div = {d["id"]: d["at"] for d in s5["run"]["diverged"]}
+check(sorted(div) == [2, 3, 4], f"run.diverged lists followers 2, 3, 4 (got {div})")
+for f in s5["followers"]:
+    if f["id"] in div:
+        check(f["diverged"] == div[f["id"]], f"follower {f['id']}: diverged time agrees with run.diverged")
+        check(f["final_e_norm"] is None and f["rms_e_last10"] is None, f"follower {f['id']}: no final / tail error for a diverged follower")
+        check(f["measured_steps"] == round(div[f["id"]] / 0.001), f"follower {f['id']}: measured the steps before divergence")
+        check(isinstance(f["max_abs_tau"], float) and f["max_abs_tau"] > 0, f"follower {f['id']}: max_abs_tau over the measured steps")
+    else:
+        check(f["diverged"] is False and isinstance(f["final_e_norm"], float), f"follower {f['id']} did not diverge")
+
+# Diverged at the first step: nothing was measured, so nothing is reported as measured
+# (before: final_e_norm 0, max_abs_tau 0, min_sigma_J 1e300).
+minimal = os.path.join(src, "tests/scenarios/good-minimal.yaml")
+text0 = open(minimal).read().replace("qd: [0, 0]", "qd: [1e200, 1e200]")
+assert "1e200" in text0
+first_step = os.path.join(work, "diverge-at-0.yaml")
+open(first_step, "w").write(text0)
+out6 = os.path.join(work, "diverged0")
+r6 = run("simulate", first_step, "--out", out6)
+check(r6.returncode == 0 and "DIVERGED: follower 1 at t = 0 s" in r6.stdout, "diverged at t = 0 is reported: " + r6.stdout.strip()[-200:])
+s6 = json.load(open(os.path.join(out6, "summary.json")))
+for f in s6["followers"]:
+    check(f["diverged"] == 0 and f["measured_steps"] == 0, f"follower {f['id']} diverged at its first step")
+    check(all(f[k] is None for k in ("final_e_norm", "max_abs_tau", "min_sigma_J", "rms_e_last10")),
+          f"follower {f['id']}: null, not 0 / 1e300, for what was never measured: {f}")
+
+# Numeric options: nan / inf and seeds outside 0..2^64-1 are refused with a named error
+# (before: --duration nan was ignored, --seed -1 and 2^64 became 2^64 - 1).
+for cmd, extra in (("simulate", ["--out", os.path.join(work, "cli")]), ("run", ["--out", os.path.join(work, "cli")]),
+                   ("launch", ["--out", os.path.join(work, "cli"), "--host", "a"])):
+    for opt, val in (("--duration", "nan"), ("--duration", "inf"), ("--seed", "-1"), ("--seed", "18446744073709551616")):
+        rc = run(cmd, minimal, *extra, opt, val)
+        check(rc.returncode != 0 and opt in rc.stderr and val in rc.stderr, f"{cmd} {opt} {val} is refused: {rc.stderr.strip()[:100]}")
+check(not os.path.exists(os.path.join(work, "cli")), "a refused option writes nothing")
+rc = run("compare", minimal, "--seeds", "-1-3")
+check(rc.returncode == 2 and "--seeds must look like A-B" in rc.stderr, "compare --seeds -1-3 is refused: " + rc.stderr.strip())
+follower = os.path.join(os.path.dirname(armada), "armada-follower")
+for opt, val in (("--seed", "-1"), ("--seed", "18446744073709551616"), ("--duration", "nan"), ("--rtf", "nan")):
+    rc = subprocess.run([follower, "--scenario", minimal, "--id", "1", opt, val], capture_output=True, text=True, timeout=60)
+    check(rc.returncode != 0 and opt in rc.stderr and val in rc.stderr, f"armada-follower {opt} {val} is refused: {rc.stderr.strip()[:100]}")
+
 print(f"{len(failures)} failed" if failures else "all checks passed")
 sys.exit(1 if failures else 0)

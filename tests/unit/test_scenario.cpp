@@ -5,7 +5,11 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <regex>
+#include <sstream>
 
+#include "armada/error.hpp"
+#include "armada/limits.hpp"
 #include "armada/scenario.hpp"
 
 #ifndef ARMADA_SOURCE_DIR
@@ -130,6 +134,90 @@ TEST(Scenario, PiExpressions) {
   EXPECT_DOUBLE_EQ(sc.sim.followers[0].q0[1], std::numbers::pi / 2);
 }
 
+std::string minimal_text() {
+  std::ifstream in(kSource / "tests/scenarios/good-minimal.yaml");
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(Scenario, FollowerDefaultsMergeUnderTheFollowersOwnKeys) {
+  std::string text = minimal_text();
+  // Follower 1 overrides one key of the defaults' controller and one of their initial map.
+  text.replace(text.find("  - id: 1\n"), 10,
+               "  - id: 1\n    controller: {variant: paper}\n    initial: {qd: [0.5, -0.5]}\n");
+  const scenario sc = parse_scenario(text, "merge.yaml");
+  const follower_setup& one = sc.sim.followers[0];
+  const follower_setup& two = sc.sim.followers[1];
+  EXPECT_EQ(one.controller.term, torque_term::paper);                   // own key wins
+  EXPECT_DOUBLE_EQ(one.controller.adaptation_gain[0], 1.0 / 10);         // the rest from the defaults
+  EXPECT_EQ(one.qd0, Eigen::Vector2d(0.5, -0.5));
+  EXPECT_EQ(one.q0, Eigen::Vector2d(0.3, 0.2));                          // defaults' initial.q
+  EXPECT_EQ(two.controller.term, torque_term::local);                   // untouched by follower 1's keys
+  EXPECT_EQ(two.qd0, Eigen::Vector2d(0, 0));
+}
+
+TEST(Scenario, AliasesWithinTheBudgetAreAccepted) {
+  std::string text = minimal_text();
+  text.replace(text.find("      - {mass: 1.0, length: 1.5, inertia: uniform_rod}\n      - {mass: 0.8, length: 1.5, com: 0.7, inertia: 0.1}\n"),
+               std::string("      - {mass: 1.0, length: 1.5, inertia: uniform_rod}\n      - {mass: 0.8, length: 1.5, com: 0.7, inertia: 0.1}\n").size(),
+               "      - &rod {mass: 1.0, length: 1.5, inertia: uniform_rod}\n      - *rod\n");
+  const scenario sc = parse_scenario(text, "alias.yaml");
+  EXPECT_EQ(sc.sim.followers[0].arm.links[1].mass, 1.0);
+  EXPECT_EQ(sc.sim.followers[0].arm.links[1].com, 0.75);
+}
+
+/// A chain of `n` followers (1 hears the leader, i hears i - 1) of `links`-link arms.
+std::string chain(int n, int links) {
+  std::ostringstream os;
+  os << "name: chain\ntime: {step: 0.001, duration: 0.01}\nleader: {type: constant, position: [1.0, 2.5]}\ngraph:\n  adjacency: [";
+  for (int i = 0; i < n; ++i) {
+    os << (i ? ",\n    [" : "[");
+    for (int j = 0; j < n; ++j) os << (j ? ", " : "") << (j == i - 1 ? 1 : 0);
+    os << "]";
+  }
+  os << "]\n  leader_weights: [1";
+  for (int i = 1; i < n; ++i) os << ", 0";
+  os << "]\nfollower_defaults:\n  friction: [1";
+  for (int k = 1; k < links; ++k) os << ", 1";
+  os << "]\n  controller: {variant: local}\n  initial: {q: {uniform: [-1, 1]}, qd: {uniform: [-1, 1]}, theta_hat: true_parameters}\n"
+     << "  links: [{mass: 1, length: 0.3, inertia: uniform_rod}";
+  for (int k = 1; k < links; ++k) os << ", {mass: 1, length: 0.3, inertia: uniform_rod}";
+  os << "]\nfollowers:\n";
+  for (int i = 1; i <= n; ++i) os << "  - {id: " << i << "}\n";
+  return os.str();
+}
+
+TEST(Scenario, TheLimitsThemselvesAreAccepted) {
+  const scenario big = parse_scenario(chain(limits::max_followers, 2), "chain.yaml");
+  EXPECT_EQ(big.sim.followers.size(), static_cast<std::size_t>(limits::max_followers));
+  EXPECT_EQ(big.sim.followers.back().q0.size(), 2);
+  const scenario arm = parse_scenario(chain(2, limits::max_joints), "arm.yaml");
+  EXPECT_EQ(arm.sim.followers[1].arm.links.size(), static_cast<std::size_t>(limits::max_joints));
+  EXPECT_THROW(parse_scenario(chain(limits::max_followers + 1, 2), "chain.yaml"), scenario_error);
+  EXPECT_THROW(parse_scenario(chain(2, limits::max_joints + 1), "arm.yaml"), scenario_error);
+}
+
+TEST(Scenario, DurationsAreWholeNanoseconds) {
+  std::string text = minimal_text();
+  text.replace(text.find("substep: 0.0005"), 15, "substep: 0.0000005");  // 500 ns
+  EXPECT_EQ(parse_scenario(text, "ns.yaml").sim.substep.ns(), 500);
+  text.replace(text.find("substep: 0.0000005"), 18, "substep: 0.0000000005");  // 0.5 ns
+  EXPECT_THROW(parse_scenario(text, "ns.yaml"), scenario_error);
+}
+
+TEST(Scenario, OverrideDurationNamesTheOption) {
+  scenario sc = parse_scenario(minimal_text(), "d.yaml");
+  override_duration(sc, 0.2);
+  EXPECT_EQ(sc.sim.duration.ns(), 200'000'000);
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(), -1.0, 1e300, 0.0015 + 1e-10}) {
+    try {
+      override_duration(sc, bad);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const input_error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("--duration", 0), 0u) << e.what();
+    }
+  }
+}
+
 TEST(Scenario, MissingFileIsNamed) {
   try {
     load_scenario("/nonexistent/dir/x.yaml");
@@ -164,6 +252,11 @@ TEST_P(BadScenario, FailsWithTheAnnouncedError) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find(expected), std::string::npos) << "message: " << msg << "\nexpected fragment: " << expected;
     EXPECT_EQ(msg.rfind(p.string() + ":", 0), 0u) << "message must start with the file name: " << msg;
+    // ... and name the offending node: FILE:LINE:COL, with a line of the file's text.
+    std::smatch m;
+    const std::string rest = msg.substr(std::min(msg.size(), p.string().size()));
+    ASSERT_TRUE(std::regex_search(rest, m, std::regex("^:([0-9]+):([0-9]+): "))) << "no LINE:COL: " << msg;
+    EXPECT_GE(std::stoi(m[1]), 2) << "line 1 is the '# expect:' comment, never the offending node: " << msg;
   }
 }
 

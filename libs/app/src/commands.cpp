@@ -152,10 +152,9 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
     }
   if (!diverged.empty()) {
     out << "DIVERGED: follower";
-    if (diverged.size() > 1) out << 's';
-    for (std::size_t k = 0; k < diverged.size(); ++k) out << (k ? ", " : " ") << diverged[k];
-    out << " (non-finite torque or state; its trajectory rows from then on are not a solution; summary.json reports null\n"
-           "  for what was not measured)\n";
+    for (std::size_t k = 0; k < diverged.size(); ++k) out << (k ? ", follower " : " ") << diverged[k];
+    out << "\n  (a non-finite torque or state: from then on its rows in trajectory.csv are not a solution; summary.json lists\n"
+           "  it in run.diverged and gives null for what was not measured)\n";
   }
   out << "wrote " << (dir / "summary.json").string() << " and " << (dir / "trajectory.csv").string() << "\n";
   return 0;
