@@ -2,6 +2,7 @@
 
 #include <dds/ddsi/ddsi_cdrstream.h>
 
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 
@@ -30,9 +31,25 @@ bool decode_cdr(std::span<const std::byte> bytes, void* sample, const dds_topic_
       return false;
   }
   const bool host_big_endian = DDSRT_ENDIAN == DDSRT_BIG_ENDIAN;
+  if (bytes.size() == 4) {
+    // Every wire type has a header: an empty payload is never a sample (and Cyclone's
+    // normalizer must not be handed a null buffer).
+    why = "no payload after the 4-byte encapsulation header";
+    return false;
+  }
+  if (bytes.size() - 4 > UINT32_MAX) {
+    why = "longer than 4 GiB (" + std::to_string(bytes.size()) + " bytes)";
+    return false;
+  }
   const auto size = static_cast<std::uint32_t>(bytes.size() - 4);
-  scratch.resize(size);
-  if (size > 0) std::memcpy(scratch.data(), bytes.data() + 4, size);
+  // Zeros after the payload: Cyclone 0.10.2's normalizer accepts an appendable struct whose
+  // last member starts inside its DHEADER's extent and runs past it (found by fuzzing:
+  // tests/fuzz/regressions/cdr/), and its reader then reads that member to its end. The pad
+  // keeps that read inside this buffer (one member is at most a bounded sequence:
+  // 8192 x 8 bytes, LinkFaultLog), and the read's extent is checked below.
+  constexpr std::uint32_t pad = 8192 * 8 + 64;
+  scratch.assign(std::size_t{size} + pad, 0);
+  std::memcpy(scratch.data(), bytes.data() + 4, size);
   std::uint32_t off = 0;
   // Checks every length and bound against the type before anything is read (and swaps
   // the byte order if needed), so malformed input cannot make the reader overrun.
@@ -44,7 +61,15 @@ bool decode_cdr(std::span<const std::byte> bytes, void* sample, const dds_topic_
   dds_istream_t is;
   dds_istream_init(&is, size, scratch.data(), xcdr);
   dds_stream_read(&is, static_cast<char*>(sample), desc->m_ops);
+  const std::uint32_t read_to = is.m_index;
   dds_istream_fini(&is);
+  if (read_to > off) {
+    // The reader went past what was validated: what it read there is not a sample.
+    dds_sample_free(sample, desc, DDS_FREE_CONTENTS);
+    std::memset(sample, 0, desc->m_size);
+    why = "a member runs past the end of its struct (" + std::to_string(read_to) + " > " + std::to_string(off) + " bytes)";
+    return false;
+  }
   why.clear();
   return true;
 }

@@ -16,7 +16,9 @@ namespace detail {
 /// Validates `bytes` (4-byte encapsulation header + XCDR1/XCDR2 payload, either byte
 /// order) against the type's serializer ops and reads it into `sample` (whose previous
 /// contents are reused or freed as Cyclone does on take). On failure returns false and
-/// says why in `why`; `sample` is then left as it was.
+/// says why in `why`; `sample` is then left as it was, except when the bytes pass
+/// Cyclone's validation but its reader would run past them: then `sample` is emptied
+/// (zero-initialised, its storage freed).
 bool decode_cdr(std::span<const std::byte> bytes, void* sample, const dds_topic_descriptor_t* desc,
                 std::vector<unsigned char>& scratch, std::string& why);
 }  // namespace detail
