@@ -6,6 +6,9 @@
 #   chromium          always (Debian's build; puppeteer-core drives it, nothing is downloaded)
 #   iproute2, nftables  always: the multihost tests (network namespaces, veth, packet loss)
 #   openssl           always: the security test makes its CA and certificates
+#   clang-14, libfuzzer-14-dev, libclang-rt-14-dev
+#                     always: the fuzz targets (ctest label fuzz) are built with clang's
+#                     libFuzzer and sanitizers (the main build uses g++)
 #   nodejs, npm       only when the `node` / `npm` commands are missing, so that a node
 #                     installed otherwise (e.g. nodesource) is left alone
 #
@@ -14,7 +17,7 @@
 # after an update, only when something is missing.
 set -euo pipefail
 
-pkgs=(chromium iproute2 nftables openssl)
+pkgs=(chromium iproute2 nftables openssl clang-14 libfuzzer-14-dev libclang-rt-14-dev)
 command -v node >/dev/null 2>&1 || pkgs+=(nodejs)
 command -v npm >/dev/null 2>&1 || pkgs+=(npm)
 
@@ -32,6 +35,10 @@ fi
 node_version=$(node --version 2>/dev/null || true)
 npm_version=$(npm --version 2>/dev/null || true)
 chromium_version=$(/usr/bin/chromium --version 2>/dev/null | head -n1 || true)
+if ! command -v clang++-14 >/dev/null 2>&1; then
+  echo "install-test-deps: clang++-14 missing after install" >&2
+  exit 1
+fi
 if [ -z "$node_version" ] || [ -z "$npm_version" ] || [ -z "$chromium_version" ]; then
   echo "install-test-deps: missing after install: node='${node_version}' npm='${npm_version}' chromium='${chromium_version}'" >&2
   exit 1
