@@ -976,6 +976,7 @@ void server::stop() noexcept {
     // Clients the deadline cut short keep their final counters.
     std::lock_guard ck(p.clients_mutex);
     for (const auto& c : p.live) p.finished.push_back(c->snapshot());
+    p.live.clear();
     p.connected.store(0);
     for (auto& c : p.finished) c.connected = false;
   } catch (const std::exception& e) {
