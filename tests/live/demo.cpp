@@ -247,6 +247,7 @@ int main(int argc, char** argv) {
       if (k == per_second)
         srv.status(armada::live::status_level::warning, "follower-2: synthetic deadline miss at t = 1 s");
     }
+    if (record) record.flush();  // complete before a client sees the last status
     srv.status(armada::live::status_level::info, "demo finished");
     std::this_thread::sleep_for(std::chrono::milliseconds(200));  // let clients read the last frames
     srv.stop();

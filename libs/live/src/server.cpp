@@ -1049,15 +1049,7 @@ void server::set_time(std::uint64_t time_ns) {
 
 void server::status(status_level level, std::string_view message) {
   impl& p = *p_;
-  const std::string text = status_text(level, message);
-  {
-    std::lock_guard lk(p.clients_mutex);
-    if (p.cfg.status_history > 0) {
-      p.status_history.push_back(text);
-      while (p.status_history.size() > p.cfg.status_history) p.status_history.pop_front();
-    }
-    for (const auto& c : p.live) c->offer_status(text);
-  }
+  // The event log message first, so that a client that stops at a status has both.
   if (p.events_channel != 0 && subscriber_count(p.events_channel) != 0) {
     const std::uint64_t t = p.time_now.load(std::memory_order_relaxed);
     const int log_level = level == status_level::info ? 2 : level == status_level::warning ? 3 : 4;
@@ -1070,6 +1062,13 @@ void server::status(status_level level, std::string_view message) {
                                 .dump();
     publish(p.events_channel, t, bytes_of(log));
   }
+  const std::string text = status_text(level, message);
+  std::lock_guard lk(p.clients_mutex);
+  if (p.cfg.status_history > 0) {
+    p.status_history.push_back(text);
+    while (p.status_history.size() > p.cfg.status_history) p.status_history.pop_front();
+  }
+  for (const auto& c : p.live) c->offer_status(text);
 }
 
 std::size_t server::subscriber_count(channel_id id) const noexcept {

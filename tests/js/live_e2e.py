@@ -1,0 +1,203 @@
+#!/usr/bin/env python3
+"""The live server checked by independent readers: Foxglove's own WebSocket client with the
+OMG IDL decoder (check_live.mjs) and headless Chromium on the built-in page
+(check_live_page.mjs), both against armada_live_demo (synthetic armada data, real XCDR2).
+
+usage: live_e2e.py CASE BIN_DIR SOURCE_DIR WORK_DIR JS_DIR
+CASE:
+  foxglove  a 2 s run at 1 kHz, live rate 100 Hz, 2 followers; the client subscribes to every
+            channel (the demo waits for that), decodes every message and compares it with
+            what the demo recorded; the demo's stats must show the client and no drops
+  page      a 20 s realtime run; the page must connect, update and stay self-contained
+
+JS_DIR is the build-tree copy of tests/js where the js.npm_ci test installed node_modules.
+Missing tools fail the test: run deploy/install-test-deps.sh. Python standard library only.
+"""
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+case, bindir, src, work, jsdir = sys.argv[1:6]
+work = os.path.abspath(work)
+os.makedirs(work, exist_ok=True)
+demo = os.path.join(bindir, "armada_live_demo")
+idl = os.path.join(src, "idl/armada.idl")
+INSTALL_HINT = "run deploy/install-test-deps.sh (as root or with sudo), then re-run the tests"
+failures = []
+
+
+def check(cond, what):
+    print(("ok   " if cond else "FAIL ") + what, flush=True)
+    if not cond:
+        failures.append(what)
+    return cond
+
+
+def die(what):
+    print("FAIL " + what, flush=True)
+    sys.exit(1)
+
+
+def quoted(text):
+    return "\n".join("    | " + line for line in (text or "").rstrip().splitlines())
+
+
+def node_flags():
+    if shutil.which("node") is None:
+        die(f"`node` is not on PATH: {INSTALL_HINT}")
+    v = subprocess.run(["node", "--version"], capture_output=True, text=True).stdout.strip()
+    m = re.match(r"v(\d+)\.", v)
+    if not m or int(m.group(1)) < 18:
+        die(f"node {v} is too old (>= 18 needed): {INSTALL_HINT}")
+    # A global WebSocket: node 22 has it, node 20.10+ behind a flag.
+    return ["--experimental-websocket"] if int(m.group(1)) < 22 else []
+
+
+def require_js_deps():
+    for pkg in ("@foxglove/ws-protocol", "@foxglove/omgidl-serialization", "puppeteer-core"):
+        if not os.path.isfile(os.path.join(jsdir, "node_modules", pkg, "package.json")):
+            die(f"{jsdir}/node_modules/{pkg} is missing: the js.npm_ci test (fixture js_deps) installs it")
+    if not os.access(demo, os.X_OK):
+        die(f"{demo} is missing: build the project first")
+
+
+class demo_run:
+    """armada_live_demo in the background; its first stdout line says where it listens."""
+
+    def __init__(self, *args):
+        cmd = [demo, *map(str, args)]
+        print("$ " + " ".join(cmd), flush=True)
+        self.err = open(os.path.join(work, "demo.stderr"), "w")
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=self.err, text=True)
+        self.lines = []
+        self.hello = None
+        ready = threading.Event()
+
+        def pump():
+            for line in self.proc.stdout:
+                self.lines.append(line)
+                if self.hello is None:
+                    try:
+                        self.hello = json.loads(line)
+                    except ValueError:
+                        pass
+                    ready.set()
+            ready.set()
+
+        self.thread = threading.Thread(target=pump, daemon=True)
+        self.thread.start()
+        if not ready.wait(30) or self.hello is None:
+            self.stop()
+            die("armada_live_demo did not say where it listens: " + "".join(self.lines)[-1000:])
+        print(f"demo listening: {self.hello['url']}", flush=True)
+
+    def wait(self, timeout):
+        try:
+            rc = self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.stop()
+            return None
+        self.thread.join(10)
+        self.err.close()
+        return rc
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.thread.join(10)
+        if not self.err.closed:
+            self.err.close()
+
+    def final(self):
+        """The demo's last line: {"published", "steps", "stats"}."""
+        for line in reversed(self.lines):
+            try:
+                j = json.loads(line)
+            except ValueError:
+                continue
+            if "stats" in j:
+                return j
+        return None
+
+
+def node(script, *args, timeout=180):
+    cmd = ["node", *node_flags(), os.path.join(jsdir, script), *map(str, args)]
+    print("$ " + " ".join(cmd), flush=True)
+    t0 = time.time()
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=jsdir)
+    print(f"  (exit {r.returncode}, {time.time() - t0:.1f} s)", flush=True)
+    print(quoted(r.stdout[-3000:] + r.stderr[-6000:]), flush=True)
+    return r
+
+
+if case == "foxglove":
+    require_js_deps()
+    record = os.path.join(work, "published.jsonl")
+    rate, step, duration, followers = 100, 0.001, 2, 2
+    d = demo_run("--duration", duration, "--step", step, "--rate", rate, "--followers", followers,
+                 "--wait-subscribed", "--record", record, "--stats", os.path.join(work, "stats.json"))
+    try:
+        r = node("check_live.mjs", d.hello["url"], "--record", record, "--rate", rate, "--idl", idl, "--timeout", 60)
+    finally:
+        rc = d.wait(60)
+    check(rc == 0, f"armada_live_demo exits 0 ({rc})")
+    check(r.returncode == 0, "check_live.mjs: every channel subscribed, every message decoded and equal to what was "
+                             "published, counts and log times as the rate limit forwards them")
+    try:
+        out = json.loads(r.stdout.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        out = None
+    if check(out is not None, "check_live.mjs printed its summary"):
+        ch = out["channels"]
+        n_cdr = [t for t, c in ch.items() if c["encoding"] == "cdr"]
+        check(len(n_cdr) == 1 + 3 * followers, f"{len(n_cdr)} CDR channels (LeaderState + 3 per follower)")
+        per_channel = duration * rate  # 2000 steps of 1 ms at 100 Hz: every 10th
+        for t in n_cdr + ["armada/live"]:
+            c = ch[t]
+            check(c["received"] == per_channel and c.get("equal", -1) == per_channel,
+                  f"{t}: {c['received']} received of {c['published']} published, {c.get('equal')} equal ({per_channel} expected)")
+    fin = d.final()
+    if check(fin is not None, "the demo printed its final stats"):
+        clients = fin["stats"]["clients"]
+        check(len(clients) == 1, f"the server saw one client ({len(clients)})")
+        if clients:
+            c = clients[0]
+            check(c["dropped"] == {"queue_full": 0, "time": 0, "status": 0}, f"no drops ({c['dropped']})")
+            check(c["data_sent"] > 0 and c["decimated"] > 0, f"data sent {c['data_sent']}, decimated {c['decimated']}")
+
+elif case == "page":
+    require_js_deps()
+    if not os.access(os.environ.get("CHROMIUM") or "/usr/bin/chromium", os.X_OK):
+        die(f"no Chromium: {INSTALL_HINT} (or set CHROMIUM)")
+    d = demo_run("--duration", 60, "--followers", 3)
+    try:
+        r = node("check_live_page.mjs", d.hello["page"], "--followers", 3, "--screenshot",
+                 os.path.join(work, "live-page.png"), timeout=150)
+    finally:
+        d.stop()
+    check(r.returncode == 0, "check_live_page.mjs: the page connects, updates while the run goes, no console "
+                             "errors, no request to any other address")
+    check(d.proc.returncode == 0, f"armada_live_demo stops cleanly on SIGINT ({d.proc.returncode})")
+    fin = d.final()
+    if check(fin is not None, "the demo printed its final stats"):
+        st = fin["stats"]
+        check(st["http_requests"] >= 1, f"the page was served over HTTP ({st['http_requests']} requests)")
+        check(len(st["clients"]) >= 1 and st["clients"][0]["data_sent"] > 0,
+              f"the page's WebSocket received data ({[c['data_sent'] for c in st['clients']]})")
+
+else:
+    die(f"unknown case {case!r}")
+
+print(f"{case}: {'FAILED (' + str(len(failures)) + ')' if failures else 'all checks passed'}", flush=True)
+sys.exit(1 if failures else 0)
