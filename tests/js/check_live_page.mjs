@@ -127,8 +127,15 @@ try {
       const text = (id) => document.getElementById(id).textContent;
       const rows = [...document.querySelectorAll("#followers tbody tr")].map((r) => ({ id: r.id, e: r.querySelector(".e").textContent }));
       const inked = (id) => {
+        // Read back through a copy made for reading (reading the page's own canvas makes
+        // Chromium warn that it was not created with willReadFrequently).
         const c = document.getElementById(id);
-        const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+        const copy = document.createElement("canvas");
+        copy.width = c.width;
+        copy.height = c.height;
+        const ctx = copy.getContext("2d", { willReadFrequently: true });
+        ctx.drawImage(c, 0, 0);
+        const d = ctx.getImageData(0, 0, c.width, c.height).data;
         let n = 0;
         for (let i = 3; i < d.length; i += 4) if (d[i] !== 0) n++;
         return n;
