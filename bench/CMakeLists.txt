@@ -11,3 +11,8 @@ target_link_libraries(armada_timer_floor PRIVATE armada_warnings)
 # Stands in for a run's services to measure the logger (bench/logger_throughput.py).
 add_executable(armada_logger_blast logger_blast.cpp)
 target_link_libraries(armada_logger_blast PRIVATE armada_services CLI11::CLI11 armada_warnings)
+
+# publish() cost of the live server (libs/live): no client / a reading one / a stuck one.
+add_executable(armada_live_bench live_publish.cpp)
+target_include_directories(armada_live_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/live)
+target_link_libraries(armada_live_bench PRIVATE armada_live armada_asio CLI11::CLI11 spdlog::spdlog armada_warnings)

@@ -130,11 +130,18 @@ constexpr std::string_view events_json_schema = R"schema({
 class client;
 class http_session;
 
-// Per client and channel counters, written by publishing threads and the server thread.
+// Per client and channel counters. Each has one writer at a time: forwarded, decimated and
+// dropped are written by publish() under the channel's mutex, sent by the server thread. So
+// an increment is a relaxed load and store (no locked instruction on the publishing path);
+// stats() reads them from any thread.
 struct channel_counters {
   std::atomic<std::uint64_t> forwarded{0}, sent{0}, decimated{0}, dropped{0};
   std::atomic<bool> used{false};
 };
+
+inline void bump(std::atomic<std::uint64_t>& c, std::uint64_t n = 1) noexcept {
+  c.store(c.load(std::memory_order_relaxed) + n, std::memory_order_relaxed);
+}
 
 struct subscriber {
   std::shared_ptr<client> c;
@@ -241,17 +248,12 @@ public:
     put_u32(head + 1, subscription);
     put_u64(head + 5, log_time);
     channel_counters& cc = counters_[channel_index];
-    if (enqueue(record_kind::data, static_cast<std::uint32_t>(channel_index + 1), head, payload, false)) {
-      cc.forwarded.fetch_add(1, std::memory_order_relaxed);
-    } else {
-      cc.dropped.fetch_add(1, std::memory_order_relaxed);
-      dropped_queue_full_.fetch_add(1, std::memory_order_relaxed);
-    }
+    if (enqueue(record_kind::data, static_cast<std::uint32_t>(channel_index + 1), head, payload, false))
+      bump(cc.forwarded);
+    else
+      bump(cc.dropped);
   }
-  void count_decimated(std::size_t channel_index) noexcept {
-    counters_[channel_index].decimated.fetch_add(1, std::memory_order_relaxed);
-    decimated_.fetch_add(1, std::memory_order_relaxed);
-  }
+  void count_decimated(std::size_t channel_index) noexcept { bump(counters_[channel_index].decimated); }
   void offer_time(std::span<const std::byte, 9> frame) {
     if (!enqueue(record_kind::time, 0, frame, {}, false)) dropped_time_.fetch_add(1, std::memory_order_relaxed);
   }
@@ -272,8 +274,6 @@ public:
     s.messages_sent = messages_sent_.load();
     s.bytes_sent = bytes_sent_.load();
     s.data_sent = data_sent_.load();
-    s.decimated = decimated_.load();
-    s.dropped_queue_full = dropped_queue_full_.load();
     s.dropped_time = dropped_time_.load();
     s.dropped_status = dropped_status_.load();
     s.protocol_errors = protocol_errors_.load();
@@ -281,6 +281,8 @@ public:
     for (std::size_t i = 0; i < n; ++i) {
       const channel_counters& c = counters_[i];
       if (!c.used.load()) continue;
+      s.decimated += c.decimated.load();
+      s.dropped_queue_full += c.dropped.load();
       s.channels.push_back({static_cast<channel_id>(i + 1), srv_.channels[i].spec.topic, c.forwarded.load(),
                             c.sent.load(), c.decimated.load(), c.dropped.load()});
     }
@@ -429,11 +431,11 @@ private:
       check_done();
       return;
     }
-    messages_sent_.fetch_add(1, std::memory_order_relaxed);
-    bytes_sent_.fetch_add(n, std::memory_order_relaxed);
+    bump(messages_sent_);
+    bump(bytes_sent_, n);
     if (h.kind == record_kind::data) {
-      data_sent_.fetch_add(1, std::memory_order_relaxed);
-      counters_[h.channel - 1].sent.fetch_add(1, std::memory_order_relaxed);
+      bump(data_sent_);
+      bump(counters_[h.channel - 1].sent);
     }
     do_write();
     check_done();
@@ -676,8 +678,8 @@ private:
   std::unordered_map<std::size_t, std::uint32_t> by_channel_;     // channel index -> subscription id
 
   std::unique_ptr<channel_counters[]> counters_;
-  std::atomic<std::uint64_t> messages_sent_{0}, bytes_sent_{0}, data_sent_{0}, decimated_{0};
-  std::atomic<std::uint64_t> dropped_queue_full_{0}, dropped_time_{0}, dropped_status_{0}, protocol_errors_{0};
+  std::atomic<std::uint64_t> messages_sent_{0}, bytes_sent_{0}, data_sent_{0};  // server thread only writes
+  std::atomic<std::uint64_t> dropped_time_{0}, dropped_status_{0}, protocol_errors_{0};
 };
 
 // One plain HTTP connection (the page, 404s) until it upgrades to a WebSocket.
