@@ -47,3 +47,8 @@ foreach(spec "e2e.live.foxglove|foxglove|e2e" "browser.live.page|page|browser")
             ${CMAKE_CURRENT_BINARY_DIR}/live_${case} ${ARMADA_JS_DIR})
   set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED js_deps LABELS "${labels}" TIMEOUT 300)
 endforeach()
+# The Foxglove layout names only topics and members the live server really has.
+add_test(NAME e2e.live.layout
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/live_e2e.py layout ${driver_args}
+          ${CMAKE_CURRENT_BINARY_DIR}/live_layout ${ARMADA_JS_DIR})
+set_tests_properties(e2e.live.layout PROPERTIES LABELS e2e TIMEOUT 120)
