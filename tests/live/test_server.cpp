@@ -76,6 +76,20 @@ const client_stats& stats_of(const server_stats& s, std::uint32_t id) {
   throw std::runtime_error("no client " + std::to_string(id));
 }
 
+// A started server with one channel "T" and one client subscribed to it as subscription 1.
+struct one_subscriber {
+  explicit one_subscriber(double rate_hz) : s(local(rate_hz)), ch(s.add_channel("T", "armada::T", "idl")) {
+    s.start();
+    c.emplace(s.port());
+    greet(*c, 2);
+    c->subscribe(1, ch);
+    wait_subscribers(s, ch, 1);
+  }
+  server s;
+  channel_id ch;
+  std::optional<ws_client> c;
+};
+
 // ---- configuration -------------------------------------------------------------------------
 
 TEST(LiveConfig, EachBadFieldIsNamedWithItsValue) {
@@ -199,13 +213,10 @@ TEST(LiveServer, SubscribeGivesMessageDataFramesWithTheExactLayoutAndUnsubscribe
 }
 
 TEST(LiveServer, RateLimitDecimatesInLogTime) {
-  server s(local(100));
-  const channel_id ch = s.add_channel("T", "armada::T", "idl");
-  s.start();
-  ws_client c(s.port());
-  greet(c, 2);
-  c.subscribe(1, ch);
-  wait_subscribers(s, ch, 1);
+  one_subscriber f(100);
+  server& s = f.s;
+  const channel_id ch = f.ch;
+  ws_client& c = *f.c;
   // 1000 messages over 1 s of log time (a 1 kHz run), published as fast as possible.
   for (std::uint64_t k = 0; k < 1000; ++k) {
     const std::string p = std::to_string(k);
@@ -486,13 +497,10 @@ TEST(LiveServer, PublishWithoutSubscribersDoesNotAllocate) {
 }
 
 TEST(LiveServer, StopDrainsQueuesThenClosesWithGoingAway) {
-  server s(local(0));
-  const channel_id ch = s.add_channel("T", "armada::T", "idl");
-  s.start();
-  ws_client c(s.port());
-  greet(c, 2);
-  c.subscribe(1, ch);
-  wait_subscribers(s, ch, 1);
+  one_subscriber f(0);
+  server& s = f.s;
+  const channel_id ch = f.ch;
+  ws_client& c = *f.c;
   for (std::uint64_t k = 0; k < 50; ++k) s.publish(ch, k, bytes(std::to_string(k)));
   s.stop();
   const auto got = data_frames(c.drain(1s));
