@@ -16,3 +16,7 @@ target_link_libraries(armada_logger_blast PRIVATE armada_services CLI11::CLI11 a
 add_executable(armada_bench_mujoco bench_mujoco.cpp)
 target_link_libraries(armada_bench_mujoco PRIVATE armada_scenario armada_plants benchmark::benchmark armada_warnings)
 target_compile_definitions(armada_bench_mujoco PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# publish() cost of the live server (libs/live): no client / a reading one / a stuck one.
+add_executable(armada_live_bench live_publish.cpp)
+target_include_directories(armada_live_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/live)
+target_link_libraries(armada_live_bench PRIVATE armada_live armada_asio CLI11::CLI11 spdlog::spdlog armada_warnings)

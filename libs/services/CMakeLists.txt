@@ -5,8 +5,8 @@ add_library(armada_services STATIC
   src/runtime/inputs.cpp src/runtime/driver.cpp src/runtime/lockstep.cpp src/runtime/realtime.cpp
   src/runtime/host.cpp src/runtime/host_main.cpp
   src/leader/leader.cpp src/topology/topology.cpp src/plant/plant.cpp src/follower/follower.cpp
-  src/logger/logger.cpp src/logger/parts.cpp src/logger/summary.cpp src/logger/analysis.cpp
+  src/logger/logger.cpp src/logger/parts.cpp src/logger/summary.cpp src/logger/analysis.cpp src/logger/live_feed.cpp
   src/orchestrator.cpp src/run_watch.cpp src/service_sets.cpp src/cyclone_config.cpp src/launch.cpp)
 target_include_directories(armada_services PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(armada_services PUBLIC armada_dds armada_output armada_record armada_idl_text armada_asio spdlog::spdlog
-  PRIVATE armada_plants CLI11::CLI11 nlohmann_json::nlohmann_json armada_warnings)
+  PRIVATE armada_plants armada_live CLI11::CLI11 nlohmann_json::nlohmann_json armada_warnings)

@@ -37,6 +37,17 @@ int main(int argc, char** argv) {
   compare->add_option("scenarios", cmp.scenario_paths, "Scenario files (YAML)")->required();
   compare->add_option("--seeds", seeds, "Seed range A-B")->capture_default_str();
 
+  // --live and friends, on run and launch alike (docs/live.md).
+  auto add_live = [](CLI::App* c, armada::svc::run_command_options& r) {
+    c->add_option("--live", r.live,
+                  "Serve the live view on [ADDR:]PORT while the run goes on: Foxglove WebSocket (ws://) and a page at http://ADDR:PORT/ "
+                  "(ADDR defaults to 127.0.0.1; the view is unauthenticated: another address only on a trusted network)");
+    c->add_option("--live-rate", r.live_rate, "Live messages per client and topic [Hz of simulated time]; 0: every one")
+        ->check(armada::svc::finite_in(0.0, 1e6))
+        ->capture_default_str();
+    c->add_flag("--live-unauthenticated", r.live_unauthenticated,
+                "With DDS Security: allow --live on an address other than loopback (anyone who reaches it can watch)");
+  };
   armada::svc::run_command_options run;
   auto* runc = app.add_subcommand("run", "Run a scenario with every service as its own process on this host (over DDS)");
   runc->add_option("scenario", run.scenario_path, "Scenario file (YAML)")->required();
@@ -62,6 +73,7 @@ int main(int argc, char** argv) {
   runc->add_option("--dds-config", run.dds_config, "Cyclone DDS XML or file for every service (default: isolated loopback)");
   runc->add_option("--secure", run.secure_dir, "Run with DDS Security, files from deploy/security/make-certs.sh (overrides security.dir)")
       ->check(CLI::ExistingDirectory);
+  add_live(runc, run);
 
   // armada launch: one host's services of a run across machines (scenario section hosts).
   armada::svc::launch_command_options launch;
@@ -92,6 +104,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"single", "per-service"}));
   launchc->add_flag("--force", launch.run.force, "Replace the outputs of an earlier run in --out (else a folder holding them is refused)");
   launchc->add_flag("!--no-mcap", launch.run.record, "Do not record run.mcap");
+  add_live(launchc, launch.run);
 
   armada::sweep_options sw;
   std::string sweep_delays, sweep_losses;

@@ -272,9 +272,11 @@ TEST(MuJoCo, PayloadModelIsAcceptedAndHeavier) {
 
 TEST(MuJoCo, SimulatorNeedsAFactoryForMujocoPlants) {
   scenario sc = load_scenario(kSource + "/deploy/scenarios/paper-example-4.1-mujoco.yaml");
-  EXPECT_NE(error_of([&] { simulator sim(sc.sim); }).find("follower 1: plant engine mujoco needs a plant factory"), std::string::npos);
-  sc.sim.make_plant = make_plant;
+  // The parser sets every engine's factory; a configuration built without it says so.
+  ASSERT_TRUE(static_cast<bool>(sc.sim.make_plant));
   EXPECT_EQ(error_of([&] { simulator sim(sc.sim); }), "(no error)");
+  sc.sim.make_plant = nullptr;
+  EXPECT_NE(error_of([&] { simulator sim(sc.sim); }).find("follower 1: plant engine mujoco needs a plant factory"), std::string::npos);
 }
 
 /// The last time each follower's |x_i - x_d| was above `bound`.

@@ -249,6 +249,7 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
                                {"recording_gaps", x.recording_gaps},
                                {"services_unreported", x.services_unreported}};
   }
+  if (run.live) doc["live"] = nlohmann::json::parse(*run.live);
   std::ofstream out(path);
   if (!out) throw std::runtime_error(path + ": cannot open for writing");
   out << doc.dump(2) << '\n';

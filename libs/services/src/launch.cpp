@@ -27,6 +27,7 @@ int launch_command(const launch_command_options& lo, std::ostream& out) {
   const run_command_options& o = lo.run;
   service_options so = service_options_of(o);
   const scenario sc = load_for_service(so);
+  check_live(o, sc);
   const deployment& d = sc.deploy;
   if (d.hosts.empty())
     throw input_error(o.scenario_path + ": no hosts section: 'armada launch' needs one (or use 'armada run' on one machine)");

@@ -22,6 +22,7 @@
 #include <spdlog/spdlog.h>
 #include <boost/asio/io_context.hpp>
 
+#include "armada/live/server.hpp"
 #include "armada/services/context.hpp"
 #include "armada/services/cyclone_config.hpp"
 #include "armada/services/wire.hpp"
@@ -106,12 +107,29 @@ service_options service_options_of(const run_command_options& o) {
   so.duration = o.duration;
   so.seed = o.seed;
   so.lease = o.lease;
+  so.live = o.live;
+  so.live_rate = o.live_rate;
   return so;
+}
+
+void check_live(const run_command_options& o, const scenario& sc) {
+  if (o.live.empty()) return;
+  live::endpoint e;
+  try {
+    e = live::parse_endpoint(o.live);
+  } catch (const std::invalid_argument& x) {
+    throw input_error(std::string("--live ") + x.what());
+  }
+  const bool secured = !o.secure_dir.empty() || !sc.deploy.security.dir.empty();
+  if (secured && !e.loopback && !o.live_unauthenticated)
+    throw input_error("--live " + o.live + ": this run uses DDS Security, but the live view is unauthenticated: anyone who reaches " +
+                      e.address + " can watch it. Serve it on 127.0.0.1 (and tunnel), or add --live-unauthenticated");
 }
 
 int run_command(const run_command_options& o, std::ostream& out) {
   service_options so = service_options_of(o);
   const scenario sc = load_for_service(so);  // bad input fails here, before any process starts
+  check_live(o, sc);
 
   std::random_device rd;
   std::uint64_t run_id = 0;

@@ -94,6 +94,8 @@ public:
     events_.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
       if (e.header.sender_id == leader_sender && e.kind == armada_EVENT_STARTED && e.value > 0 && !start_epoch_) start_epoch_ = e.value;
       if (e.header.sender_id == logger_sender && e.kind == armada_EVENT_STOPPED) logger_stopped_ = true;
+      if (e.header.sender_id == logger_sender && e.kind == armada_EVENT_INFO && std::string_view(e.peer) == "live")
+        std::cerr << (tty_ ? "\r" : "") << e.text << "\n";
       if (e.kind == armada_EVENT_ERROR) std::cerr << (tty_ ? "\r" : "") << "service " << e.service << ": " << e.text << "\n";
       return std::nullopt;
     });

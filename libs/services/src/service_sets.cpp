@@ -87,6 +87,7 @@ public:
       if (name == "logger") {
         c.args.insert(c.args.end(), {"--out", o.out_dir.string()});
         if (!so.record) c.args.push_back("--no-mcap");
+        if (!so.live.empty()) c.args.insert(c.args.end(), {"--live", so.live, "--live-rate", fmt::format("{}", so.live_rate)});
       } else if (name.starts_with("plant-") || name.starts_with("follower-")) {
         c.args.insert(c.args.end(), {"--id", name.substr(name.find('-') + 1)});
       }

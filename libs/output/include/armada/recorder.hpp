@@ -139,6 +139,9 @@ struct run_info {
   std::vector<service_account> services;
   /// Lockstep over DDS: run.exact and run.exactness.
   std::optional<exactness> exact;
+  /// With --live: the live server's counters per client (summary.json "live"), as the JSON
+  /// object libs/live writes.
+  std::optional<std::string> live;
 };
 
 /// One follower at one exchange step, as any transport delivers it.

@@ -3,6 +3,7 @@
 // statistics of summary.json (the same run_recorder `armada simulate` uses, so that the
 // outputs agree bit for bit). Its progress paces lockstep runs.
 #include "logger/logger.hpp"
+#include "logger/live_feed.hpp"
 
 namespace armada::svc {
 
@@ -20,6 +21,7 @@ public:
         reports_(ctx) {
     if (dir_.empty()) throw input_error("the logger needs --out DIR");
     std::filesystem::create_directories(dir_);
+    if (!ctx.options().live.empty()) live_ = std::make_unique<live_feed>(ctx);  // refuses a port it cannot listen on
     leaders_.watch("leader state", "leader");
     for (int i = 1; i <= static_cast<int>(ctx.sc().sim.followers.size()); ++i)
       robots_.push_back(std::make_unique<logged_robot>(ctx, inputs_, i, all_));
@@ -49,6 +51,7 @@ public:
     leaders_.drain(queue_leader(lq_.queue()));
     for (auto& r : robots_) r->drain();
     reports_.drain(ctx_.log());
+    if (live_) live_->events(reports_.log);
   }
 
   bool ready(std::int64_t k) override {
@@ -109,6 +112,7 @@ private:
   std::vector<std::unique_ptr<logged_robot>> robots_;
   end_reports reports_;
   std::optional<run_recording> mcap_;
+  std::unique_ptr<live_feed> live_;
   std::unique_ptr<run_recorder> rec_;
   std::vector<step_record> records_;
   std::vector<torque_payload> no_torque_;
@@ -126,12 +130,16 @@ void logger::open(bool restart) {
   restarted_ = restart;
   // A restarted logger keeps what its previous incarnation recorded (moved aside).
   if (restart) previous_files_ = move_outputs_aside(dir_);
-  if (ctx_.options().record) {
-    mcap_.emplace(dir_ / "run.mcap", ctx_);
-    // Everything of the run goes into run.mcap, as it travelled.
+  if (ctx_.options().record) mcap_.emplace(dir_ / "run.mcap", ctx_);
+  if (mcap_ || live_) {
+    // Everything of the run goes into run.mcap and to the live view, as it travelled.
     auto tap = [this]<class T>(inbox<T>& in, const std::string& topic, bool stepped) {
-      const std::uint16_t ch = mcap_->channel<T>(topic, stepped);
-      in.record_to([this, ch](const T& s, std::span<const std::byte> cdr) { mcap_->record(ch, s.header, cdr); });
+      const std::optional<std::uint16_t> ch = mcap_ ? std::optional(mcap_->channel<T>(topic, stepped)) : std::nullopt;
+      const std::uint32_t live_ch = live_ ? live_->channel<T>(topic) : 0;
+      in.record_to([this, ch, live_ch](const T& s, std::span<const std::byte> cdr) {
+        if (ch) mcap_->record(*ch, s.header, cdr);
+        if (live_) live_->record(live_ch, s.header, cdr);
+      });
     };
     tap(leaders_, "LeaderState", true);
     tap(reports_.lists, "NeighbourList", false);
@@ -151,6 +159,8 @@ void logger::open(bool restart) {
   }
   rec_ = std::make_unique<run_recorder>(ctx_.sc(), (dir_ / "trajectory.csv").string());
   ctx_.event(armada_EVENT_STARTED, fmt::format("logger started, writing to {}", dir_.string()));
+  if (live_)  // peer "live": the orchestrator prints where to connect
+    ctx_.event(armada_EVENT_INFO, fmt::format("live view on http://{0}/ (Foxglove: ws://{0})", live_->endpoint()), 0, 0.0, 0, "live");
 }
 
 void logger::step(std::int64_t k) {
@@ -181,6 +191,7 @@ void logger::step(std::int64_t k) {
   const auto now = steady_clock::now();
   if (!t0_) t0_ = now;
   rec_->add(k, tk, last_leader_->x, records_);
+  if (live_) live_->step(tk, last_leader_->x, records_);
   next_ = k + 1;
   // Progress (steps recorded so far) paces lockstep runs and feeds armada run's display.
   if (k % protocol::progress_period_steps == 0 || now - last_progress_ > protocol::progress_interval || k == K_) {
@@ -238,6 +249,7 @@ void logger::write_outputs() {
   run_info info = assemble_run_info(
       {ctx_, reports_, mcap_ ? std::optional<recording_info>(mcap_->info()) : std::nullopt, first_step_, next_, held_, wall,
        inputs_.lost_count(), inputs_.resumed_count()});
+  if (live_) info.live = live_->stats_json();
   if (restarted_) {
     info.resumed_at_step = first_step_;
     info.previous_files = previous_files_;

@@ -41,6 +41,8 @@ struct service_options {
   double lease = 2.0;                ///< participant lease [s] (how soon a dead peer is noticed)
   bool restart = false;              ///< a restart after a crash: join the run where it is
   std::optional<double> start_epoch; ///< realtime restart: the run's start [s since the Unix epoch]
+  std::string live;                  ///< logger: serve the live view on "[ADDR:]PORT" (empty: off)
+  double live_rate = 100;            ///< logger: live messages per client and channel [Hz of simulated time]; 0: all
 };
 
 /// Sender ids in sample headers.

@@ -36,7 +36,15 @@ struct run_command_options {
   bool force = false;         ///< replace the outputs of an earlier run in out_dir (else refuse)
   /// --processes; unset: the manifest host's `processes`, else single.
   std::optional<process_layout> processes;
+  std::string live;                   ///< --live [ADDR:]PORT: the logger serves the live view (empty: off)
+  double live_rate = 100;             ///< --live-rate HZ
+  bool live_unauthenticated = false;  ///< --live-unauthenticated: a secured run may serve it off loopback
 };
+
+/// Checks --live against the run: a well-formed [ADDR:]PORT, and no address other than
+/// loopback for a run with DDS Security unless --live-unauthenticated (the live view has no
+/// authentication). Throws input_error naming the flag.
+void check_live(const run_command_options& o, const scenario& sc);
 
 /// Makes `out_dir` ready for a run: creates it; if it holds outputs of an earlier run
 /// (summary.json, trajectory.csv, run.mcap, report.html, logs/, cyclonedds.xml, the

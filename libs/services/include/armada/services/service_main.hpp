@@ -56,6 +56,15 @@ inline CLI::Validator uint64_digits() {
       "UINT64");
 }
 
+/// --live [ADDR:]PORT and --live-rate HZ (the logger's live view; docs/live.md).
+inline void add_live_options(CLI::App& app, service_options& o) {
+  app.add_option("--live", o.live,
+                 "Serve the live view (Foxglove WebSocket and a page at /) on [ADDR:]PORT; ADDR defaults to 127.0.0.1. "
+                 "Unauthenticated: another address only on a trusted network");
+  app.add_option("--live-rate", o.live_rate, "Live messages per client and topic [Hz of simulated time]; 0: every one")
+      ->check(finite_in(0.0, 1e6))
+      ->capture_default_str();
+}
 enum class needs { id, out, nothing };
 
 inline void add_service_options(CLI::App& app, service_options& o, needs what) {
@@ -80,6 +89,7 @@ inline void add_service_options(CLI::App& app, service_options& o, needs what) {
   if (what == needs::out) {
     app.add_option("--out", o.out_dir, "Output folder")->required();
     app.add_flag("!--no-mcap", o.record, "Do not record run.mcap (for benchmarks)");
+    add_live_options(app, o);
   }
 }
 
