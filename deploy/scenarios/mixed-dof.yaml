@@ -14,7 +14,7 @@ time:
   duration: 60
   mode: lockstep
   deadline_periods: 25
-gravity: [0, 9.8]   # along +x2 (ERRATA item 9)
+gravity: [0, 9.8]   # along +x2 (docs/paper-errata.md E9)
 leader:
   type: paper_eq21
 graph:              # Fig. 1(b): b = (1, 1, 0, 0); 2 <- 4, 3 <- 2, 4 <- 1, 4 <- 3

@@ -5,7 +5,7 @@
 # and uses x_d_hat = C v_hat, xd_d_hat = C S v_hat, xdd_d_hat = C S^2 v_hat in eqs. (6), (9).
 # Compare with paper-example-4.1.yaml (the same scenario, leader state at every follower).
 # Four nonidentical 3-link planar arms, directed graph of Fig. 1(b) (H below), leader of
-# eq. (21), sub-task of eq. (22), Gamma_i = 8.5 I (12 x 12, ERRATA item 4), P = 9.5 I.
+# eq. (21), sub-task of eq. (22), Gamma_i = 8.5 I (12 x 12, docs/paper-errata.md E4), P = 9.5 I.
 # The initial q, qd and Theta_hat are drawn uniformly in (-pi, pi) from `seed`; the
 # values actually used are written to summary.json ("initial").
 name: paper-example-4.1-observer
@@ -20,7 +20,7 @@ time:
   # VM of the README a bare 1 ms timer loop stalls up to ~7 ms and a 30 s run up to ~18 ms,
   # so 25 periods is the shortest deadline with no false alarms there.
   deadline_periods: 25
-gravity: [0, 9.8]   # along +x2: reproduces the printed G (ERRATA item 9)
+gravity: [0, 9.8]   # along +x2: reproduces the printed G (docs/paper-errata.md E9)
 leader:
   type: paper_eq21
 graph:

@@ -12,7 +12,7 @@ time:
   duration: 60
   mode: lockstep
   deadline_periods: 25
-gravity: [0, 9.8]   # along +x2: reproduces the printed G (ERRATA item 9)
+gravity: [0, 9.8]   # along +x2: reproduces the printed G (docs/paper-errata.md E9)
 leader:
   type: paper_eq21
 graph:

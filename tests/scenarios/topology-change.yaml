@@ -2,7 +2,7 @@
 # Example 4.1 with the true parameters known: Theta_hat(0) = Theta, adaptation off.
 # Same robots, graph, leader, gains and seed as paper-example-4.1.yaml.
 # Four nonidentical 3-link planar arms, directed graph of Fig. 1(b) (H below), leader of
-# eq. (21), sub-task of eq. (22), Gamma_i = 8.5 I (12 x 12, ERRATA item 4), P = 9.5 I.
+# eq. (21), sub-task of eq. (22), Gamma_i = 8.5 I (12 x 12, docs/paper-errata.md E4), P = 9.5 I.
 # The initial q, qd and Theta_hat are drawn uniformly in (-pi, pi) from `seed`; the
 # values actually used are written to summary.json ("initial").
 name: topology-change
@@ -13,7 +13,7 @@ time:
   substep: 0.0001   # RK4 sub-step [s]
   duration: 3
   mode: lockstep
-gravity: [0, 9.8]   # along +x2: reproduces the printed G (ERRATA item 9)
+gravity: [0, 9.8]   # along +x2: reproduces the printed G (docs/paper-errata.md E9)
 leader:
   type: paper_eq21
 graph:

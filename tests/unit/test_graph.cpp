@@ -34,7 +34,7 @@ TEST(Graph, PaperHDecomposesIntoErrataEdges) {
 TEST(Graph, PaperPGivesErrataEigenvalues) {
   const auto g = network_graph::from_H(paper_H());
   const Eigen::VectorXd ev = g.lyapunov_eigenvalues(9.5 * Eigen::MatrixXd::Identity(4, 4));
-  const Eigen::Vector4d expected(7.83, 17.80, 39.20, 49.17);  // ERRATA item 6
+  const Eigen::Vector4d expected(7.83, 17.80, 39.20, 49.17);  // docs/paper-errata.md E6
   for (int k = 0; k < 4; ++k) EXPECT_NEAR(ev[k], expected[k], 0.006) << k;
 }
 

@@ -23,7 +23,7 @@ using Eigen::VectorXd;
 
 constexpr double kTol = 1e-12;
 
-/// The paper's printed closed forms for n = 3 (Example 4.1), with ERRATA items 1, 2, 8.
+/// The paper's printed closed forms for n = 3 (Example 4.1), with docs/paper-errata.md E1, E2, E8.
 struct paper3 {
   double c2, c3, c23, s1, s12, s123, s2, s3, s23;
   explicit paper3(const VectorXd& q) {
@@ -64,9 +64,9 @@ struct paper3 {
     const double a2 = 2 * c3 * pd[0] + 2 * c3 * pd[1] + c3 * pd[2] - s3 * (d3 * p[0] + d3 * p[1] + d123 * p[2]);
     const double a3 = c23 * (2 * pd[0] + pd[1] + pd[2]) - s23 * ((d2 + d3) * p[0] + d123 * (p[1] + p[2]));
     const double b1 = c2 * pd[0] + s2 * d1 * p[0];
-    const double b2 = c3 * (2 * pd[0] + 2 * pd[1] + pd[2]) - s3 * (d3 * p[0] + d3 * p[1] + d123 * p[2]);  // ERRATA 1
+    const double b2 = c3 * (2 * pd[0] + 2 * pd[1] + pd[2]) - s3 * (d3 * p[0] + d3 * p[1] + d123 * p[2]);  // E1 (docs/paper-errata.md)
     const double b3 = c23 * pd[0] + s23 * d1 * p[0];
-    const double g1 = c3 * (pd[0] + pd[1]) + s3 * (d1 + d2) * (p[0] + p[1]);  // ERRATA 2
+    const double g1 = c3 * (pd[0] + pd[1]) + s3 * (d1 + d2) * (p[0] + p[1]);  // E2 (docs/paper-errata.md)
     const double g2 = c23 * pd[0] + s23 * d1 * p[0];
     MatrixXd y(3, 12);
     y.row(0) << pd[0], a1, a2, a3, pd[1], pd[2], s1, s12, s123, p[0], 0, 0;
@@ -139,7 +139,7 @@ TEST(PlanarArm, MatchesPaperClosedFormsWithErrata) {
 }
 
 TEST(PlanarArm, PrintedRegressorTyposAreWrong) {
-  // ERRATA items 1 and 2 are real: the printed beta2 and gamma1 break Y Theta = M pd + ...
+  // docs/paper-errata.md E1, E2 are real: the printed beta2 and gamma1 break Y Theta = M pd + ...
   rng r(7);
   const arm_params a = test::paper_arm(2);
   const planar_arm m(link_lengths(a), {0, 9.8});
@@ -334,7 +334,7 @@ TEST_P(PlanarArmN, JacobianAndRateMatchFiniteDifferences) {
     EXPECT_LT((J - Jfd).norm(), 1e-7 * (1 + J.norm()));
     EXPECT_LT((Jd - Jdfd).norm(), 1e-7 * (1 + Jd.norm()));
 
-    // d(J+)/dt (ERRATA item 3), plain and damped, against differences of J+ along qd.
+    // d(J+)/dt (docs/paper-errata.md E3), plain and damped, against differences of J+ along qd.
     for (double lambda2 : {0.0, 0.05}) {
       auto pinv = [&](const VectorXd& qq) {
         const MatrixXd Jq = J_at(qq);

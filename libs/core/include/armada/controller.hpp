@@ -9,7 +9,7 @@
 ///   s     = qd - p
 ///   tau   = Y(q, qd, p, pdot) Theta_hat - kp J^T e_term - Ks s
 ///   dTheta_hat/dt = -Gamma^-1 Y^T s
-/// with J+ = J^T (J J^T + lambda^2 I)^-1 and, from ERRATA item 3,
+/// with J+ = J^T (J J^T + lambda^2 I)^-1 and, from docs/paper-errata.md E3,
 /// dJ+/dt = [Jdot^T - J+ (Jdot J^T + J Jdot^T)] (J J^T + lambda^2 I)^-1.
 /// For non-redundant arms (n = m = 2, eqs. (16), (17)) J+ = J^-1 and I - J+ J = 0, so the
 /// same code is the non-redundant law.
@@ -31,7 +31,7 @@ namespace armada {
 enum class torque_term { paper, local, none };
 
 /// J+ = J^T A^-1 and dJ+/dt = [Jdot^T - J+ Adot] A^-1, with A = J J^T + lambda2 I and
-/// Adot = Jdot J^T + J Jdot^T (ERRATA item 3). J, Jdot: 2 x n; Jp, Jpd, scratch: n x 2.
+/// Adot = Jdot J^T + J Jdot^T (docs/paper-errata.md E3). J, Jdot: 2 x n; Jp, Jpd, scratch: n x 2.
 /// No allocation.
 void pseudo_inverse_and_rate(const Eigen::Ref<const Eigen::MatrixXd>& J, const Eigen::Ref<const Eigen::MatrixXd>& Jdot,
                              double lambda2, Eigen::Ref<Eigen::MatrixXd> Jp, Eigen::Ref<Eigen::MatrixXd> Jpd,

@@ -70,8 +70,8 @@ public:
   virtual std::optional<armada::exosystem> exosystem() const { return std::nullopt; }
 };
 
-/// Paper eq. (21): x_d = (4.2 + 0.76 sin(0.5 t), 3.6 + 0.3 cos t), with ERRATA item 7's
-/// second derivative (-0.19 sin(0.5 t), -0.3 cos t).
+/// Paper eq. (21): x_d = (4.2 + 0.76 sin(0.5 t), 3.6 + 0.3 cos t), with the second
+/// derivative the paper omits (-0.19 sin(0.5 t), -0.3 cos t; docs/paper-errata.md E7).
 /// Its exosystem: v = (1, sin 0.5t, cos 0.5t, sin t, cos t).
 class paper_eq21_leader final : public leader_trajectory {
 public:

@@ -14,7 +14,7 @@
 /// friction. For n = 3 this is exactly the paper's Theta_1..Theta_12 (Example 4.1).
 ///
 /// C is the Christoffel form, so Mdot - 2C is skew-symmetric. Gravity is a vector in the
-/// task plane; (0, +9.8) reproduces the printed G (ERRATA item 9: x2 points "down").
+/// task plane; (0, +9.8) reproduces the printed G (docs/paper-errata.md E9: x2 points "down").
 ///
 /// Per-step functions take a `arm_workspace` prepared by `arm_workspace::set_angles`, write
 /// into caller-provided storage and do not allocate.
