@@ -13,7 +13,7 @@ time:
   duration: 60
   mode: lockstep
   # Realtime only: deadline QoS of the state topics, in exchange periods. On the 2-core
-  # VM of the README a bare 1 ms timer loop stalls up to ~7 ms and a 30 s run up to ~18 ms,
+  # VM of docs/performance.md a bare 1 ms timer loop stalls up to ~7 ms and a 30 s run up to ~18 ms,
   # so 25 periods is the shortest deadline with no false alarms there.
   deadline_periods: 25
 gravity: [0, 9.8]   # along +x2: reproduces the printed G (docs/paper-errata.md E9)

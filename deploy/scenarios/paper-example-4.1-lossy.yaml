@@ -12,7 +12,7 @@ time:
   duration: 60
   mode: lockstep
   # Realtime only: deadline QoS of the state topics, in exchange periods. On the 2-core
-  # VM of the README a bare 1 ms timer loop stalls up to ~7 ms and a 30 s run up to ~18 ms,
+  # VM of docs/performance.md a bare 1 ms timer loop stalls up to ~7 ms and a 30 s run up to ~18 ms,
   # so 25 periods is the shortest deadline with no false alarms there.
   deadline_periods: 25
 gravity: [0, 9.8]   # along +x2: reproduces the printed G (docs/paper-errata.md E9)
@@ -61,7 +61,7 @@ followers:
 output:
   sample_period: 0.01
 
-# Communication faults (README, "Faults"): every neighbour link delays its samples by 50 ms
+# Communication faults (docs/faults.md): every neighbour link delays its samples by 50 ms
 # and loses 30% of them (Bernoulli), seeded per link. A follower holds the newest sample
 # that arrived (followers[].missing_data, default policy: hold).
 faults:

@@ -12,7 +12,7 @@ time:
   duration: 60
   mode: lockstep
   # Realtime only: deadline QoS of the state topics, in exchange periods. On the 2-core
-  # VM of the README a bare 1 ms timer loop stalls up to ~7 ms and a 30 s run up to ~18 ms,
+  # VM of docs/performance.md a bare 1 ms timer loop stalls up to ~7 ms and a 30 s run up to ~18 ms,
   # so 25 periods is the shortest deadline with no false alarms there.
   deadline_periods: 25
 gravity: [0, 9.8]   # along +x2: reproduces the printed G (docs/paper-errata.md E9)
@@ -61,12 +61,12 @@ followers:
 output:
   sample_period: 0.01
 
-# --- Deployment on two machines (docs/hosts.md). Replace the addresses with yours; the
+# --- Deployment on two machines (docs/multi-host.md). Replace the addresses with yours; the
 # file must be identical on both machines (the run id is derived from its text).
 hosts:
   - {name: alpha, address: 192.168.10.1, services: [leader, topology, logger, plant-1, follower-1, plant-2, follower-2]}
   - {name: beta, address: 192.168.10.2, services: [plant-3, follower-3, plant-4, follower-4]}
 dds:
   multicast: false        # unicast discovery to the hosts' addresses only
-  domain: 7               # fixed, so the firewall rules stay valid: UDP 9160-9193 (docs/hosts.md)
+  domain: 7               # fixed, so the firewall rules stay valid: UDP 9160-9193 (docs/multi-host.md)
 # security: {dir: /etc/armada/security}   # made by deploy/security/make-certs.sh

@@ -319,7 +319,7 @@ elif case == "faults":
     check(simulate(T, os.path.join(work, "sim-other"), scenario=other) != sim, "another fault seed gives another run")
 elif case == "realtime":
     # The known-parameters preset converges, so a late torque now and then shows as a small
-    # deviation instead of being amplified as in the adaptive run (see README).
+    # deviation instead of being amplified as in the adaptive run (see docs/architecture.md, "Time modes").
     known = os.path.join(src, "deploy/scenarios/paper-example-4.1-known-parameters.yaml")
     out = os.path.join(work, "rt")
     r = run(out, "--mode", "realtime", "--rtf", "1", "--duration", "12", scenario=known)
@@ -332,7 +332,7 @@ elif case == "realtime":
     tail = [(float(x["e_norm"]), float(y["e_norm"])) for x, y in zip(a, b) if float(x["t"]) >= 10.0]
     tail_diff = max(abs(p - q) for p, q in tail)
     print(f"realtime vs simulate: max |dx| = {worst:.3g} m over 12 s; max ||e_rt| - |e_sim|| over t >= 10 s = {tail_diff:.3g} m")
-    # Documented tolerance (README): both converge, and over the last 2 s the tracking
+    # Documented tolerance (docs/architecture.md, "Time modes"): both converge, and over the last 2 s the tracking
     # errors agree to 5 mm; late torques (counted in the plant logs) make the difference.
     check(tail_diff < 5e-3, f"realtime tracking error within 5 mm of simulate over t >= 10 s ({tail_diff:.3g} m)")
     check(max(p for p, _ in tail) < 1e-2, "the realtime run tracks (|e| < 1 cm over t >= 10 s)")

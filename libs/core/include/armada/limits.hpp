@@ -1,6 +1,6 @@
 #pragma once
 /// Size and range limits of a scenario, in one place. The scenario parser refuses every
-/// value past them with an error naming the field (README, "Scenario files"); code that
+/// value past them with an error naming the field (docs/scenario-format.md); code that
 /// holds data in fixed storage sizes it from here.
 #include <cstdint>
 

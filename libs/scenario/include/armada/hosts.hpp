@@ -2,7 +2,7 @@
 /// The deployment part of a scenario (top-level keys `hosts`, `dds`, `security`): which
 /// machine runs which service, and how the DDS configuration for a run across machines is
 /// made. Parsed and validated by parse_scenario (libs/scenario/src/hosts.cpp); the schema
-/// is documented in docs/hosts.md.
+/// is documented in docs/multi-host.md.
 #include <optional>
 #include <string>
 #include <vector>
@@ -19,7 +19,7 @@ struct host_spec {
   std::optional<std::string> processes;
 };
 
-/// `dds`: how the generated Cyclone DDS configuration looks (see docs/hosts.md).
+/// `dds`: how the generated Cyclone DDS configuration looks (see docs/multi-host.md).
 struct dds_deploy_config {
   bool multicast = false;             ///< false: unicast discovery to every host's address only
   std::string interface;              ///< default interface name for hosts without their own

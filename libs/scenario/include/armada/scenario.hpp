@@ -1,7 +1,7 @@
 #pragma once
 /// Scenario files (YAML): one plain struct, parsed and validated in one place.
 /// Every error names the file, the line, the field path and the offending value; unknown
-/// keys are errors. The schema is documented in README.md ("Scenario files").
+/// keys are errors. The schema is documented in docs/scenario-format.md.
 #include <Eigen/Core>
 #include <cstdint>
 #include <optional>

@@ -1,6 +1,6 @@
 #pragma once
 /// Cyclone DDS configurations for runs across machines (`armada launch`) and for secured
-/// runs, generated from a scenario's deployment (armada/hosts.hpp). See docs/hosts.md.
+/// runs, generated from a scenario's deployment (armada/hosts.hpp). See docs/multi-host.md.
 #include <string>
 
 #include "armada/hosts.hpp"
