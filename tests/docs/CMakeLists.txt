@@ -1,0 +1,9 @@
+# The documentation: every relative link in README.md and docs/ resolves, no file refers
+# outside the repository, and the catalog table in docs/architecture.md is the catalog's.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME unit.docs.links
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_links.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(unit.docs.links PROPERTIES LABELS unit TIMEOUT 60)
+add_test(NAME unit.docs.catalog
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_links.py ${PROJECT_SOURCE_DIR} --catalog $<TARGET_FILE:armada>)
+set_tests_properties(unit.docs.catalog PROPERTIES LABELS unit TIMEOUT 60)
