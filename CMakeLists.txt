@@ -23,12 +23,7 @@ find_package(spdlog REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 find_package(CycloneDDS REQUIRED)
 find_package(Threads REQUIRED)
-find_package(mujoco 2.2 REQUIRED CONFIG)  # libmujoco-dev: libs/mujoco and its tests only
-# Debian's mujoco config names /usr/include/libqhull_r/, which libmujoco-dev does not
-# install (nor need: MuJoCo's headers do not include qhull's): drop it.
-get_target_property(_mujoco_includes mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
-list(FILTER _mujoco_includes EXCLUDE REGEX "qhull")
-set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mujoco_includes}")
+include(cmake/find_mujoco.cmake)  # libmujoco-dev: libs/mujoco, libs/plants and their tests
 
 # Project-wide warning flags, linked PRIVATE by every target of ours.
 add_library(armada_warnings INTERFACE)

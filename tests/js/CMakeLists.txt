@@ -7,7 +7,8 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 # The build-tree copy the node scripts run from (node_modules lands next to them). configure_file
 # makes CMake re-run, and re-copy, whenever one of these changes.
 set(ARMADA_JS_DIR ${CMAKE_BINARY_DIR}/js)
-foreach(f package.json package-lock.json check_mcap.mjs check_report.mjs make_fixture.mjs check_live.mjs check_live_page.mjs)
+foreach(f package.json package-lock.json check_mcap.mjs check_report.mjs make_fixture.mjs check_live.mjs check_live_page.mjs
+          check_live_run.mjs)
   configure_file(${CMAKE_CURRENT_SOURCE_DIR}/${f} ${ARMADA_JS_DIR}/${f} COPYONLY)
 endforeach()
 
@@ -37,11 +38,12 @@ endforeach()
 
 # The live server (libs/live) with Foxglove's own client and on the page, against
 # armada_live_demo (tests/live; no DDS, port 0): see live_e2e.py.
-foreach(spec "e2e.live.foxglove|foxglove|e2e" "browser.live.page|page|browser")
+foreach(spec "e2e.live.foxglove|foxglove|e2e" "browser.live.page|page|browser" "e2e.live.run|run|e2e"
+             "e2e.live.stuck|stuck|e2e;faults" "browser.live.run_page|run_page|browser")
   string(REPLACE "|" ";" spec "${spec}")
   list(GET spec 0 name)
   list(GET spec 1 case)
-  list(GET spec 2 labels)
+  list(SUBLIST spec 2 -1 labels)
   add_test(NAME ${name}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/live_e2e.py ${case} ${driver_args}
             ${CMAKE_CURRENT_BINARY_DIR}/live_${case} ${ARMADA_JS_DIR})

@@ -9,6 +9,13 @@ CASE:
             channel (the demo waits for that), decodes every message and compares it with
             what the demo recorded; the demo's stats must show the client and no drops
   page      a 20 s realtime run; the page must connect, update and stay self-contained
+  layout    deploy/foxglove/armada-layout.json names only topics and members that exist
+With the product (`armada run --live 127.0.0.1:0` of Example 4.1):
+  run       realtime, 8 Foxglove clients at once (check_live_run.mjs): every message decodes and
+            equals run.mcap at its log time, counts as the rate limit forwards them, no drops
+  stuck     lockstep, no rate limit, one client that subscribes to everything and never reads:
+            the run stays exact and the client's drops are counted in summary.json
+  run_page  the built-in page in headless Chromium against a realtime run
 
 JS_DIR is the build-tree copy of tests/js where the js.npm_ci test installed node_modules.
 Missing tools fail the test: run deploy/install-test-deps.sh. Python standard library only.
@@ -22,6 +29,9 @@ import subprocess
 import sys
 import threading
 import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from ws_client import stuck_client  # noqa: E402
 
 case, bindir, src, work, jsdir = sys.argv[1:6]
 work = os.path.abspath(work)
@@ -141,6 +151,36 @@ def node(script, *args, timeout=180):
     return r
 
 
+def armada_live_run(out, *extra, mode="realtime", duration=4, rate=50):
+    """`armada run` of Example 4.1 with --live 127.0.0.1:0; returns (proc, ws_url, page_url, lines).
+    The run prints where its live view listens on stderr ("live view on http://...")."""
+    armada = os.path.join(bindir, "armada")
+    cmd = [armada, "run", os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml"), "--mode", mode, "--duration",
+           str(duration), "--live", "127.0.0.1:0", "--live-rate", str(rate), "--out", out, "--force", "--no-progress",
+           "--no-report", *map(str, extra)]
+    print("$ " + " ".join(cmd), flush=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines, url = [], {}
+    ready = threading.Event()
+
+    def pump():
+        for line in proc.stdout:
+            lines.append(line)
+            m = re.search(r"live view on (http://[^/ ]+/) \(Foxglove: (ws://\S+)\)", line)
+            if m:
+                url["page"], url["ws"] = m.group(1), m.group(2)
+                ready.set()
+        ready.set()
+
+    t = threading.Thread(target=pump, daemon=True)
+    t.start()
+    if not ready.wait(60) or "ws" not in url:
+        proc.kill()
+        die("armada run did not say where its live view listens:\n" + quoted("".join(lines)[-3000:]))
+    print(f"live view: {url['ws']}", flush=True)
+    return proc, url["ws"], url["page"], lines, t
+
+
 if case == "foxglove":
     require_js_deps()
     record = os.path.join(work, "published.jsonl")
@@ -195,6 +235,68 @@ elif case == "page":
         check(st["http_requests"] >= 1, f"the page was served over HTTP ({st['http_requests']} requests)")
         check(len(st["clients"]) >= 1 and st["clients"][0]["data_sent"] > 0,
               f"the page's WebSocket received data ({[c['data_sent'] for c in st['clients']]})")
+
+elif case == "run":
+    # A real realtime run with --live: 8 Foxglove clients at once, every message decoded and equal
+    # to run.mcap, counts as the rate limit forwards them; summary.json "live" counts each client.
+    require_js_deps()
+    out = os.path.join(work, "out")
+    rate, clients = 50, 8
+    proc, ws, page, lines, pump = armada_live_run(out, rate=rate, duration=4)
+    try:
+        r = node("check_live_run.mjs", ws, "--mcap", os.path.join(out, "run.mcap"), "--rate", rate, "--clients", clients,
+                 "--timeout", 120, timeout=200)
+    finally:
+        rc = proc.wait(timeout=120)
+        pump.join(10)
+    print(quoted("".join(lines)[-2000:]))
+    check(rc == 0, f"armada run --live exits 0 ({rc})")
+    check(r.returncode == 0, f"check_live_run.mjs: {clients} clients, every message decoded and equal to run.mcap, "
+                             "counts as the rate limit forwards them")
+    summary = json.load(open(os.path.join(out, "summary.json")))
+    live = summary.get("live")
+    if check(live is not None, "summary.json has a live section"):
+        cs = live["clients"]
+        check(len(cs) == clients, f"summary.json live.clients: {len(cs)} clients ({clients} expected)")
+        check(all(c["data_sent"] > 0 for c in cs), f"every client was sent data ({[c['data_sent'] for c in cs]})")
+        check(all(c["dropped"]["queue_full"] == 0 for c in cs), "no reading client lost a message")
+        check(live["rate_hz"] == rate, f"live.rate_hz {live['rate_hz']}")
+
+elif case == "stuck":
+    # A lockstep run with a client that subscribes to everything and never reads, no rate limit:
+    # its queue fills, its drops are counted, and the run stays exact.
+    out = os.path.join(work, "out")
+    proc, ws, page, lines, pump = armada_live_run(out, mode="lockstep", duration=60, rate=0)
+    c = stuck_client(ws)
+    n = c.subscribe_all("TorqueCommand_4")
+    print(f"stuck client subscribed to {n} channels and reads no more", flush=True)
+    rc = proc.wait(timeout=240)
+    pump.join(10)
+    print(quoted("".join(lines)[-2000:]))
+    check(rc == 0, f"the lockstep run completes, exact, with a stuck live client (exit {rc})")
+    summary = json.load(open(os.path.join(out, "summary.json")))
+    check(summary["run"].get("exact") is True, "summary.json run.exact is true")
+    cs = summary.get("live", {}).get("clients", [])
+    if check(len(cs) == 1, f"summary.json live.clients has the stuck client ({len(cs)})"):
+        check(cs[0]["dropped"]["queue_full"] > 0, f"its drops are counted (queue_full {cs[0]['dropped']['queue_full']})")
+    c.sock.close()
+
+elif case == "run_page":
+    # The built-in page against a real realtime run.
+    require_js_deps()
+    if not os.access(os.environ.get("CHROMIUM") or "/usr/bin/chromium", os.X_OK):
+        die(f"no Chromium: {INSTALL_HINT} (or set CHROMIUM)")
+    out = os.path.join(work, "out")
+    proc, ws, page, lines, pump = armada_live_run(out, duration=20, rate=50)
+    try:
+        r = node("check_live_page.mjs", page, "--followers", 4, "--screenshot", os.path.join(work, "live-page.png"), timeout=150)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        rc = proc.wait(timeout=60)
+        pump.join(10)
+    check(r.returncode == 0, "check_live_page.mjs on a real run: the page connects, updates while the run goes, no "
+                             "console errors, no request to any other address")
+    check(rc in (0, 130), f"armada run stops on SIGINT ({rc})")
 
 elif case == "layout":
     # deploy/foxglove/armada-layout.json: every panel of the tree is configured, and every

@@ -14,10 +14,12 @@ if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
                       "(deploy/install-test-deps.sh installs clang-14, libfuzzer-14-dev and libclang-rt-14-dev)")
 endif()
 get_filename_component(ARMADA_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../../.. ABSOLUTE)
+include(${ARMADA_ROOT}/cmake/find_mujoco.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CycloneDDS REQUIRED)
+find_package(spdlog REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
@@ -30,9 +32,12 @@ set(instrument -fsanitize=fuzzer-no-link)
 
 file(GLOB core_sources CONFIGURE_DEPENDS ${ARMADA_ROOT}/libs/core/src/*.cpp)
 file(GLOB scenario_sources CONFIGURE_DEPENDS ${ARMADA_ROOT}/libs/scenario/src/*.cpp)
-add_library(fuzz_scenario STATIC ${core_sources} ${scenario_sources})
-target_include_directories(fuzz_scenario PUBLIC ${ARMADA_ROOT}/libs/core/include ${ARMADA_ROOT}/libs/scenario/include)
-target_link_libraries(fuzz_scenario PUBLIC Eigen3::Eigen yaml-cpp)
+# The parser checks `plant:` entries (user MJCF models) through libs/plants and libs/mujoco.
+file(GLOB plant_sources CONFIGURE_DEPENDS ${ARMADA_ROOT}/libs/plants/src/*.cpp ${ARMADA_ROOT}/libs/mujoco/src/*.cpp)
+add_library(fuzz_scenario STATIC ${core_sources} ${scenario_sources} ${plant_sources})
+target_include_directories(fuzz_scenario PUBLIC ${ARMADA_ROOT}/libs/core/include ${ARMADA_ROOT}/libs/scenario/include
+                                                ${ARMADA_ROOT}/libs/plants/include ${ARMADA_ROOT}/libs/mujoco/include)
+target_link_libraries(fuzz_scenario PUBLIC Eigen3::Eigen yaml-cpp mujoco::mujoco spdlog::spdlog)
 target_compile_options(fuzz_scenario PRIVATE ${instrument})
 
 file(GLOB record_sources CONFIGURE_DEPENDS ${ARMADA_ROOT}/libs/record/src/*.cpp)

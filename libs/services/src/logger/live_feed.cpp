@@ -67,8 +67,13 @@ live_feed::live_feed(const run_context& ctx) {
 
 live_feed::~live_feed() = default;
 
-std::uint32_t live_feed::channel_for(const std::string& topic, std::string_view type) {
-  return server_->add_channel(topic, "armada::" + std::string(type), armada_idl_text());
+std::uint32_t live_feed::channel_for(const std::string& topic, std::string_view type, bool stepped) {
+  live::channel_spec c;
+  c.topic = topic;
+  c.schema_name = "armada::" + std::string(type);
+  c.schema = armada_idl_text();
+  c.rate_limited = stepped;
+  return server_->add_channel(c);
 }
 
 void live_feed::record(std::uint32_t channel, const armada_SampleHeader& h, std::span<const std::byte> cdr) {

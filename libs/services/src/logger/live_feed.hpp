@@ -36,10 +36,11 @@ public:
   live_feed(const live_feed&) = delete;
   live_feed& operator=(const live_feed&) = delete;
 
-  /// The channel of DDS topic `topic` (type T), advertised to clients.
+  /// The channel of DDS topic `topic` (type T), advertised to clients. `stepped` (one sample
+  /// per step) channels are rate-limited; reports and events are forwarded whole.
   template <dds::topic_type T>
-  std::uint32_t channel(const std::string& topic) {
-    return channel_for(topic, dds::topic_traits<T>::name);
+  std::uint32_t channel(const std::string& topic, bool stepped) {
+    return channel_for(topic, dds::topic_traits<T>::name, stepped);
   }
   /// One sample as it travelled, stamped with its simulated time.
   void record(std::uint32_t channel, const armada_SampleHeader& h, std::span<const std::byte> cdr);
@@ -53,7 +54,7 @@ public:
   std::string endpoint() const;
 
 private:
-  std::uint32_t channel_for(const std::string& topic, std::string_view type);
+  std::uint32_t channel_for(const std::string& topic, std::string_view type, bool stepped);
   std::unique_ptr<live::server> server_;
   std::uint32_t snapshot_channel_ = 0;
   std::int64_t min_gap_ns_ = 0, last_snapshot_ns_ = -1;

@@ -135,7 +135,7 @@ void logger::open(bool restart) {
     // Everything of the run goes into run.mcap and to the live view, as it travelled.
     auto tap = [this]<class T>(inbox<T>& in, const std::string& topic, bool stepped) {
       const std::optional<std::uint16_t> ch = mcap_ ? std::optional(mcap_->channel<T>(topic, stepped)) : std::nullopt;
-      const std::uint32_t live_ch = live_ ? live_->channel<T>(topic) : 0;
+      const std::uint32_t live_ch = live_ ? live_->channel<T>(topic, stepped) : 0;
       in.record_to([this, ch, live_ch](const T& s, std::span<const std::byte> cdr) {
         if (ch) mcap_->record(*ch, s.header, cdr);
         if (live_) live_->record(live_ch, s.header, cdr);
