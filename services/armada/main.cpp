@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
                 "With DDS Security: allow --live on an address other than loopback (anyone who reaches it can watch)");
   };
   armada::svc::run_command_options run;
-  auto* runc = app.add_subcommand("run", "Run a scenario with every service as its own process on this host (over DDS)");
+  auto* runc = app.add_subcommand("run", "Run a scenario with every service over DDS on this host (one process by default: --processes)");
   runc->add_option("scenario", run.scenario_path, "Scenario file (YAML)")->required();
   runc->add_option("--out", run.out_dir, "Output folder (summary.json, trajectory.csv, logs/)")->required();
   runc->add_option_function<std::string>(

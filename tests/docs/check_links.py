@@ -30,7 +30,6 @@ FORBIDDEN = ["../" + "shared", "/work/" + "shared"]
 # Link targets that are announced but not in the repository yet: they may be missing, and
 # are checked like any other file once they exist.
 PENDING = {
-    "docs/live.md": "the live view's document, added with the live view",
 }
 CATALOG_BEGIN = "<!-- BEGIN armada catalog --followers 4 -->"
 CATALOG_END = "<!-- END armada catalog --followers 4 -->"

@@ -42,8 +42,8 @@ struct sweep_options {
   std::string out_dir;
   int jobs = 1;
   double duration = 0.0;  ///< > 0 overrides time.duration [s]
-  /// Over DDS (`--dds`): runs one cell's scenario file with every service as its own
-  /// process, writing summary.json into the given folder; returns the exit code. Cells
+  /// Over DDS (`--dds`): runs one cell's scenario file as `armada run` does (lockstep),
+  /// writing summary.json into the given folder; returns the exit code. Cells
   /// then run one after another, each in DIR/cells/<cell>/.
   std::function<int(const std::string& scenario_file, const std::string& out_dir)> dds_run;
 };

@@ -79,8 +79,8 @@ struct service_plan {
   process_layout layout = process_layout::single;
 };
 
-/// Starts `plan.services` (each its own process, ARMADA_SERVICE=<name> in its
-/// environment) and watches the run until it ends: when the logger exits if it runs
+/// Starts `plan.services` in `plan.layout` (all in this process, or each its own process
+/// with ARMADA_SERVICE=<name> in its environment) and watches the run until it ends: when the logger exits if it runs
 /// here, else when the logger announces its end (STOPPED on the events topic) or every
 /// service here has exited. Injected crashes apply to the services started here. Stops
 /// every child on SIGINT/SIGTERM. Returns 0 if every service succeeded.
