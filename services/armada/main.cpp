@@ -155,8 +155,16 @@ int main(int argc, char** argv) {
       const auto mcap = std::filesystem::path(run.out_dir) / "run.mcap";
       // Also after a failed run: the report shows what was recorded up to the failure.
       if (with_report && std::filesystem::exists(mcap)) {
-        const int report_rc = armada::report_command(mcap.string(), (std::filesystem::path(run.out_dir) / "report.html").string(), std::cout);
-        if (rc == 0 && report_rc != 0) return report_rc;
+        const auto html = std::filesystem::path(run.out_dir) / "report.html";
+        try {
+          const int report_rc = armada::report_command(mcap.string(), html.string(), std::cout);
+          if (rc == 0 && report_rc != 0) return report_rc;
+        } catch (const std::exception& e) {  // e.g. a full disk: the run's own exit code stays
+          std::cerr << "armada: report.html not written: " << e.what() << "\n";
+          std::error_code ec;
+          std::filesystem::remove(html, ec);
+          if (rc == 0) return 1;
+        }
       }
       return rc;
     }

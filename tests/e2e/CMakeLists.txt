@@ -65,3 +65,9 @@ add_test(NAME e2e.mujoco_commands
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/mujoco_commands.py $<TARGET_FILE:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mujoco_commands)
 set_tests_properties(e2e.mujoco_commands PROPERTIES LABELS e2e TIMEOUT 300)
+# A full disk (a tmpfs the test mounts; root, skipped otherwise): the file and errno on the
+# terminal, exit 1, the partial recording readable.
+add_test(NAME faults.full_disk
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/full_disk.py $<TARGET_FILE_DIR:armada> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/full_disk)
+set_tests_properties(faults.full_disk PROPERTIES LABELS "e2e;faults" TIMEOUT 600 SKIP_RETURN_CODE 77)

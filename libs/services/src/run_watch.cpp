@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cstring>
 #include <fstream>
+#include <set>
 #include <iomanip>
 #include <iostream>
 #include <thread>
@@ -81,6 +82,7 @@ public:
     return std::find(plan_.services.begin(), plan_.services.end(), name) != plan_.services.end();
   }
   /// Killed by the scenario and not yet restarted: its exit is no failure.
+  bool error_told(const std::string& name) const { return errors_told_.count(name) > 0; }
   bool crashed_on_purpose(const std::string& name) const {
     return std::any_of(crashes_.begin(), crashes_.end(), [&](const pending_crash& p) { return p.spec.service == name && p.killed && !p.restarted; });
   }
@@ -96,7 +98,10 @@ public:
       if (e.header.sender_id == logger_sender && e.kind == armada_EVENT_STOPPED) logger_stopped_ = true;
       if (e.header.sender_id == logger_sender && e.kind == armada_EVENT_INFO && std::string_view(e.peer) == "live")
         std::cerr << (tty_ ? "\r" : "") << e.text << "\n";
-      if (e.kind == armada_EVENT_ERROR) std::cerr << (tty_ ? "\r" : "") << "service " << e.service << ": " << e.text << "\n";
+      if (e.kind == armada_EVENT_ERROR) {
+        std::cerr << (tty_ ? "\r" : "") << "service " << e.service << ": " << e.text << "\n";
+        errors_told_.insert(e.service);
+      }
       return std::nullopt;
     });
   }
@@ -178,11 +183,22 @@ private:
   bool logger_stopped_ = false;       // the logger (on another host) announced the end of the run
   std::optional<double> start_epoch_;  // realtime: the leader's announced start
   clock_type::time_point last_print_{};
+  std::set<std::string> errors_told_;  // services whose EVENT_ERROR was printed
   bool tty_;
 };
 
 /// After the run: the exit code from every service's status (the logger's 5: complete,
 /// but not exact).
+/// The last error a service logged ("[...] [error] TEXT"), for a service that failed before
+/// its error event reached the orchestrator (a process that exits at once may not deliver it).
+std::string last_error_in(const fs::path& log) {
+  std::ifstream in(log);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (const auto at = line.find("] [error] "); at != std::string::npos) last = line.substr(at + 10);
+  return last;
+}
+
 int final_code(service_set& set, const service_plan& plan, const run_watch& w, bool& inexact) {
   int rc = 0;
   for (const std::string& name : plan.services) {
@@ -190,7 +206,9 @@ int final_code(service_set& set, const service_plan& plan, const run_watch& w, b
     if (name == "logger" && st == 5) {
       inexact = true;
     } else if (st != 0 && st != 128 + SIGTERM && !w.crashed_on_purpose(name)) {
-      std::cerr << "service " << name << " exited with status " << st << " (see " << set.log_of(name).string() << ")\n";
+      const std::string why = w.error_told(name) ? std::string() : last_error_in(set.log_of(name));
+      std::cerr << "service " << name << " exited with status " << st << (why.empty() ? "" : ": " + why) << " (see "
+                << set.log_of(name).string() << ")\n";
       rc = 1;
     }
   }

@@ -176,7 +176,7 @@ public:
 
   std::optional<int> status(const std::string& name) override {
     if (killed_.count(name)) return 128 + SIGKILL;
-    if (ended_) return name == "logger" || rc_ == 4 ? rc_.load() : 0;
+    if (ended_) return host_->failed(name) ? 4 : name == "logger" && rc_ != 4 ? rc_.load() : 0;
     return std::nullopt;
   }
   void kill(const std::string& name) override {

@@ -168,6 +168,10 @@ struct component_host::impl {
     } catch (const std::exception& e) {
       (s.log ? s.log : spdlog::default_logger())->error("{} failed: {}", s.name, e.what());
       s.st = slot::state::failed;
+      try {  // the orchestrator prints errors: say what failed (a file and errno, ...), not only an exit status
+        s.ctx->event(armada_EVENT_ERROR, fmt::format("{} failed: {}", s.name, e.what()));
+      } catch (const std::exception&) {
+      }
       failed = true;
       boost::asio::post(io, [this] { check_end(); });
     }
@@ -278,6 +282,12 @@ void component_host::restart(const std::string& service) {
     p_->create(s, true);
     boost::asio::post(p_->io, [this, &s] { p_->guarded(s, [this, &s] { p_->drv->poll(s); }); });
   });
+}
+
+bool component_host::failed(const std::string& service) const {
+  for (const slot& s : p_->slots)
+    if (s.name == service) return s.st == slot::state::failed;
+  return false;
 }
 
 bool component_host::finished(const std::string& service) const {

@@ -53,6 +53,9 @@ public:
   void restart(const std::string& service);
   /// Thread-safe: whether the service finished its last step (and its end-of-run reports).
   bool finished(const std::string& service) const;
+  /// Whether the service failed (an exception in one of its calls: logged, and sent as an
+  /// EVENT_ERROR naming what failed, e.g. the file and the OS error of a full disk).
+  bool failed(const std::string& service) const;
 
   const run_env& env() const;
 
