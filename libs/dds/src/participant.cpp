@@ -14,7 +14,13 @@ dds_entity_t create_participant(dds_domainid_t id, const dds_qos_t* q) {
     throw_error(DDS_RETCODE_PRECONDITION_NOT_MET,
                 "participant: domain " + std::to_string(id) +
                     " has no configuration (create armada::dds::domain first or set CYCLONEDDS_URI)");
-  return dds_create_participant(id, q, nullptr);
+  const dds_entity_t pp = dds_create_participant(id, q, nullptr);
+  if (pp < 0)
+    throw_error(pp, "dds_create_participant on domain " + std::to_string(id) +
+                        " failed (Cyclone's log says why; with <ParticipantIndex>auto, a host whose indices up to "
+                        "MaxAutoParticipantIndex are all taken fails so, e.g. when another run uses the same domain on this "
+                        "host: give one of them another domain, --domain or dds.domain)");
+  return pp;
 }
 
 }  // namespace
