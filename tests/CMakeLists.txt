@@ -17,3 +17,17 @@ add_subdirectory(security)
 add_subdirectory(fuzz)
 add_subdirectory(live)
 add_subdirectory(docs)
+
+# Every executable under tests/ (gtest binaries, tools the e2e tests run), as one target for
+# builds that need only the tests: the sanitizer job of .ci/run builds it in build-asan.
+add_custom_target(armada_test_binaries)
+get_property(_test_dirs DIRECTORY PROPERTY SUBDIRECTORIES)
+foreach(_dir ${_test_dirs})
+  get_property(_targets DIRECTORY ${_dir} PROPERTY BUILDSYSTEM_TARGETS)
+  foreach(_t ${_targets})
+    get_target_property(_type ${_t} TYPE)
+    if(_type STREQUAL "EXECUTABLE")
+      add_dependencies(armada_test_binaries ${_t})
+    endif()
+  endforeach()
+endforeach()
