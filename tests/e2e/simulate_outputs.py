@@ -32,7 +32,17 @@ v = run("validate", paper)
 check(v.returncode == 0, "validate exits 0")
 check("eigenvalues of P H + H^T P: 7.83439 17.8027 39.1973 49.1656" in v.stdout, "validate prints the eigenvalues")
 check("4 <- 3: 1" in v.stdout and "2 <- leader: 1" in v.stdout, "validate lists the edges")
-check("spanning tree rooted at the leader: yes" in v.stdout, "validate reports the spanning tree")
+check("spanning tree rooted at the leader: yes (every follower is reachable)\n" in v.stdout, "validate reports the spanning tree")
+# ... and the other answer, as computed: "no", naming the graph and the followers the leader
+# cannot reach, then the loader's located error; exit 2 (bad input).
+for name, graph in (("13-no-spanning-tree.yaml", "graph"), ("39-change-without-spanning-tree.yaml", "graph.changes[0]")):
+    path = os.path.join(src, "tests/scenarios/bad", name)
+    vn = run("validate", path)
+    check(vn.returncode == 2, f"validate {name} exits 2 (got {vn.returncode})")
+    check(vn.stdout == f"spanning tree rooted at the leader: no ({graph}: follower 2 cannot be reached)\n",
+          f"validate {name} answers no: {vn.stdout.strip()!r}")
+    check(vn.stderr.startswith("armada: error: " + path + ":") and "follower 2 cannot be reached" in vn.stderr,
+          f"validate {name}: the error names the file and the follower: {vn.stderr.strip()[:160]}")
 
 # simulate the paper example.
 out = os.path.join(work, "paper")

@@ -58,10 +58,29 @@ private:
   std::vector<std::int64_t> n_;
 };
 
+/// validate's answer to "does the leader reach every follower?", from what was computed.
+void print_spanning_tree(std::ostream& out, const std::vector<int>& unreachable, const std::string& graph) {
+  out << "spanning tree rooted at the leader: ";
+  if (unreachable.empty()) out << "yes (every follower is reachable)\n";
+  else
+    out << "no (" << graph << ": follower" << (unreachable.size() > 1 ? "s " : " ") << format_ids(unreachable)
+        << " cannot be reached)\n";
+}
+
+scenario load_for_validate(const std::string& path, std::ostream& out) {
+  try {
+    return load_scenario(path);
+  } catch (const scenario_error& e) {
+    // The loader refuses a graph without a spanning tree: say "no" before the error (exit 2).
+    if (e.no_spanning_tree) print_spanning_tree(out, e.no_spanning_tree->followers, e.no_spanning_tree->graph);
+    throw;
+  }
+}
+
 }  // namespace
 
 int validate_command(const std::string& path, std::ostream& out) {
-  const scenario sc = load_scenario(path);
+  const scenario sc = load_for_validate(path, out);
   // What simulate constructs, built and dropped: whatever it would refuse, validate
   // refuses with the same message.
   { const simulator check(sc.sim); }
@@ -91,10 +110,7 @@ int validate_command(const std::string& path, std::ostream& out) {
   for (Eigen::Index k = 0; k < ev.size(); ++k) out << ' ' << std::setprecision(6) << ev[k];
   out << (ev.minCoeff() > 0 ? "  (positive definite)\n" : "  (NOT positive definite)\n");
   const std::vector<int> unreachable = network_graph::unreachable(g.adjacency(), g.leader_weights());
-  if (unreachable.empty()) out << "spanning tree rooted at the leader: yes (every follower is reachable)\n";
-  else
-    out << "spanning tree rooted at the leader: NO (follower" << (unreachable.size() > 1 ? "s " : " ") << format_ids(unreachable)
-        << " cannot be reached)\n";
+  print_spanning_tree(out, unreachable, "graph");
   if (!sc.sim.followers.empty() && sc.sim.followers.front().observer) {
     Eigen::VectorXd mu(static_cast<Eigen::Index>(sc.sim.followers.size()));
     for (std::size_t i = 0; i < sc.sim.followers.size(); ++i) mu[static_cast<Eigen::Index>(i)] = sc.sim.followers[i].observer->mu;

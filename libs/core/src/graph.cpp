@@ -60,8 +60,9 @@ network_graph::network_graph(Eigen::MatrixXd adjacency, Eigen::VectorXd leader_w
   }
   const auto lost = unreachable(a_, b_);
   if (!lost.empty())
-    throw input_error("graph: no directed spanning tree rooted at the leader; follower" +
-                      std::string(lost.size() > 1 ? "s " : " ") + format_ids(lost) + " cannot be reached from the leader");
+    throw no_spanning_tree_error("graph: no directed spanning tree rooted at the leader; follower" +
+                                     std::string(lost.size() > 1 ? "s " : " ") + format_ids(lost) + " cannot be reached from the leader",
+                                 lost);
 }
 
 network_graph network_graph::from_H(const Eigen::MatrixXd& H) {

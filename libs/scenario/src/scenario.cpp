@@ -61,10 +61,18 @@ public:
   field(YAML::Node node, std::string path, const std::string* file, std::optional<YAML::Node> defaults = std::nullopt)
       : n_(std::move(node)), d_(std::move(defaults)), path_(std::move(path)), file_(file) {}
 
-  [[noreturn]] void fail(const std::string& problem) const {
-    throw scenario_error(location(*file_, n_.Mark()) + ": " + (path_.empty() ? "(top level)" : path_) + ": " + problem);
+  [[noreturn]] void fail(const std::string& problem) const { throw scenario_error(located(problem)); }
+  /// fail() for a graph without a spanning tree: the error also carries what was computed.
+  [[noreturn]] void fail_unreachable(const std::string& problem, const std::vector<int>& unreachable) const {
+    scenario_error e(located(problem));
+    e.no_spanning_tree = scenario_error::unreachable_followers{path_, unreachable};
+    throw e;
   }
   [[noreturn]] void fail_value(const std::string& problem) const { fail(problem + " (got '" + text() + "')"); }
+
+  std::string located(const std::string& problem) const {
+    return location(*file_, n_.Mark()) + ": " + (path_.empty() ? "(top level)" : path_) + ": " + problem;
+  }
 
   std::string text() const {
     if (n_.IsScalar()) return n_.Scalar().size() > 60 ? n_.Scalar().substr(0, 57) + "..." : n_.Scalar();
@@ -339,6 +347,8 @@ template <class F>
 auto with_field(const field& f, F&& fn) -> decltype(fn()) {
   try {
     return fn();
+  } catch (const no_spanning_tree_error& e) {
+    f.fail_unreachable(e.what(), e.unreachable());
   } catch (const input_error& e) {
     f.fail(e.what());
   } catch (const std::invalid_argument& e) {

@@ -7,9 +7,25 @@
 /// messages and user-facing text use 1-based ids.
 #include <Eigen/Core>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "armada/error.hpp"
+
 namespace armada {
+
+/// network_graph's refusal of a graph without a directed spanning tree rooted at the
+/// leader; carries what was computed, so that `validate` can print it.
+class no_spanning_tree_error : public input_error {
+public:
+  no_spanning_tree_error(const std::string& what, std::vector<int> unreachable)
+      : input_error(what), unreachable_(std::move(unreachable)) {}
+  /// 0-based indices of the followers the leader cannot reach (never empty).
+  const std::vector<int>& unreachable() const { return unreachable_; }
+
+private:
+  std::vector<int> unreachable_;
+};
 
 struct neighbour {
   int index;      ///< 0-based follower index of the sender
@@ -21,7 +37,7 @@ public:
   /// Validates and stores the graph. Throws input_error if A is not square N x N, b has
   /// not N entries, any value is not finite or negative, A has a non-zero diagonal, or
   /// some follower cannot be reached from the leader along directed edges (the message
-  /// names every unreachable follower by its 1-based id).
+  /// names every unreachable follower by its 1-based id; no_spanning_tree_error).
   network_graph(Eigen::MatrixXd adjacency, Eigen::VectorXd leader_weights);
   /// Builds the graph from H = L + B. Throws input_error if H is not of that form.
   static network_graph from_H(const Eigen::MatrixXd& H);

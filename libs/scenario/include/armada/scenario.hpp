@@ -18,6 +18,14 @@ namespace armada {
 class scenario_error : public std::runtime_error {
 public:
   using std::runtime_error::runtime_error;
+  /// Set when the file was refused because a graph has no directed spanning tree rooted
+  /// at the leader: that graph's field path ("graph", "graph.changes[1]", ...) and the
+  /// 0-based indices of the followers it cannot reach.
+  struct unreachable_followers {
+    std::string graph;
+    std::vector<int> followers;
+  };
+  std::optional<unreachable_followers> no_spanning_tree;
 };
 
 enum class time_mode { lockstep, realtime };
