@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <iterator>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #include "armada/error.hpp"
@@ -267,7 +269,54 @@ INSTANTIATE_TEST_SUITE_P(Files, BadScenario, ::testing::ValuesIn(bad_files()),
                            return n;
                          });
 
-TEST(Scenario, ThereAreAtLeastTwentyMalformedFiles) { EXPECT_GE(bad_files().size(), 20u); }
+// Pinned on purpose: adding a malformed file raises the count, removing one lowers it; a
+// file that no test would read (another extension, a subfolder, an unreferenced model)
+// fails below.
+constexpr std::size_t kMalformedScenarios = 125;  // *.yaml, each a Files/BadScenario test
+constexpr std::size_t kMalformedModels = 11;      // *.xml, each the model of some *.yaml
+
+TEST(Scenario, EveryMalformedFileIsExercised) {
+  const fs::path dir = kSource / "tests/scenarios/bad";
+  // The BadScenario instances gtest registered (whatever --gtest_filter selects).
+  std::set<std::string> registered;
+  const ::testing::UnitTest& unit = *::testing::UnitTest::GetInstance();
+  for (int i = 0; i < unit.total_test_suite_count(); ++i) {
+    const ::testing::TestSuite& suite = *unit.GetTestSuite(i);
+    if (std::string(suite.name()) != "Files/BadScenario") continue;
+    for (int j = 0; j < suite.total_test_count(); ++j) registered.insert(suite.GetTestInfo(j)->name());
+  }
+  std::set<std::string> models;  // model files the scenarios name
+  const std::regex model_key(R"(\bmodel:\s*"?([^\s,}"]+\.xml))");
+  for (const fs::path& p : bad_files()) {
+    std::ifstream in(p);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (std::sregex_iterator m(text.begin(), text.end(), model_key), end; m != end; ++m) models.insert((*m)[1]);
+  }
+  std::size_t scenarios = 0, xml = 0, entries = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    ++entries;
+    const std::string name = e.path().filename().string();
+    if (e.is_regular_file() && e.path().extension() == ".yaml") {
+      ++scenarios;
+      std::ifstream in(e.path());
+      std::string first;
+      std::getline(in, first);
+      EXPECT_TRUE(first.rfind("# expect: ", 0) == 0 && first.size() > 10) << name << ": no '# expect: ' line first";
+      std::string test = e.path().stem().string();
+      for (char& c : test) if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+      EXPECT_EQ(registered.count("FailsWithTheAnnouncedError/" + test), 1u) << name << " is not a BadScenario test";
+    } else if (e.is_regular_file() && e.path().extension() == ".xml") {
+      ++xml;
+      EXPECT_EQ(models.count(name), 1u) << name << ": no scenario in " << dir << " uses this model";
+    } else {
+      ADD_FAILURE() << name << ": neither a scenario (.yaml) nor a model (.xml): no test reads it";
+    }
+  }
+  EXPECT_EQ(registered.size(), scenarios) << "BadScenario tests vs *.yaml files";
+  EXPECT_EQ(scenarios + xml, entries);
+  EXPECT_EQ(scenarios, kMalformedScenarios);
+  EXPECT_EQ(xml, kMalformedModels);
+}
 
 }  // namespace
 }  // namespace armada
