@@ -7,7 +7,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <cstdio>
 #include <iterator>
+#include <map>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -817,32 +820,135 @@ TEST(McapReader, CorruptCompressedChunkNamesTheFile) {
   }
 }
 
+/// What a one-bit flip at each byte of a file must do to a read.
+enum class flip_effect {
+  must_fail,     ///< covered by a CRC the reader checks (a chunk's records, an attachment), or the magic
+  fail_or_same,  ///< compressed chunk bytes (the decoder or the CRC of what it decoded fails, or it decodes the same);
+                 ///< the summary's Schema and Channel records (read after the messages; a bad length fails)
+  same,          ///< bytes no message depends on (times, indexes, statistics, the summary, the footer)
+  anything,      ///< framing no CRC covers (record opcodes and lengths, sizes, header, metadata): no crash, no other error
+};
+
+struct flip_map {
+  std::vector<flip_effect> effect;       ///< per byte of the file
+  std::vector<std::uint64_t> crc_fields;  ///< where the chunks' and attachments' CRC fields start
+};
+
+/// The effect of flipping each byte of `file`, from the test's own parser.
+flip_map flip_effects(std::span<const std::byte> file) {
+  flip_map m{std::vector<flip_effect>(file.size(), flip_effect::anything), {}};
+  std::vector<flip_effect>& fx = m.effect;
+  auto mark = [&](std::uint64_t from, std::uint64_t n, flip_effect e) {
+    std::fill_n(fx.begin() + static_cast<std::ptrdiff_t>(from), static_cast<std::ptrdiff_t>(n), e);
+  };
+  mark(0, 8, flip_effect::must_fail);  // opening magic
+  bool summary = false;
+  for (const raw_record& rec : records_of(file, 8)) {
+    const std::uint64_t content = rec.offset + 9, n = rec.content.size();
+    switch (rec.op) {
+      case 0x06: {  // Chunk: start and end time, uncompressed size, CRC, compression, records
+        field_reader r{rec.content};
+        r.u64();
+        r.u64();
+        r.u64();
+        mark(content, 16, flip_effect::same);
+        mark(content + r.pos, 4, flip_effect::must_fail);
+        m.crc_fields.push_back(content + r.pos);
+        r.u32();
+        const bool compressed = !r.str().empty();
+        const std::uint64_t records = r.u64();
+        mark(content + r.pos, records, compressed ? flip_effect::fail_or_same : flip_effect::must_fail);
+        break;
+      }
+      case 0x09:  // Attachment: its CRC covers all of it
+        mark(content, n, flip_effect::must_fail);
+        m.crc_fields.push_back(content + n - 4);
+        break;
+      case 0x0F: summary = true; [[fallthrough]];                  // DataEnd (data_section_crc 0: not computed)
+      case 0x07: case 0x08: case 0x0A: case 0x0B: case 0x0D: case 0x0E: case 0x02:
+        mark(content, n, flip_effect::same);  // indexes, statistics, summary offsets, the footer
+        break;
+      case 0x03: case 0x04:  // Schema, Channel: in the summary, after every message (its CRC is not checked)
+        if (summary) mark(content, n, flip_effect::fail_or_same);
+        break;
+      default: break;  // Header, Metadata
+    }
+    if (rec.op == 0x02) mark(rec.end(), 8, flip_effect::same);  // closing magic: the read stops early, all messages given
+  }
+  return m;
+}
+
 TEST(McapReader, SurvivesFlippedBytesAnywhere) {
-  // Any damage gives either a clean read or a std::runtime_error; never a crash or another error.
+  // Flips in bytes a CRC covers are detected; flips elsewhere give the same messages, or,
+  // in framing no CRC covers, at most a std::runtime_error: never a crash or another error.
+  constexpr int per_effect = 60;  // flips tried per effect and compression
   for (const compression algo : {compression::none, compression::zstd, compression::lz4}) {
     temp_dir dir;
     const std::string path = dir.file("fuzz_" + name_of(algo) + ".mcap");
     writer_options o;
     o.chunk_compression = algo;
     o.chunk_size = 1500;
+    sample s;
     {
       mcap_writer w(path, o);
-      fill(w, 60, 9, 80);
+      s = fill(w, 60, 9, 80);
     }
     const bytes original = read_file(path);
+    const flip_map fx = flip_effects(original);
+    std::map<flip_effect, std::vector<std::size_t>> at_effect;
+    for (std::size_t i = 0; i < fx.effect.size(); ++i)
+      at_effect[fx.effect[i]].push_back(i);
+    std::printf("%s: %zu bytes: %zu under a CRC, %zu compressed or summary, %zu unused, %zu framing\n", name_of(algo).c_str(), original.size(),
+                at_effect[flip_effect::must_fail].size(), at_effect[flip_effect::fail_or_same].size(),
+                at_effect[flip_effect::same].size(), at_effect[flip_effect::anything].size());
+    ASSERT_GE(at_effect[flip_effect::must_fail].size(), algo == compression::none ? 1000u : 40u) << name_of(algo);
+    ASSERT_GE(at_effect[flip_effect::same].size(), 200u) << name_of(algo);
+    ASSERT_GE(at_effect[flip_effect::anything].size(), 50u) << name_of(algo);
+    ASSERT_GE(at_effect[flip_effect::fail_or_same].size(), algo == compression::none ? 100u : 500u) << name_of(algo);
     std::mt19937 rng(1234);
-    for (int trial = 0; trial < 300; ++trial) {
-      bytes file = original;
-      const std::size_t at = rng() % file.size();
-      file[at] ^= static_cast<std::byte>(1u << (rng() % 8));
-      write_file(path, file);
-      SCOPED_TRACE(name_of(algo) + ": flipped byte " + std::to_string(at));
-      try {
-        mcap_reader r(path);
-        r.for_each_message([](const message_view&) {});
-      } catch (const std::runtime_error&) {  // NOLINT(bugprone-empty-catch): expected for most flips
+    std::map<flip_effect, int> tried, failed;
+    for (const auto& [effect, offsets] : at_effect) {
+      for (int trial = 0; trial < per_effect && !offsets.empty(); ++trial) {
+        const std::size_t at = offsets[rng() % offsets.size()];
+        const unsigned bit = rng() % 8;
+        bytes file = original;
+        file[at] ^= static_cast<std::byte>(1u << bit);
+        write_file(path, file);
+        SCOPED_TRACE(name_of(algo) + ": flipped bit " + std::to_string(bit) + " of byte " + std::to_string(at));
+        std::optional<std::string> error;
+        std::vector<expected_message> got;
+        std::vector<std::pair<std::string, std::string>> attachments;
+        try {
+          mcap_reader r(path);
+          got = read_all(r);
+          attachments = r.attachments();
+        } catch (const std::runtime_error& e) {
+          error = e.what();
+          EXPECT_EQ(error->rfind("MCAP file " + path + ": ", 0), 0u) << *error;
+        }
+        ++tried[effect];
+        failed[effect] += error ? 1 : 0;
+        // A CRC flipped to 0 means "not computed": nothing to detect, nothing else changed.
+        flip_effect want = effect;
+        for (const std::uint64_t crc : fx.crc_fields)
+          if (at >= crc && at < crc + 4 && field_reader{std::span<const std::byte>(file).subspan(crc, 4)}.u32() == 0)
+            want = flip_effect::same;
+        if (want == flip_effect::must_fail) {
+          EXPECT_TRUE(error.has_value()) << "a flip under a CRC was not detected";
+        }
+        if (want == flip_effect::same) {
+          EXPECT_FALSE(error.has_value()) << error.value_or("");
+        }
+        if ((want == flip_effect::same || want == flip_effect::fail_or_same) && !error) {
+          expect_same_messages(got, s.messages, s.messages.size());
+          EXPECT_EQ(attachments, s.attachments);
+        }
       }
     }
+    std::printf("%s: detected %d/%d flips under a CRC, %d/%d compressed or summary ones; %d/%d unused ones read; %d/%d framing ones failed\n",
+                name_of(algo).c_str(), failed[flip_effect::must_fail], tried[flip_effect::must_fail], failed[flip_effect::fail_or_same],
+                tried[flip_effect::fail_or_same], tried[flip_effect::same] - failed[flip_effect::same], tried[flip_effect::same],
+                failed[flip_effect::anything], tried[flip_effect::anything]);
   }
 }
 
