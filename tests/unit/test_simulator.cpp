@@ -36,15 +36,20 @@ struct capture final : step_observer {
 TEST(Controller, ReferenceVelocityIdentities) {
   // r = J s = e_dot + eps_dot-free form of eq. (7): J s = xdot - xd_d + eps, and
   // (I - J+ J) s = (I - J+ J)(qd - phi) (eq. 8), at random states (fixed seed).
+  // Near-singular states (sigma_min < 1e-2) are skipped; at least kMinChecked of the
+  // kTrials per n must be checked, or the identities hold for nothing.
+  constexpr int kTrials = 30, kMinChecked = 27;
+  constexpr double kSingular = 1e-2;
   rng r(77);
   for (int n : {2, 3, 5}) {
+    int checked = 0;
     const arm_params a = test::random_arm(r, n);
     const planar_arm m(link_lengths(a), {0, 9.8});
     controller_config cfg;
     cfg.subtask.type = subtask_config::kind::joint_centering;
     cfg.subtask.gain = 1.3;
     adaptive_controller c(m, cfg, m.theta(a));
-    for (int trial = 0; trial < 30; ++trial) {
+    for (int trial = 0; trial < kTrials; ++trial) {
       const VectorXd q = test::random_vector(r, n, -3, 3), qd = test::random_vector(r, n, -2, 2);
       neighbour_state nb{0.7, {r.uniform(-3, 3), r.uniform(-3, 3)}, {r.uniform(-1, 1), r.uniform(-1, 1)}};
       leader_sample L;
@@ -52,7 +57,8 @@ TEST(Controller, ReferenceVelocityIdentities) {
       L.xd = {r.uniform(-1, 1), r.uniform(-1, 1)};
       L.xdd = {r.uniform(-1, 1), r.uniform(-1, 1)};
       const controller_output& o = c.compute({q, qd, std::span<const neighbour_state>(&nb, 1), L, 0.8});
-      if (o.sigma_min < 1e-2) continue;
+      if (o.sigma_min < kSingular) continue;
+      ++checked;
       arm_workspace ws(m);
       ws.set_angles(q);
       MatrixXd J(2, n);
@@ -67,6 +73,7 @@ TEST(Controller, ReferenceVelocityIdentities) {
         EXPECT_LT(o.subtask_error, 1e-9);
       }
     }
+    EXPECT_GE(checked, kMinChecked) << "n = " << n << ": only " << checked << " of " << kTrials << " states were not near-singular";
   }
 }
 
