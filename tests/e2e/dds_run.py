@@ -266,10 +266,33 @@ elif case == "bad_samples":
           f"summary.json: run.exact false, because of the repeated steps ({reasons})")
     dup = {a["service"]: a["rejected"]["step_backwards"] for a in summary["services"]}
     check(dup.get("follower-1", 0) >= 1 and dup.get("logger", 0) >= 1, f"follower 1 and the logger count the backwards sample ({dup})")
-    for who in ("follower-1", "logger"):
-        log = s.log(who)
-        for reason in ("not_finite", "wrong_dimension", "other_run", "unknown_sender", "step_backwards"):
-            check(f"rejected joint sample" in log and reason in log, f"{who} rejected and reported a {reason} sample")
+    # What armada_inject sent to JointState_1, one sample per reason: (run id, sender, step).
+    injected = {"not_finite": (s.run_id, 1, 1_000_000), "wrong_dimension": (s.run_id, 1, 1_000_001),
+                "other_run": (s.run_id + 1, 1, 1_000_002), "unknown_sender": (s.run_id, 1001, 1_000_003),
+                "step_backwards": (s.run_id, 1, 0)}
+    counts = {a["service"]: a["rejected"] for a in summary["services"]}
+    csvdir = os.path.join(work, "bad-csv")
+    e = subprocess.run([armada, "export", os.path.join(s.dir, "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
+    check(e.returncode == 0, "armada export reads the run: " + e.stderr[-300:])
+    events = list(csv.DictReader(open(os.path.join(csvdir, "ServiceEvent.csv")))) if e.returncode == 0 else []
+    pattern = re.compile(r"rejected joint sample from sender (\d+) \(step (\d+), run (\d+)\): (\w+) \(count (\d+)\)")
+    for who, sender_id in (("follower-1", 1), ("logger", 1001)):
+        # Each rejection the service recorded: its ServiceEvent, parsed.
+        seen = {}
+        for ev in events:
+            m = pattern.fullmatch(ev["text"])
+            if ev["service"] == who and m:
+                seen.setdefault(m.group(4), []).append((ev, m))
+        check(sorted(seen) == sorted(injected), f"{who} recorded a rejection event for exactly the injected reasons ({sorted(seen)})")
+        for reason, (run_id, sender, step) in injected.items():
+            got = [(ev, m) for ev, m in seen.get(reason, [])
+                   if (int(m.group(3)), int(m.group(1)), int(m.group(2))) == (run_id, sender, step)]
+            ok = len(got) == 1 and all(ev["kind"] == "warning" and int(ev["sender_id"]) == sender_id and int(ev["id"]) == sender_id
+                                       and int(ev["related_id"]) == sender and int(ev["step"]) == step
+                                       and int(ev["run_id"]) == s.run_id and m.group(5) == "1" for ev, m in got)
+            check(ok, f"{who}: one warning ServiceEvent for the {reason} sample (run {run_id}, sender {sender}, step {step}): "
+                      f"{[ev['text'] for ev, _ in got] or 'none'}")
+            check(counts.get(who, {}).get(reason) == 1, f"{who}: summary.json counts 1 {reason} sample ({counts.get(who)})")
     check(open(os.path.join(s.dir, "trajectory.csv")).read() == ref, "bad samples change nothing: the run equals simulate")
 
 elif case == "faults":
