@@ -291,7 +291,7 @@ elif case == "bad_samples":
                                        and int(ev["related_id"]) == sender and int(ev["step"]) == step
                                        and int(ev["run_id"]) == s.run_id and m.group(5) == "1" for ev, m in got)
             check(ok, f"{who}: one warning ServiceEvent for the {reason} sample (run {run_id}, sender {sender}, step {step}): "
-                      f"{[ev['text'] for ev, _ in got] or 'none'}")
+                      f"{[{k: ev[k] for k in ('kind', 'id', 'related_id', 'step', 'text')} for ev, _ in got] or 'none'}")
             check(counts.get(who, {}).get(reason) == 1, f"{who}: summary.json counts 1 {reason} sample ({counts.get(who)})")
     check(open(os.path.join(s.dir, "trajectory.csv")).read() == ref, "bad samples change nothing: the run equals simulate")
 
