@@ -12,6 +12,9 @@ import shutil
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from harness import run_facts  # noqa: E402
+
 service, bindir, src, work = sys.argv[1:5]
 restart = "--no-restart" not in sys.argv[5:]
 realtime = "--realtime" in sys.argv[5:]
@@ -65,14 +68,15 @@ check(any(i["liveliness_lost"] >= 1 for i in inc),
 notes = "\n".join(c.get("notes", []))
 print("notes:\n" + notes)
 
-K = round(DURATION / 0.001)
+facts = run_facts(summary)
+K = facts.steps  # the last step; the run has steps 0..K
 rows = list(csv.DictReader(open(os.path.join(out, "trajectory.csv"))))
 last_t = max(float(x["t"]) for x in rows)
 check(abs(last_t - DURATION) < 1e-9, f"trajectory.csv reaches the end of the run (t = {last_t})")
 if service == "logger":
     rec = summary.get("recording", {})
     first = rec.get("resumed_at_step")
-    check(first is not None and KILL_AT * 1000 <= first < K, f"the restarted logger records from step {first}")
+    check(first is not None and round(KILL_AT / facts.step) <= first < K, f"the restarted logger records from step {first}")
     check(summary["run"]["steps"] == K + 1 - (first or 0), f"... to the last step ({summary['run']['steps']} steps)")
     prev = rec.get("previous_files", [])
     check("run.before-restart-1.mcap" in prev and "trajectory.before-restart-1.csv" in prev,
@@ -100,7 +104,8 @@ if service == "leader":
     check("the leader state is back" in notes, "the followers take the leader's state again")
 if service == "topology":
     by = {d["by"] for d in c.get("detections", []) if d["how"] == "liveliness"}
-    check({"follower-1", "follower-2", "follower-3", "follower-4"} <= by, f"every follower sees the topology go ({sorted(by)})")
+    followers = {f"follower-{f['id']}" for f in summary["followers"]}
+    check(followers <= by, f"every follower sees the topology go ({sorted(by)})")
 
 if failures:
     print(f"{len(failures)} check(s) failed")

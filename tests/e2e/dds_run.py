@@ -14,6 +14,9 @@ import subprocess
 import sys
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from harness import run_facts  # noqa: E402
+
 case, bindir, src, work = sys.argv[1:5]
 # The layout of `armada run` (the default: every service in one process).
 processes = sys.argv[sys.argv.index("--processes") + 1] if "--processes" in sys.argv else "single"
@@ -21,6 +24,10 @@ armada = os.path.join(bindir, "armada")
 paper = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
 os.makedirs(work, exist_ok=True)
 failures = []
+# docs/architecture.md, "Time modes": over the last 2 s a realtime run's tracking error is
+# within 5 mm of simulate's. The realtime case holds the run to that claim.
+REALTIME_TAIL_S, REALTIME_TAIL_TOLERANCE_M = 2.0, 5e-3
+REALTIME_TRACKS_M = 1e-2  # ... and it tracks: |e| below 1 cm over that tail
 
 
 def check(cond, what):
@@ -59,9 +66,9 @@ class Services:
         self.procs[name] = subprocess.Popen([exe, *self.common, *args], stdout=log, stderr=subprocess.STDOUT)
 
     def start_all(self, skip=()):
-        for name, args in [("topology", []), ("logger", ["--out", self.dir])] + \
-                [(f"plant-{i}", ["--id", str(i)]) for i in range(1, 5)] + \
-                [(f"follower-{i}", ["--id", str(i)]) for i in range(1, 5)] + [("leader", [])]:
+        for sv in catalog_services():
+            name = sv["name"]
+            args = ["--out", self.dir] if name == "logger" else ["--id", name.split("-")[1]] if "-" in name else []
             if name not in skip:
                 self.start(name, *args)
 
@@ -82,6 +89,19 @@ class Services:
                 p.kill()
 
 
+def catalog_services(scenario=paper):
+    """The services of a run of `scenario` (armada catalog), without the orchestrator
+    (`armada run` itself)."""
+    c = subprocess.run([armada, "catalog", scenario, "--json"], capture_output=True, text=True, check=True)
+    return [sv for sv in json.loads(c.stdout)["services"] if sv["name"] != "orchestrator"]
+
+
+def leader_informed(scenario):
+    """Followers that receive the leader's state (b_i > 0), as `armada validate` lists them."""
+    v = subprocess.run([armada, "validate", scenario], capture_output=True, text=True, check=True)
+    return {int(m) for m in re.findall(r"^  (\d+) <- leader: ", v.stdout, re.M)}
+
+
 def rows(text):
     return list(csv.DictReader(text.splitlines()))
 
@@ -95,9 +115,12 @@ if case == "lockstep_equals_simulate":
     s = json.load(open(os.path.join(out, "summary.json")))
     s2 = json.load(open(os.path.join(work, "sim", "summary.json")))
     check(s["followers"] == s2["followers"] and s["initial"] == s2["initial"], "summary.json followers and initial agree")
-    check(s["run"]["mode"] == "dds-lockstep" and s["run"]["steps"] == 4001, "summary run: mode and steps")
+    facts = run_facts(s)
+    # A DDS run records steps 0..K: K + 1 of them.
+    check(s["run"]["mode"] == "dds-lockstep" and s["run"]["steps"] == facts.steps + 1, f"summary run: mode and steps ({facts.steps} + 1)")
     logs = sorted(os.listdir(os.path.join(out, "logs")))
-    check(len(logs) == 11 and "follower-4.log" in logs and "topology.log" in logs, f"one log per service: {logs}")
+    want = sorted(sv["name"] + ".log" for sv in catalog_services())
+    check(logs == want, f"one log per service of the catalog: {logs}")
 
 elif case == "observer":
     # The distributed leader observer over DDS: followers 3 and 4 (b_i = 0) never get a
@@ -116,10 +139,14 @@ elif case == "observer":
     for row in csv.DictReader(open(os.path.join(csvdir, "ServiceEvent.csv"))):
         if row["kind"] == "stopped" and "leader samples" in row["text"]:
             got[int(row["id"])] = int(float(row["value"]))
-    check(got == {1: 4001, 2: 4001, 3: 0, 4: 0}, f"leader samples received per follower: {got} (only b_i > 0 followers)")
-    for i in (1, 2, 3, 4):
+    facts = run_facts(json.load(open(os.path.join(out, "summary.json"))))
+    informed = leader_informed(sc)
+    want = {i: facts.steps + 1 if i in informed else 0 for i in range(1, facts.followers + 1)}
+    check(informed and len(informed) < facts.followers and got == want,
+          f"leader samples received per follower: {got}, want {want} (only the b_i > 0 followers {sorted(informed)})")
+    for i in range(1, facts.followers + 1):
         n = sum(1 for _ in open(os.path.join(csvdir, f"LeaderEstimate_{i}.csv"))) - 1
-        check(n == 4001, f"follower {i} published its leader estimate at every step ({n})")
+        check(n == facts.steps + 1, f"follower {i} published its leader estimate at every step ({n})")
 elif case == "sweep_dds":
     # armada sweep --dds runs every cell over DDS (lockstep); its table equals the
     # in-process sweep's byte for byte.
@@ -164,8 +191,11 @@ elif case == "topology_change":
     ref = simulate(3, os.path.join(work, "sim"), scenario=scen)
     check(open(os.path.join(out, "trajectory.csv")).read() == ref,
           "with a topology change at t = 1 s, lockstep equals simulate byte for byte")
+    change_at = float(re.search(r"^  changes:.*\n    - at: (\S+)", open(scen).read(), re.M).group(1))
+    step = run_facts(json.load(open(os.path.join(out, "summary.json")))).step
     log = open(os.path.join(out, "logs", "follower-2.log")).read()
-    check("neighbour list version 2 (from step 1000)" in log, "follower 2 got version 2 of its neighbour list")
+    check(f"neighbour list version 2 (from step {round(change_at / step)})" in log,
+          f"follower 2 got version 2 of its neighbour list, from the change at t = {change_at} s")
 
 elif case == "two_runs":
     ref = simulate(3, os.path.join(work, "sim"))
@@ -352,29 +382,34 @@ elif case == "realtime":
     b = rows(open(os.path.join(work, "sim", "trajectory.csv")).read())
     check(len(a) == len(b), f"same number of rows ({len(a)} vs {len(b)})")
     worst = max(abs(float(x["x_1"]) - float(y["x_1"])) + abs(float(x["x_2"]) - float(y["x_2"])) for x, y in zip(a, b))
-    tail = [(float(x["e_norm"]), float(y["e_norm"])) for x, y in zip(a, b) if float(x["t"]) >= 10.0]
-    tail_diff = max(abs(p - q) for p, q in tail)
-    print(f"realtime vs simulate: max |dx| = {worst:.3g} m over 12 s; max ||e_rt| - |e_sim|| over t >= 10 s = {tail_diff:.3g} m")
-    # Documented tolerance (docs/architecture.md, "Time modes"): both converge, and over the last 2 s the tracking
-    # errors agree to 5 mm; late torques (counted in the plant logs) make the difference.
-    check(tail_diff < 5e-3, f"realtime tracking error within 5 mm of simulate over t >= 10 s ({tail_diff:.3g} m)")
-    check(max(p for p, _ in tail) < 1e-2, "the realtime run tracks (|e| < 1 cm over t >= 10 s)")
     s = json.load(open(os.path.join(out, "summary.json")))
+    facts = run_facts(s)
+    tail_from = facts.duration - REALTIME_TAIL_S
+    tail = [(float(x["e_norm"]), float(y["e_norm"])) for x, y in zip(a, b) if float(x["t"]) >= tail_from]
+    tail_diff = max(abs(p - q) for p, q in tail)
+    print(f"realtime vs simulate: max |dx| = {worst:.3g} m over {facts.duration} s; "
+          f"max ||e_rt| - |e_sim|| over t >= {tail_from} s = {tail_diff:.3g} m")
+    # Both converge; late torques (counted in the plant logs) make the difference.
+    check(tail_diff < REALTIME_TAIL_TOLERANCE_M,
+          f"realtime tracking error within {REALTIME_TAIL_TOLERANCE_M * 1e3:g} mm of simulate over t >= {tail_from} s ({tail_diff:.3g} m)")
+    check(max(p for p, _ in tail) < REALTIME_TRACKS_M,
+          f"the realtime run tracks (|e| < {REALTIME_TRACKS_M * 1e3:g} mm over t >= {tail_from} s)")
     check(s["run"]["mode"] == "dds-realtime", "summary run mode")
     check(0.8 < s["run"]["real_time_factor"] < 1.2, f"real-time factor near 1 ({s['run']['real_time_factor']:.3f})")
     timing = s["run"].get("timing", [])
     services = sorted(t["service"] for t in timing)
-    expected = sorted(["leader"] + [f"{k}-{i}" for k in ("plant", "follower") for i in range(1, 5)])
+    # Paced: the leader, plants and followers (not the topology service nor the logger).
+    expected = sorted(sv["name"] for sv in catalog_services(known) if sv["name"] not in ("topology", "logger"))
     check(services == expected, f"summary run.timing has every paced service ({services})")
     for t in timing:
-        check(t["ticks"] == 12001, f"{t['service']} paced every step ({t['ticks']} ticks)")
+        check(t["ticks"] == facts.steps + 1, f"{t['service']} paced every step, 0..{facts.steps} ({t['ticks']} ticks)")
         check(0 <= t["lateness_p50_us"] <= t["lateness_p99_us"] <= t["lateness_max_us"], f"{t['service']}: p50 <= p99 <= max")
         print(f"    {t['service']:<11} lateness p50 {t['lateness_p50_us']:6.0f} us p99 {t['lateness_p99_us']:6.0f} us "
               f"max {t['lateness_max_us']:6.0f} us, deadline misses {t['deadline_missed']}")
     # The run total is the paced services' counts plus the logger's own.
     check(isinstance(s["run"].get("deadline_missed"), int) and s["run"]["deadline_missed"] >= sum(t["deadline_missed"] for t in timing),
           f"run.deadline_missed counts every service's misses ({s['run'].get('deadline_missed')})")
-    check("loop timing of 9 paced services" in r.stdout, "armada run prints the loop timing: " + r.stdout[-300:])
+    check(f"loop timing of {len(expected)} paced services" in r.stdout, "armada run prints the loop timing: " + r.stdout[-300:])
 else:
     sys.exit(f"unknown case {case}")
 

@@ -12,6 +12,9 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from harness import run_facts  # noqa: E402
+
 armada, src, work = sys.argv[1:4]
 src = os.path.abspath(src)
 os.makedirs(work, exist_ok=True)
@@ -79,7 +82,7 @@ r = run("mjcf", mujoco, "--follower", "5", "--out", os.path.join(work, "x.xml"))
 check(r.returncode == 2 and "--follower" in r.stderr, "mjcf refuses a follower that does not exist")
 
 # simulate: MuJoCo plants track like the builtin ones (the engines agree to ~1e-15 rad).
-runs = {}
+runs, facts = {}, {}
 for name, path in (("mujoco", mujoco), ("builtin", known), ("payload", payload), ("recommended", recommended)):
     out = os.path.join(work, "simulate-" + name)
     r = run("simulate", path, "--out", out, "--duration", "2")
@@ -87,7 +90,9 @@ for name, path in (("mujoco", mujoco), ("builtin", known), ("payload", payload),
     summary = json.load(open(os.path.join(out, "summary.json")))
     check(all(f["diverged"] is False for f in summary["followers"]), f"simulate {name}: nothing diverged")
     runs[name] = trajectory(out)
-check(len(runs["mujoco"]) == len(runs["builtin"]) == 4 * 201, "simulate: 4 x 201 rows each")
+    facts[name] = run_facts(summary)
+check(len(runs["mujoco"]) == facts["mujoco"].rows and len(runs["builtin"]) == facts["builtin"].rows,
+      f"simulate: {facts['mujoco'].followers} x {facts['mujoco'].samples} rows each")
 again = os.path.join(work, "simulate-payload-again")
 r = run("simulate", payload, "--out", again, "--duration", "2")
 same = open(os.path.join(again, "trajectory.csv"), "rb").read() == open(os.path.join(work, "simulate-payload", "trajectory.csv"), "rb").read()
@@ -103,8 +108,9 @@ r = run("sweep", payload, "--delay", "0,0.01", "--loss", "0", "--out", sweep_out
 check(r.returncode == 0, "sweep with MuJoCo plants exits 0: " + r.stderr.strip())
 with open(os.path.join(sweep_out, "sweep.csv")) as fh:
     rows = list(csv.DictReader(fh))
-check(len(rows) == 8 and all(r_["diverged"] == "0" and float(r_["rms_e_last10"]) > 0 for r_ in rows),
-      "sweep.csv: 2 cells x 4 followers, none diverged")
+n = facts["payload"].followers
+check(len(rows) == 2 * n and all(r_["diverged"] == "0" and float(r_["rms_e_last10"]) > 0 for r_ in rows),
+      f"sweep.csv: 2 cells (delay 0, 0.01) x {n} followers, none diverged")
 
 # compare (its runs take the scenario's duration: a 2 s copy, model path made absolute).
 short = os.path.join(work, "payload-2s.yaml")
@@ -114,7 +120,7 @@ open(short, "w").write(text)
 r = run("compare", short, "--seeds", "1-2")
 check(r.returncode == 0, "compare with MuJoCo plants exits 0: " + r.stderr.strip())
 rows = [l for l in r.stdout.splitlines() if l.startswith("| mujoco-payload |")]
-check(len(rows) == 4 and all(l.endswith("| 0/2 |") for l in rows), "compare: 4 rows, 0/2 diverged")
+check(len(rows) == n and all(l.endswith("| 0/2 |") for l in rows), f"compare: {n} rows (a follower each), 0/2 diverged")
 
 if failures:
     print(f"{len(failures)} check(s) failed")

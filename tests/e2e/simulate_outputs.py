@@ -10,6 +10,9 @@ import re
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from harness import run_facts  # noqa: E402
+
 armada, src, work = sys.argv[1:4]
 os.makedirs(work, exist_ok=True)
 paper = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
@@ -32,6 +35,10 @@ v = run("validate", paper)
 check(v.returncode == 0, "validate exits 0")
 check("eigenvalues of P H + H^T P: 7.83439 17.8027 39.1973 49.1656" in v.stdout, "validate prints the eigenvalues")
 check("4 <- 3: 1" in v.stdout and "2 <- leader: 1" in v.stdout, "validate lists the edges")
+# What the parser read, as validate prints it: summary.json must say the same.
+vt = re.search(r"^  time: step (\S+) s, RK4 sub-step (\S+) s, duration (\S+) s, mode", v.stdout, re.M)
+vf = re.search(r"^  followers: (\d+)$", v.stdout, re.M)
+check(vt is not None and vf is not None, "validate prints the time settings and the number of followers")
 check("spanning tree rooted at the leader: yes (every follower is reachable)\n" in v.stdout, "validate reports the spanning tree")
 # ... and the other answer, as computed: "no", naming the graph and the followers the leader
 # cannot reach, then the loader's located error; exit 2 (bad input).
@@ -49,24 +56,32 @@ out = os.path.join(work, "paper")
 r = run("simulate", paper, "--out", out)
 check(r.returncode == 0, "simulate exits 0: " + r.stderr.strip())
 summary = json.load(open(os.path.join(out, "summary.json")))
-check(len(summary["followers"]) == 4, "summary has 4 followers")
+facts = run_facts(summary)
+sc = summary["scenario"]
+check(vt is not None and (sc["step"], sc["substep"], sc["duration"]) == tuple(float(x) for x in vt.groups()),
+      f"summary.json scenario: step, substep and duration as validate read them ({sc})")
+check(vf is not None and facts.followers == int(vf.group(1)), f"summary has the scenario's {facts.followers} followers")
 for f in summary["followers"]:
     keys = {"id", "t_below", "rms_e_last10", "max_abs_tau", "min_sigma_J", "diverged"}
     check(keys <= set(f), f"follower {f['id']} has {sorted(keys)}")
     check(set(f["t_below"]) == {"0.1", "0.01", "0.001"}, f"follower {f['id']} t_below bounds")
     check(f["diverged"] is False or isinstance(f["diverged"], float), "diverged is false or a time")
-check([i["id"] for i in summary["initial"]] == [1, 2, 3, 4], "summary lists the initial values")
+ids = [f["id"] for f in summary["followers"]]
+check(ids == list(range(1, facts.followers + 1)) and [i["id"] for i in summary["initial"]] == ids, "summary lists the initial values")
 check(all(len(i["q"]) == 3 and len(i["qd"]) == 3 and len(i["theta_hat"]) == 12 for i in summary["initial"]),
       "initial q, qd (3) and theta_hat (12)")
-check(summary["run"]["steps"] == 60000 and summary["run"]["real_time_factor"] > 0, "run: steps and real-time factor")
+check(summary["run"]["steps"] == facts.steps and summary["run"]["real_time_factor"] > 0,
+      f"run: steps (duration / step = {facts.steps}) and real-time factor")
 
 with open(os.path.join(out, "trajectory.csv")) as fh:
     rows = list(csv.reader(fh))
 header = ("t,follower,x_1,x_2,xd_1,xd_2,e_norm,q_1,q_2,q_3,qd_1,qd_2,qd_3,tau_1,tau_2,tau_3").split(",")
 check(rows[0] == header, "trajectory.csv header")
-check(len(rows) == 1 + 4 * 6001, f"trajectory.csv has 4 x 6001 rows (has {len(rows) - 1})")
-check(rows[1][:2] == ["0", "1"] and rows[-1][:2] == ["60", "4"], "rows run from t = 0 to t = 60")
-check(rows[5][0] == "0.01", "sample period 10 ms")
+check(len(rows) == 1 + facts.rows, f"trajectory.csv has {facts.followers} x {facts.samples} rows (has {len(rows) - 1})")
+check(float(rows[1][0]) == 0 and rows[1][1] == "1" and float(rows[-1][0]) == facts.duration and int(rows[-1][1]) == ids[-1],
+      f"rows run from t = 0 to t = {facts.duration} ({rows[1][:2]} ... {rows[-1][:2]})")
+check(abs(float(rows[1 + facts.followers][0]) - facts.sample_period) < 1e-12 and "sample_period: 0.01" in open(paper).read(),
+      f"sample period {facts.sample_period} s, as the preset says")
 first = {h: float(x) for h, x in zip(header, rows[1])}
 check(abs(first["xd_1"] - 4.2) < 1e-12 and abs(first["xd_2"] - 3.9) < 1e-12, "leader x_d(0) = (4.2, 3.9)")
 
@@ -135,7 +150,7 @@ for f in s5["followers"]:
     if f["id"] in div:
         check(f["diverged"] == div[f["id"]], f"follower {f['id']}: diverged time agrees with run.diverged")
         check(f["final_e_norm"] is None and f["rms_e_last10"] is None, f"follower {f['id']}: no final / tail error for a diverged follower")
-        check(f["measured_steps"] == round(div[f["id"]] / 0.001), f"follower {f['id']}: measured the steps before divergence")
+        check(f["measured_steps"] == round(div[f["id"]] / facts.step), f"follower {f['id']}: measured the steps before divergence")
         check(isinstance(f["max_abs_tau"], float) and f["max_abs_tau"] > 0, f"follower {f['id']}: max_abs_tau over the measured steps")
     else:
         check(f["diverged"] is False and isinstance(f["final_e_norm"], float), f"follower {f['id']} did not diverge")

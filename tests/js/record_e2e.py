@@ -27,6 +27,9 @@ import sys
 import time
 from decimal import Decimal
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from harness import scenario_followers  # noqa: E402
+
 case, bindir, src, work, jsdir = sys.argv[1:6]
 work = os.path.abspath(work)
 os.makedirs(work, exist_ok=True)
@@ -420,14 +423,16 @@ elif case == "sweep":
     out_dir = os.path.join(work, "sweep")
     shutil.rmtree(out_dir, ignore_errors=True)
     scenario = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
-    r = subprocess.run([os.path.join(bindir, "armada"), "sweep", scenario, "--delay", "0,0.01,0.05,0.1", "--loss", "0,0.1,0.3,0.5",
+    delays, losses = ["0", "0.01", "0.05", "0.1"], ["0", "0.1", "0.3", "0.5"]
+    n_cells, n_followers = len(delays) * len(losses), scenario_followers(os.path.join(bindir, "armada"), scenario)
+    r = subprocess.run([os.path.join(bindir, "armada"), "sweep", scenario, "--delay", ",".join(delays), "--loss", ",".join(losses),
                         "--out", out_dir, "--jobs", "2", "--duration", "5"], capture_output=True, text=True, timeout=600)
     check(r.returncode == 0, "armada sweep exits 0: " + tail(r.stderr))
     import csv as _csv
     rows = list(_csv.DictReader(open(os.path.join(out_dir, "sweep.csv"))))
-    check(len(rows) == 16 * 4, f"sweep.csv has 16 cells x 4 followers ({len(rows)} rows)")
+    check(len(rows) == n_cells * n_followers, f"sweep.csv has {n_cells} cells x {n_followers} followers ({len(rows)} rows)")
     cells = {(row["delay_s"], row["loss"]): row for row in rows}
-    check(len(cells) == 16, "16 distinct (delay, loss) cells")
+    check(len(cells) == n_cells, f"{n_cells} distinct (delay, loss) cells")
     for (d, l), row in cells.items():
         sent, dropped = int(row["neighbour_samples_sent"]), int(row["neighbour_samples_dropped"])
         p = float(l)

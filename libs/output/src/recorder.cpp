@@ -148,7 +148,8 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
   }
   const double sim_s = sc.sim.duration.seconds();
   json doc = {{"scenario", {{"name", sc.name}, {"file", sc.file}, {"seed", sc.seed}, {"duration", sim_s},
-                            {"step", sc.sim.step.seconds()}, {"substep", sc.sim.substep.seconds()}}},
+                            {"step", sc.sim.step.seconds()}, {"substep", sc.sim.substep.seconds()},
+                            {"sample_period", sc.output.sample_period.seconds()}}},
               {"followers", followers},
               {"initial", initial},
               {"run", {{"mode", run.mode}, {"steps", run.steps}, {"wall_seconds", run.wall_seconds},

@@ -1,0 +1,109 @@
+"""The e2e harness: what the Python drivers of the real binaries share (tests/e2e,
+tests/js, tests/multihost, tests/security). Python standard library only.
+
+A driver puts this folder on its path and imports what it uses:
+
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+    from harness import check, die, finish, run, simulate
+
+check() prints "ok   WHAT" or "FAIL WHAT" and counts the failure (the driver goes on);
+die() is a failure after which nothing else can be checked (exit 1 at once); finish()
+ends the driver: exit 0 when every check passed, else 1. skip() exits 77 (ctest's
+SKIP_RETURN_CODE) for a missing prerequisite. Expectations about a run come from its
+summary.json (run_facts), not from numbers copied out of a preset.
+"""
+import json
+import os
+import re
+import subprocess
+import sys
+
+SKIP = 77  # ctest SKIP_RETURN_CODE of the tests that need root or openssl
+failures = []
+
+
+def check(cond, what):
+    """Prints the check and its outcome; counts a failure. Returns cond as a bool."""
+    print(("ok   " if cond else "FAIL ") + what, flush=True)
+    if not cond:
+        failures.append(what)
+    return bool(cond)
+
+
+def die(what):
+    """A failure that leaves nothing else to check: exit 1 now."""
+    print("FAIL " + what, flush=True)
+    sys.exit(1)
+
+
+def skip(why):
+    """A prerequisite is missing: ctest reports the test as skipped."""
+    print("SKIP: " + why, flush=True)
+    sys.exit(SKIP)
+
+
+def finish(label=None):
+    """Prints the verdict and exits: 0 when every check passed, else 1."""
+    verdict = f"{len(failures)} check(s) failed" if failures else "all checks passed"
+    print((f"{label}: " if label else "") + verdict, flush=True)
+    sys.exit(1 if failures else 0)
+
+
+def run(exe, *args, timeout=600, **kw):
+    """Runs EXE ARGS... to completion, capturing text stdout and stderr."""
+    return subprocess.run([exe, *map(str, args)], capture_output=True, text=True, timeout=timeout, **kw)
+
+
+def read(path):
+    with open(path) as fh:
+        return fh.read()
+
+
+def load_json(path):
+    with open(path) as fh:
+        return json.load(fh)
+
+
+def simulate(armada, scenario, out, duration=None):
+    """`armada simulate SCENARIO --out OUT [--duration S]`; dies if it fails. Returns
+    trajectory.csv's text (the reference every DDS run is compared with)."""
+    extra = [] if duration is None else ["--duration", duration]
+    r = run(armada, "simulate", scenario, *extra, "--out", out)
+    if r.returncode != 0:
+        die(f"armada simulate {scenario} exits {r.returncode}: {r.stderr.strip()[-500:]}")
+    return read(os.path.join(out, "trajectory.csv"))
+
+
+def ticks(seconds, period):
+    """Whole periods in `seconds` (both in seconds, period a divisor)."""
+    n = round(seconds / period)
+    assert abs(n * period - seconds) < 1e-9 * max(1.0, seconds), f"{seconds} s is not a multiple of {period} s"
+    return n
+
+
+class run_facts:
+    """What a run's summary.json says about its scenario, and the counts that follow:
+    steps K = duration / step (an in-process run computes steps 1..K; a DDS run records
+    steps 0..K, K + 1 of them); trajectory.csv has a row per follower at t = 0 and every
+    sample period up to the duration."""
+
+    def __init__(self, summary):
+        sc = summary["scenario"]
+        self.step, self.duration, self.sample_period = sc["step"], sc["duration"], sc["sample_period"]
+        self.followers = len(summary["followers"])
+        self.steps = ticks(self.duration, self.step)
+        self.samples = ticks(self.duration, self.sample_period) + 1
+        self.rows = self.followers * self.samples
+
+    @classmethod
+    def of(cls, out_dir):
+        return cls(load_json(os.path.join(out_dir, "summary.json")))
+
+
+def scenario_followers(armada, scenario):
+    """How many followers `scenario` has, as `armada validate` reads it."""
+    r = run(armada, "validate", scenario)
+    m = re.search(r"^  followers: (\d+)$", r.stdout, re.M)
+    if r.returncode != 0 or m is None:
+        die(f"armada validate {scenario} exits {r.returncode}: {r.stderr.strip()[-300:]}")
+    return int(m.group(1))
