@@ -1,11 +1,16 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 # Counts heap allocations on the calling thread (interposes malloc; an OBJECT library so the
-# interposing definitions are always linked into the test executable).
+# interposing definitions are always linked into the test executable). Its include folder,
+# tests/support, also holds test_support.hpp (seeded random states) and the e2e harness.
 add_library(armada_test_alloc OBJECT support/alloc_counter.cpp)
 target_include_directories(armada_test_alloc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(armada_test_alloc PRIVATE armada_warnings)
-add_subdirectory(unit)
+# One folder per library (tests/<lib> tests libs/<lib>), each its own GoogleTest binary
+# (label unit); then the end-to-end drivers of the real binaries.
+add_subdirectory(core)
+add_subdirectory(scenario)
+add_subdirectory(mujoco)
 add_subdirectory(dds)
 add_subdirectory(services)
 add_subdirectory(e2e)

@@ -2,7 +2,7 @@
 # adaptation off. The same file as paper-example-4.1-known-parameters.yaml but for
 # follower_defaults.plant: every arm is integrated by MuJoCo (RK4 at time.substep) from the
 # MJCF generated from its links (`armada mjcf` writes it), instead of armada's own RK4.
-# MuJoCo's M(q) and bias equal the model's to 1e-10 (tests/unit/test_mujoco.cpp), so the
+# MuJoCo's M(q) and bias equal the model's to 1e-10 (tests/mujoco/test_mujoco.cpp), so the
 # law tracks as with the builtin plant: docs/mujoco.md.
 # Four nonidentical 3-link planar arms, directed graph of Fig. 1(b) (H below), leader of
 # eq. (21), sub-task of eq. (22), Gamma_i = 8.5 I (12 x 12, docs/paper-errata.md E4), P = 9.5 I.

@@ -17,11 +17,6 @@ add_test(NAME multihost.netns.cleanup
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/netns_cleanup)
 set_tests_properties(multihost.netns.cleanup PROPERTIES LABELS multihost FIXTURES_CLEANUP multihost_netns)
 
-add_executable(armada_hosts_tests test_hosts.cpp)
-target_link_libraries(armada_hosts_tests PRIVATE armada_services GTest::gtest_main armada_warnings)
-target_compile_definitions(armada_hosts_tests PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(armada_hosts_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
-
 # armada launch without root: two manifest hosts on 127.0.0.1, derived run id.
 add_test(NAME multihost.launch_localhost
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/launch_localhost.py $<TARGET_FILE_DIR:armada>

@@ -30,14 +30,14 @@ std::vector<std::optional<std::int64_t>> arrivals(const link_fault& f, std::uint
   return a;
 }
 
-TEST(faults, constant_delay_is_exact_in_steps) {
+TEST(FaultModel, ConstantDelayIsExactInSteps) {
   link_fault f;
   f.delay = sim_duration::from_seconds(0.05);
   const auto a = arrivals(f, 1, 1000);
   for (int s = 0; s < 1000; ++s) ASSERT_EQ(a[static_cast<std::size_t>(s)], s + 50);
 }
 
-TEST(faults, bernoulli_loss_matches_its_probability_for_several_seeds) {
+TEST(FaultModel, BernoulliLossMatchesItsProbabilityForSeveralSeeds) {
   link_fault f;
   f.loss = 0.3;
   for (std::uint64_t seed : {1u, 2u, 3u, 99u}) {
@@ -47,7 +47,7 @@ TEST(faults, bernoulli_loss_matches_its_probability_for_several_seeds) {
   }
 }
 
-TEST(faults, same_seed_same_draws_other_seed_other_draws) {
+TEST(FaultModel, SameSeedSameDrawsOtherSeedOtherDraws) {
   link_fault f;
   f.loss = 0.2;
   f.jitter = jitter_kind::normal;
@@ -57,7 +57,7 @@ TEST(faults, same_seed_same_draws_other_seed_other_draws) {
   EXPECT_NE(arrivals(f, 7, 5000), arrivals(f, 8, 5000));
 }
 
-TEST(faults, gilbert_elliott_losses_come_in_bursts_at_the_stationary_rate) {
+TEST(FaultModel, GilbertElliottLossesComeInBurstsAtTheStationaryRate) {
   link_fault f;
   f.gilbert_elliott = true;
   f.p_good_bad = 0.02;
@@ -74,7 +74,7 @@ TEST(faults, gilbert_elliott_losses_come_in_bursts_at_the_stationary_rate) {
   // Bernoulli at the same rate would have bursts of length ~1.1.
 }
 
-TEST(faults, down_windows_cut_exactly_their_steps) {
+TEST(FaultModel, DownWindowsCutExactlyTheirSteps) {
   link_fault f;
   f.down = {{sim_time::from_ns(100 * ms.ns()), sim_time::from_ns(200 * ms.ns())}};
   link_filter lf(f, 1, ms);
@@ -83,7 +83,7 @@ TEST(faults, down_windows_cut_exactly_their_steps) {
   EXPECT_EQ(lf.stats().dropped, 100u);
 }
 
-TEST(faults, jitter_without_reordering_keeps_the_order_and_with_reordering_does_not) {
+TEST(FaultModel, JitterWithoutReorderingKeepsTheOrderAndWithReorderingDoesNot) {
   link_fault f;
   f.delay = sim_duration::from_seconds(0.02);
   f.jitter = jitter_kind::uniform;
@@ -103,7 +103,7 @@ TEST(faults, jitter_without_reordering_keeps_the_order_and_with_reordering_does_
   }
 }
 
-TEST(faults, missing_data_policies) {
+TEST(FaultModel, MissingDataPolicies) {
   link_inbox<int> in;
   in.push(0, 0, 100);
   in.push(1, 3, 101);  // sent at 1, arrives at 3
@@ -123,7 +123,7 @@ TEST(faults, missing_data_policies) {
   EXPECT_EQ(*c.at(3, hold, ms), 101);     // (it is the newest that arrived)
 }
 
-TEST(faults, rules_apply_in_order_and_leader_silence_adds_to_leader_links) {
+TEST(FaultModel, RulesApplyInOrderAndLeaderSilenceAddsToLeaderLinks) {
   fault_config fc;
   fault_rule all;
   all.links.which = link_selector::group::neighbours;
@@ -161,7 +161,7 @@ struct final_state final : step_observer {
   }
 };
 
-TEST(faults, simulator_runs_are_identical_for_one_seed_and_differ_for_another) {
+TEST(FaultModel, SimulatorRunsAreIdenticalForOneSeedAndDifferForAnother) {
   auto run = [](std::uint64_t seed) {
     const scenario sc = faulty(seed);
     simulator sim(sc.sim);
@@ -187,7 +187,7 @@ TEST(faults, simulator_runs_are_identical_for_one_seed_and_differ_for_another) {
   expect_binomial(dropped, sent, 0.3, "30% on the neighbour links");
 }
 
-TEST(faults, scenario_section_parses) {
+TEST(FaultModel, ScenarioSectionParses) {
   const std::string text = R"(name: f
 time: {step: 0.001, duration: 0.5}
 leader: {type: constant, position: [1.0, 2.5]}
