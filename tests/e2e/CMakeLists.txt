@@ -9,9 +9,11 @@ target_link_libraries(armada_inject PRIVATE armada_services CLI11::CLI11 armada_
 add_executable(armada_forge armada_forge.cpp)
 target_link_libraries(armada_forge PRIVATE armada_services CLI11::CLI11 armada_warnings)
 
+# One driver per case in dds/ (dds/dds_common.py: the command line, armada run, services by
+# hand); the Python harness they share is tests/support/harness.py.
 foreach(case lockstep_equals_simulate observer mixed_dof topology_change two_runs late_follower killed_service bad_samples realtime forged mujoco)
   add_test(NAME e2e.dds.${case}
-    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_run.py ${case} $<TARGET_FILE_DIR:armada>
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds/${case}.py $<TARGET_FILE_DIR:armada>
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_${case})
   set_tests_properties(e2e.dds.${case} PROPERTIES LABELS e2e TIMEOUT 600)
 endforeach()
@@ -22,18 +24,18 @@ foreach(case lockstep_equals_simulate observer mixed_dof topology_change two_run
     set(name e2e.faults.lossy_lockstep.per_service)
   endif()
   add_test(NAME ${name}
-    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_run.py ${case} $<TARGET_FILE_DIR:armada>
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds/${case}.py $<TARGET_FILE_DIR:armada>
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_${case}_per_service --processes per-service)
   set_tests_properties(${name} PROPERTIES LABELS e2e TIMEOUT 600)
 endforeach()
 add_test(NAME e2e.faults.lossy_lockstep
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_run.py faults $<TARGET_FILE_DIR:armada>
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds/faults.py $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_faults)
 set_tests_properties(e2e.faults.lossy_lockstep PROPERTIES LABELS "e2e;faults" TIMEOUT 600)
 # Wall-clock pacing is judged against simulate: keep other heavy tests off the cores meanwhile.
 set_tests_properties(e2e.dds.realtime PROPERTIES RUN_SERIAL TRUE)
 add_test(NAME faults.sweep_dds
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_run.py sweep_dds $<TARGET_FILE_DIR:armada>
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds/sweep_dds.py $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_sweep)
 set_tests_properties(faults.sweep_dds PROPERTIES LABELS "e2e;faults" TIMEOUT 600)
 # One crash-and-restart run per service kind (scenario faults.crashes), and one crash

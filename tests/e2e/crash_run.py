@@ -13,24 +13,17 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
-from harness import run_facts  # noqa: E402
+from harness import check, finish, run_facts  # noqa: E402
 
 service, bindir, src, work = sys.argv[1:5]
 restart = "--no-restart" not in sys.argv[5:]
 realtime = "--realtime" in sys.argv[5:]
 armada = os.path.join(bindir, "armada")
 os.makedirs(work, exist_ok=True)
-failures = []
 processes = sys.argv[sys.argv.index("--processes") + 1] if "--processes" in sys.argv else "single"
 # In one process lockstep runs ~10x faster than a process per service: the run must still
 # be going when the restart comes (1.5 s of wall time after the kill).
 DURATION, KILL_AT, DOWN, LEASE, TIMEOUT = (30 if processes == "single" and not realtime else 8), 2.0, 1.5, 1.0, 2.0
-
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what, flush=True)
-    if not cond:
-        failures.append(what)
 
 
 # Example 4.1, 8 s, with the crash. A restart comes 1.5 s (wall) after the kill.
@@ -107,7 +100,4 @@ if service == "topology":
     followers = {f"follower-{f['id']}" for f in summary["followers"]}
     check(followers <= by, f"every follower sees the topology go ({sorted(by)})")
 
-if failures:
-    print(f"{len(failures)} check(s) failed")
-    sys.exit(1)
-print("all checks passed")
+finish()

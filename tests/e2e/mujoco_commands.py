@@ -8,12 +8,12 @@ import csv
 import json
 import os
 import re
-import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
-from harness import run_facts  # noqa: E402
+import harness  # noqa: E402
+from harness import check, finish, run_facts  # noqa: E402
 
 armada, src, work = sys.argv[1:4]
 src = os.path.abspath(src)
@@ -23,17 +23,10 @@ mujoco = os.path.join(scen, "paper-example-4.1-mujoco.yaml")
 known = os.path.join(scen, "paper-example-4.1-known-parameters.yaml")
 payload = os.path.join(scen, "mujoco-payload.yaml")
 recommended = os.path.join(scen, "paper-example-4.1-recommended.yaml")
-failures = []
-
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what)
-    if not cond:
-        failures.append(what)
 
 
 def run(*args):
-    return subprocess.run([armada, *args], capture_output=True, text=True, timeout=600)
+    return harness.run(armada, *args)
 
 
 def trajectory(folder):
@@ -122,7 +115,4 @@ check(r.returncode == 0, "compare with MuJoCo plants exits 0: " + r.stderr.strip
 rows = [l for l in r.stdout.splitlines() if l.startswith("| mujoco-payload |")]
 check(len(rows) == n and all(l.endswith("| 0/2 |") for l in rows), f"compare: {n} rows (a follower each), 0/2 diverged")
 
-if failures:
-    print(f"{len(failures)} check(s) failed")
-    sys.exit(1)
-print("all checks passed")
+finish()

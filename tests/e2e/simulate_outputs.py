@@ -11,23 +11,17 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
-from harness import run_facts  # noqa: E402
+import harness  # noqa: E402
+from harness import check, finish, run_facts  # noqa: E402
 
 armada, src, work = sys.argv[1:4]
 os.makedirs(work, exist_ok=True)
 paper = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
 known = os.path.join(src, "deploy/scenarios/paper-example-4.1-known-parameters.yaml")
-failures = []
-
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what)
-    if not cond:
-        failures.append(what)
 
 
 def run(*args):
-    return subprocess.run([armada, *args], capture_output=True, text=True, timeout=600)
+    return harness.run(armada, *args)
 
 
 # validate: graph, H, eigenvalues of PH + H^T P, spanning tree.
@@ -186,5 +180,4 @@ for opt, val in (("--seed", "-1"), ("--seed", "18446744073709551616"), ("--durat
     rc = subprocess.run([follower, "--scenario", minimal, "--id", "1", opt, val], capture_output=True, text=True, timeout=60)
     check(rc.returncode != 0 and opt in rc.stderr and val in rc.stderr, f"armada-follower {opt} {val} is refused: {rc.stderr.strip()[:100]}")
 
-print(f"{len(failures)} failed" if failures else "all checks passed")
-sys.exit(1 if failures else 0)
+finish()

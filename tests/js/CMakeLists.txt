@@ -1,5 +1,6 @@
 # Independent-reader tests: armada's run.mcap and report.html checked with the official MCAP and
-# OMG IDL readers from npm and with Debian's headless Chromium (see record_e2e.py). npm packages
+# OMG IDL readers from npm and with Debian's headless Chromium (drivers in record/, one per
+# case; what they share: record/record_common.py and tests/support/harness.py). npm packages
 # are test-only: js.npm_ci installs them from the committed package-lock.json into
 # ${CMAKE_BINARY_DIR}/js (never into the source tree). Tools: deploy/install-test-deps.sh.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
@@ -11,16 +12,15 @@ foreach(f package.json package-lock.json check_mcap.mjs check_report.mjs make_fi
   configure_file(${CMAKE_CURRENT_SOURCE_DIR}/${f} ${ARMADA_JS_DIR}/${f} COPYONLY)
 endforeach()
 
-set(driver ${CMAKE_CURRENT_SOURCE_DIR}/record_e2e.py)
 set(driver_args ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
 
 add_test(NAME js.npm_ci
-  COMMAND ${Python3_EXECUTABLE} ${driver} npm_ci ${driver_args} ${CMAKE_CURRENT_BINARY_DIR}/npm_ci ${ARMADA_JS_DIR})
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/record/npm_ci.py ${driver_args} ${CMAKE_CURRENT_BINARY_DIR}/npm_ci ${ARMADA_JS_DIR})
 set_tests_properties(js.npm_ci PROPERTIES FIXTURES_SETUP js_deps LABELS "e2e;browser" TIMEOUT 300)
 
 # Checkers against fixtures they make themselves (no armada binary involved).
 add_test(NAME js.self_test
-  COMMAND ${Python3_EXECUTABLE} ${driver} self_test ${driver_args} ${CMAKE_CURRENT_BINARY_DIR}/self_test ${ARMADA_JS_DIR})
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/record/self_test.py ${driver_args} ${CMAKE_CURRENT_BINARY_DIR}/self_test ${ARMADA_JS_DIR})
 set_tests_properties(js.self_test PROPERTIES FIXTURES_REQUIRED js_deps LABELS e2e TIMEOUT 300)
 
 # With the product: each runs `armada run` (a dozen processes; CPU-heavy on small machines).
@@ -31,24 +31,24 @@ foreach(spec "e2e.record.readers|readers|e2e" "e2e.record.killed_logger|killed_l
   list(GET spec 1 case)
   list(SUBLIST spec 2 -1 labels)
   add_test(NAME ${name}
-    COMMAND ${Python3_EXECUTABLE} ${driver} ${case} ${driver_args} ${CMAKE_CURRENT_BINARY_DIR}/${case} ${ARMADA_JS_DIR})
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/record/${case}.py ${driver_args} ${CMAKE_CURRENT_BINARY_DIR}/${case} ${ARMADA_JS_DIR})
   set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED js_deps LABELS "${labels}" TIMEOUT 300 RUN_SERIAL TRUE)
 endforeach()
 
 # The live server (libs/live) with Foxglove's own client and on the page, against
-# armada_live_demo (tests/live; no DDS, port 0): see live_e2e.py.
+# armada_live_demo (tests/live; no DDS, port 0): drivers in live/ (live/live_common.py).
 foreach(spec "e2e.live.foxglove|foxglove|e2e" "browser.live.page|page|browser")
   string(REPLACE "|" ";" spec "${spec}")
   list(GET spec 0 name)
   list(GET spec 1 case)
   list(GET spec 2 labels)
   add_test(NAME ${name}
-    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/live_e2e.py ${case} ${driver_args}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/live/${case}.py ${driver_args}
             ${CMAKE_CURRENT_BINARY_DIR}/live_${case} ${ARMADA_JS_DIR})
   set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED js_deps LABELS "${labels}" TIMEOUT 300)
 endforeach()
 # The Foxglove layout names only topics and members the live server really has.
 add_test(NAME e2e.live.layout
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/live_e2e.py layout ${driver_args}
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/live/layout.py ${driver_args}
           ${CMAKE_CURRENT_BINARY_DIR}/live_layout ${ARMADA_JS_DIR})
 set_tests_properties(e2e.live.layout PROPERTIES LABELS e2e TIMEOUT 120)

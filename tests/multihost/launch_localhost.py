@@ -15,6 +15,9 @@ import shutil
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from harness import check, finish, simulate  # noqa: E402
+
 p = argparse.ArgumentParser()
 p.add_argument("bindir")
 p.add_argument("src")
@@ -22,13 +25,6 @@ p.add_argument("work")
 p.add_argument("--duration", type=float, default=3.0)
 args = p.parse_args()
 armada = os.path.join(args.bindir, "armada")
-failures = []
-
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what, flush=True)
-    if not cond:
-        failures.append(what)
 
 
 shutil.rmtree(args.work, ignore_errors=True)
@@ -45,10 +41,7 @@ hosts:
   - {name: two, address: 127.0.0.1, services: [plant-3, follower-3, plant-4, follower-4]}
 dds: {domain: 230}
 """)
-r = subprocess.run([armada, "simulate", paper, "--duration", str(args.duration), "--out", os.path.join(args.work, "sim")],
-                   capture_output=True, text=True)
-assert r.returncode == 0, r.stderr
-reference = open(os.path.join(args.work, "sim", "trajectory.csv")).read()
+reference = simulate(armada, paper, os.path.join(args.work, "sim"), args.duration)
 
 bad = subprocess.run([armada, "launch", scenario, "--host", "three", "--out", os.path.join(args.work, "bad")],
                      capture_output=True, text=True)
@@ -76,7 +69,4 @@ check(os.path.exists(traj) and open(traj).read() == reference, "host one's traje
 check(not os.path.exists(os.path.join(args.work, "two", "trajectory.csv")), "host two writes no outputs of the logger")
 check(sorted(os.listdir(os.path.join(args.work, "two", "logs"))) ==
       ["follower-3.log", "follower-4.log", "plant-3.log", "plant-4.log"], "host two ran exactly its four services")
-if failures:
-    print(f"{len(failures)} check(s) failed")
-    sys.exit(1)
-print("all checks passed")
+finish()

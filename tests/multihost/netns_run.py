@@ -29,7 +29,9 @@ import subprocess
 import sys
 import time
 
-SKIP = 77
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from harness import check, finish, simulate, skip  # noqa: E402
+
 PREFIX = "amh"  # namespaces amh<pid>a, amh<pid>b, amh<pid>c, amh<pid>br
 
 p = argparse.ArgumentParser()
@@ -42,13 +44,6 @@ p.add_argument("--loss", type=int, default=5, help="percent dropped on host b's 
 p.add_argument("--deadline", type=float, default=540, help="own time limit [s], below ctest's TIMEOUT")
 args = p.parse_args()
 armada = os.path.join(args.bindir, "armada")
-failures = []
-
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what, flush=True)
-    if not cond:
-        failures.append(what)
 
 
 def sh(*cmd, ns=None, check=True):
@@ -91,14 +86,11 @@ if args.case == "cleanup":
     sys.exit(0)
 
 if os.geteuid() != 0:
-    print("SKIP: the multihost test needs root (it creates network namespaces and nftables rules)")
-    sys.exit(SKIP)
+    skip("the multihost test needs root (it creates network namespaces and nftables rules)")
 if not shutil.which("ip"):
-    print("SKIP: 'ip' (iproute2) is not installed (bash deploy/install-test-deps.sh)")
-    sys.exit(SKIP)
+    skip("'ip' (iproute2) is not installed (bash deploy/install-test-deps.sh)")
 if args.case == "loss" and not shutil.which("nft"):
-    print("SKIP: 'nft' (nftables) is not installed (bash deploy/install-test-deps.sh)")
-    sys.exit(SKIP)
+    skip("'nft' (nftables) is not installed (bash deploy/install-test-deps.sh)")
 
 tag = f"{PREFIX}{os.getpid()}"
 hosts = {"a": "10.77.0.1", "b": "10.77.0.2", "c": "10.77.0.3"}
@@ -136,8 +128,7 @@ def build_network():
     cleanup_stale()
     probe = subprocess.run(["ip", "netns", "add", bridge_ns], capture_output=True, text=True)
     if probe.returncode != 0:
-        print(f"SKIP: network namespaces are unavailable here: {probe.stderr.strip()}")
-        sys.exit(SKIP)
+        skip(f"network namespaces are unavailable here: {probe.stderr.strip()}")
     made.append(bridge_ns)
     sh("ip", "link", "add", "br0", "type", "bridge", ns=bridge_ns)
     sh("ip", "link", "set", "br0", "up", ns=bridge_ns)
@@ -244,10 +235,7 @@ def one_run(scenario, name, run_id, reference, extra=()):
 try:
     os.makedirs(args.work, exist_ok=True)
     sim_dir = os.path.join(args.work, "simulate")
-    r = subprocess.run([armada, "simulate", os.path.join(args.src, "deploy/scenarios/paper-example-4.1.yaml"), "--duration",
-                        str(args.duration), "--out", sim_dir], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    reference = open(os.path.join(sim_dir, "trajectory.csv")).read()
+    reference = simulate(armada, os.path.join(args.src, "deploy/scenarios/paper-example-4.1.yaml"), sim_dir, args.duration)
     build_network()
     scenario = manifest()
     base = 1 + (os.getpid() << 16)
@@ -276,7 +264,4 @@ finally:
     signal.alarm(0)
     teardown()
 
-if failures:
-    print(f"{len(failures)} check(s) failed")
-    sys.exit(1)
-print("all checks passed")
+finish()

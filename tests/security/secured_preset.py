@@ -14,6 +14,9 @@ import shutil
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from harness import check, finish, simulate, skip  # noqa: E402
+
 p = argparse.ArgumentParser()
 p.add_argument("bindir")
 p.add_argument("src")
@@ -23,18 +26,10 @@ p.add_argument("--duration", type=float, default=3.0)
 args = p.parse_args()
 armada = os.path.join(args.bindir, "armada")
 scenario = os.path.join(args.src, args.scenario)
-failures = []
-
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what, flush=True)
-    if not cond:
-        failures.append(what)
 
 
 if not shutil.which("openssl"):
-    print("SKIP: openssl is missing (bash deploy/install-test-deps.sh)")
-    sys.exit(77)
+    skip("openssl is missing (bash deploy/install-test-deps.sh)")
 shutil.rmtree(args.work, ignore_errors=True)
 os.makedirs(args.work)
 certs = os.path.join(args.work, "certs")
@@ -46,8 +41,7 @@ for s in catalog["services"]:
     check(all(f"<topic>{t}</topic>" in grant for t in s["outputs"]), f"{s['name']} may publish {s['outputs']}")
 
 sim = os.path.join(args.work, "sim")
-r = subprocess.run([armada, "simulate", scenario, "--duration", str(args.duration), "--out", sim], capture_output=True, text=True)
-assert r.returncode == 0, r.stderr
+reference = simulate(armada, scenario, sim, args.duration)
 out = os.path.join(args.work, "secured")
 r = subprocess.run([armada, "run", scenario, "--out", out, "--duration", str(args.duration), "--no-progress", "--no-report",
                     "--mode", "lockstep", "--secure", certs], capture_output=True, text=True, timeout=600)
@@ -56,9 +50,6 @@ check(r.returncode == 0, f"the secured run of {args.scenario} completes (exit {r
 check("(a process each)" in r.stdout, "a secured run gives every service a process (and an identity) of its own")
 summary = json.load(open(os.path.join(out, "summary.json")))
 check(summary["run"].get("exact") is True, f"it is exact ({summary['run'].get('exactness', {}).get('reasons')})")
-check(open(os.path.join(out, "trajectory.csv")).read() == open(os.path.join(sim, "trajectory.csv")).read(),
+check(open(os.path.join(out, "trajectory.csv")).read() == reference,
       "the secured run equals simulate byte for byte")
-if failures:
-    print(f"{len(failures)} check(s) failed")
-    sys.exit(1)
-print("all checks passed")
+finish()

@@ -19,6 +19,9 @@ import shutil
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from harness import check, finish, simulate, skip  # noqa: E402
+
 p = argparse.ArgumentParser()
 p.add_argument("bindir")
 p.add_argument("src")
@@ -28,28 +31,17 @@ args = p.parse_args()
 armada = os.path.join(args.bindir, "armada")
 rogue_exe = os.path.join(args.bindir, "armada_rogue")
 paper = os.path.join(args.src, "deploy/scenarios/paper-example-4.1.yaml")
-failures = []
-
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what, flush=True)
-    if not cond:
-        failures.append(what)
 
 
 if not shutil.which("openssl"):
-    print("SKIP: openssl is missing (bash deploy/install-test-deps.sh)")
-    sys.exit(77)
+    skip("openssl is missing (bash deploy/install-test-deps.sh)")
 
 shutil.rmtree(args.work, ignore_errors=True)
 os.makedirs(args.work)
 certs = os.path.join(args.work, "certs")
 subprocess.run(["bash", os.path.join(args.src, "deploy/security/make-certs.sh"), certs, "--armada", armada], check=True)
 
-r = subprocess.run([armada, "simulate", paper, "--duration", str(args.duration), "--out", os.path.join(args.work, "sim")],
-                   capture_output=True, text=True)
-assert r.returncode == 0, r.stderr
-reference = open(os.path.join(args.work, "sim", "trajectory.csv")).read()
+reference = simulate(armada, paper, os.path.join(args.work, "sim"), args.duration)
 
 
 def run_with_rogues(name, secure, rogues):
@@ -124,7 +116,4 @@ check(changed, f"control (no security): the rogue's torques changed the run (arm
 plain_us, secured_us = step_us(plain), step_us(secured_clean)
 print(f"lockstep step: unsecured {plain_us:.1f} us, secured {secured_us:.1f} us, ratio {secured_us / plain_us:.2f} "
       f"({args.duration:g} s simulated, one run each)", flush=True)
-if failures:
-    print(f"{len(failures)} check(s) failed")
-    sys.exit(1)
-print("all checks passed")
+finish()

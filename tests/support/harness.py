@@ -15,10 +15,12 @@ summary.json (run_facts), not from numbers copied out of a preset.
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 
-SKIP = 77  # ctest SKIP_RETURN_CODE of the tests that need root or openssl
+SKIP = 77  # ctest SKIP_RETURN_CODE of the tests that need root, openssl or network namespaces
+INSTALL_HINT = "run deploy/install-test-deps.sh (as root or with sudo), then re-run the tests"
 failures = []
 
 
@@ -37,7 +39,7 @@ def die(what):
 
 
 def skip(why):
-    """A prerequisite is missing: ctest reports the test as skipped."""
+    """A prerequisite is missing: ctest reports the test as skipped (exit 77)."""
     print("SKIP: " + why, flush=True)
     sys.exit(SKIP)
 
@@ -59,9 +61,44 @@ def read(path):
         return fh.read()
 
 
+def write(path, text):
+    with open(path, "w") as fh:
+        fh.write(text)
+    return path
+
+
 def load_json(path):
     with open(path) as fh:
         return json.load(fh)
+
+
+def tail(text, n=1500):
+    """The last n characters of text (of a command's output, for a failure message)."""
+    text = text or ""
+    return text if len(text) <= n else "..." + text[-n:]
+
+
+def quoted(text):
+    """Another program's output, indented so that its FAIL lines are not read as this test's."""
+    return "\n".join("    | " + line for line in (text or "").rstrip().splitlines())
+
+
+def require(tool, what=None):
+    """The path of `tool` on PATH; a clear failure (not a skip) when it is missing."""
+    path = shutil.which(tool)
+    if path is None:
+        die(f"`{tool}` is not on PATH{' (' + what + ')' if what else ''}: {INSTALL_HINT}")
+    return path
+
+
+def node_major(minimum=18):
+    """The major version of `node` on PATH; fails when it is missing or older than `minimum`."""
+    require("node")
+    v = subprocess.run(["node", "--version"], capture_output=True, text=True).stdout.strip()
+    m = re.match(r"v(\d+)\.", v)
+    if not m or int(m.group(1)) < minimum:
+        die(f"node {v} is too old (>= {minimum} needed): {INSTALL_HINT}")
+    return int(m.group(1))
 
 
 def simulate(armada, scenario, out, duration=None):

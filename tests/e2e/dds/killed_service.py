@@ -1,0 +1,35 @@
+#!/usr/bin/env python3
+"""e2e.dds.killed_service: Plant 2 killed with SIGKILL mid-run: follower 2 and the logger report its lost
+liveliness, follower 2 says what it waits for, every other service keeps running and
+exits cleanly on SIGTERM.
+
+usage: killed_service.py BIN_DIR SOURCE_DIR WORK_DIR [--processes single|per-service]
+"""
+import signal
+import time
+
+from dds_common import check, finish, Services
+
+s = Services("kill", 30, ("--lease", "1"))
+s.start_all()
+time.sleep(4)
+check(s.procs["plant-2"].poll() is None, "plant 2 is running")
+s.procs["plant-2"].send_signal(signal.SIGKILL)
+killed_at = time.time()
+deadline = killed_at + 15
+seen = False
+while time.time() < deadline and not seen:
+    time.sleep(0.2)
+    seen = "lost liveliness" in s.log("follower-2") and "lost liveliness" in s.log("logger")
+check(seen, f"follower 2 and the logger report plant 2's lost liveliness ({time.time() - killed_at:.1f} s after SIGKILL)")
+time.sleep(2.5)
+check("still waiting" in s.log("follower-2"), "follower 2 reports what it is waiting for")
+alive = [n for n, p in s.procs.items() if n != "plant-2" and p.poll() is not None]
+check(not alive, f"every other service keeps running (exited: {alive})")
+s.stop()
+codes = {n: p.returncode for n, p in s.procs.items()}
+# plant 2 was killed (-9); the logger says the run is incomplete (3); the rest exit 0.
+check(all(c == (-9 if n == "plant-2" else 3 if n == "logger" else 0) for n, c in codes.items()),
+      f"services exit cleanly on SIGTERM: {codes}")
+
+finish()

@@ -1,0 +1,51 @@
+#!/usr/bin/env python3
+"""e2e.live.layout: deploy/foxglove/armada-layout.json: every panel of the tree is configured, and every
+message path names a topic the server advertises for a 4-follower run and a member that
+the topic's type has (IDL) or the armada/live JSON schema defines.
+
+usage: layout.py BIN_DIR SOURCE_DIR WORK_DIR JS_DIR
+"""
+import json
+import os
+import re
+
+from live_common import src, demo, idl, check, die, finish, demo_run
+
+# deploy/foxglove/armada-layout.json: every panel of the tree is configured, and every
+# message path names a topic the server advertises for a 4-follower run and a member
+# that the topic's type has (IDL) or the armada/live JSON schema defines.
+if not os.access(demo, os.X_OK):
+    die(f"{demo} is missing: build the project first")
+layout = json.load(open(os.path.join(src, "deploy/foxglove/armada-layout.json")))
+cfg = layout["configById"]
+
+def panels(node):
+    if isinstance(node, str):
+        return [node]
+    return panels(node["first"]) + panels(node["second"])
+
+used = panels(layout["layout"])
+for tab in (c for k, c in cfg.items() if k.startswith("Tab!")):
+    used += [t["layout"] for t in tab["tabs"]]
+check(set(used) == set(cfg), f"panels in the tree = configured panels ({sorted(set(used) ^ set(cfg))} differ)")
+d = demo_run("--duration", 0.01, "--realtime-factor", 0, "--followers", 4)
+d.wait(30)
+topics = set(d.hello["channels"])
+idl_text = open(idl).read()
+members = {}
+for m in re.finditer(r"struct\s+(\w+)\s*\{(.*?)\};", idl_text, re.S):
+    members[m.group(1)] = set(re.findall(r"(\w+)\s*;", re.sub(r"//.*", "", m.group(2))))
+paths = [p["value"] for c in cfg.values() for p in c.get("paths", [])]
+paths += [c["topicToRender"] for c in cfg.values() if "topicToRender" in c]
+check(len(paths) >= 10, f"{len(paths)} message paths in the layout")
+for p in paths:
+    m = re.match(r'^(?:"([^"]+)"|([A-Za-z0-9_/]+))(?:\.(\w+))?', p)
+    topic, member = (m.group(1) or m.group(2)), m.group(3)
+    check(topic in topics, f"{p}: topic {topic} is advertised")
+    if member and topic == "armada/live":
+        check(member == "followers", f"{p}: armada/live has member {member}")
+    elif member:
+        type_name = re.sub(r"_\d+$", "", topic)
+        check(member in members.get(type_name, set()), f"{p}: {type_name} has member {member}")
+
+finish("layout")

@@ -1,0 +1,40 @@
+#!/usr/bin/env python3
+"""browser.sweep: armada sweep over a 4 x 4 delay x loss grid of Example 4.1: sweep.csv has every cell,
+losses show in the drop counts, and sweep.html renders in headless Chromium.
+
+usage: sweep.py BIN_DIR SOURCE_DIR WORK_DIR JS_DIR
+"""
+import csv
+import os
+import shutil
+import subprocess
+
+from record_common import (bindir, src, work, check, finish, tail, check_report, require_js_deps,
+    require_chromium, require_armada, scenario_followers)
+
+# armada sweep over a 4 x 4 delay x loss grid of Example 4.1: the table has every cell,
+# losses show in the drop counts, and the heatmap page renders in headless Chromium.
+require_js_deps()
+require_chromium()
+require_armada()
+out_dir = os.path.join(work, "sweep")
+shutil.rmtree(out_dir, ignore_errors=True)
+scenario = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
+delays, losses = ["0", "0.01", "0.05", "0.1"], ["0", "0.1", "0.3", "0.5"]
+n_cells, n_followers = len(delays) * len(losses), scenario_followers(os.path.join(bindir, "armada"), scenario)
+r = subprocess.run([os.path.join(bindir, "armada"), "sweep", scenario, "--delay", ",".join(delays), "--loss", ",".join(losses),
+                    "--out", out_dir, "--jobs", "2", "--duration", "5"], capture_output=True, text=True, timeout=600)
+check(r.returncode == 0, "armada sweep exits 0: " + tail(r.stderr))
+rows = list(csv.DictReader(open(os.path.join(out_dir, "sweep.csv"))))
+check(len(rows) == n_cells * n_followers, f"sweep.csv has {n_cells} cells x {n_followers} followers ({len(rows)} rows)")
+cells = {(row["delay_s"], row["loss"]): row for row in rows}
+check(len(cells) == n_cells, f"{n_cells} distinct (delay, loss) cells")
+for (d, l), row in cells.items():
+    sent, dropped = int(row["neighbour_samples_sent"]), int(row["neighbour_samples_dropped"])
+    p = float(l)
+    sigma = (sent * p * (1 - p)) ** 0.5
+    check(abs(dropped - p * sent) <= 5 * sigma + 1, f"cell delay {d} loss {l}: dropped {dropped} of {sent}")
+rc, _ = check_report(os.path.join(out_dir, "sweep.html"), "--min-svg", "0")
+check(rc == 0, "sweep.html renders in headless Chromium without console errors")
+
+finish("sweep")
