@@ -11,18 +11,12 @@ import re
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from harness import check, finish  # noqa: E402
+
 bindir, src, work = sys.argv[1:4]
 armada = os.path.join(bindir, "armada")
 scenario = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
-failures = []
-
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what, flush=True)
-    if not cond:
-        failures.append(what)
-    return cond
-
 
 if os.geteuid() != 0:
     print("skipped: mounting a small tmpfs needs root")
@@ -50,5 +44,4 @@ for layout in ("single", "per-service"):
     finally:
         subprocess.run(["umount", "-l", disk])
 
-print("full_disk: " + (f"FAILED ({len(failures)})" if failures else "all checks passed"))
-sys.exit(1 if failures else 0)
+finish("full_disk")
