@@ -8,7 +8,7 @@ usage: run.py BIN_DIR SOURCE_DIR WORK_DIR JS_DIR
 import json
 import os
 
-from live_common import armada_live_run, check, finish, node, require_js_deps, work
+from live_common import armada_live_run, check, finish, node, quoted, require_js_deps, work
 
 # A real realtime run with --live: 8 Foxglove clients at once, every message decoded and equal
 # to run.mcap, counts as the rate limit forwards them; summary.json "live" counts each client.
