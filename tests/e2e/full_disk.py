@@ -25,7 +25,10 @@ if os.geteuid() != 0:
 for layout in ("single", "per-service"):
     disk = os.path.join(os.path.abspath(work), f"disk-{layout}")
     os.makedirs(disk, exist_ok=True)
-    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", disk], check=True)
+    m = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", disk], capture_output=True, text=True)
+    if m.returncode != 0:  # root without CAP_SYS_ADMIN (some containers)
+        print(f"skipped: cannot mount a tmpfs: {m.stderr.strip()}")
+        sys.exit(77)
     try:
         out = os.path.join(disk, "o")
         r = subprocess.run([armada, "run", scenario, "--duration", "20", "--out", out, "--no-progress", "--processes", layout],
