@@ -39,12 +39,7 @@ int main(int argc, char** argv) {
 
   // --live and friends, on run and launch alike (docs/live.md).
   auto add_live = [](CLI::App* c, armada::svc::run_command_options& r) {
-    c->add_option("--live", r.live,
-                  "Serve the live view on [ADDR:]PORT while the run goes on: Foxglove WebSocket (ws://) and a page at http://ADDR:PORT/ "
-                  "(ADDR defaults to 127.0.0.1; the view is unauthenticated: another address only on a trusted network)");
-    c->add_option("--live-rate", r.live_rate, "Live messages per client and topic [Hz of simulated time]; 0: every one")
-        ->check(armada::svc::finite_in(0.0, 1e6))
-        ->capture_default_str();
+    armada::svc::add_live_options(*c, r);
     c->add_flag("--live-unauthenticated", r.live_unauthenticated,
                 "With DDS Security: allow --live on an address other than loopback (anyone who reaches it can watch)");
   };

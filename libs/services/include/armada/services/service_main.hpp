@@ -57,7 +57,9 @@ inline CLI::Validator uint64_digits() {
 }
 
 /// --live [ADDR:]PORT and --live-rate HZ (the logger's live view; docs/live.md).
-inline void add_live_options(CLI::App& app, service_options& o) {
+/// `Options` has `live` and `live_rate` (service_options, run_command_options).
+template <class Options>
+void add_live_options(CLI::App& app, Options& o) {
   app.add_option("--live", o.live,
                  "Serve the live view (Foxglove WebSocket and a page at /) on [ADDR:]PORT; ADDR defaults to 127.0.0.1. "
                  "Unauthenticated: another address only on a trusted network");
