@@ -165,6 +165,108 @@ TEST(Simulator, TopologyChangeTakesEffectAtItsStep) {
   EXPECT_EQ(again.e, with.e);
 }
 
+/// Every step of every follower: what a recorder sees (views) and the leader it holds.
+struct trace final : step_observer {
+  struct row {
+    VectorXd q, qd, tau, theta;
+    Eigen::Vector2d x, xd;
+  };
+  std::vector<std::vector<row>> f;  // [follower][k]
+  void on_step(std::int64_t, sim_time, const leader_sample& L, std::span<const follower_view> v) override {
+    f.resize(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) f[i].push_back({*v[i].q, *v[i].qd, *v[i].tau, *v[i].theta_hat, *v[i].x, L.x});
+  }
+};
+
+/// Example 4.1 for 0.3 s with one crash (steps of 1 ms): `service` down from step 100 to 200.
+scenario crash_scenario(const std::string& service, bool restart = true) {
+  scenario sc = load_scenario((kSource / "deploy/scenarios/paper-example-4.1.yaml").string());
+  override_duration(sc, 0.3);
+  crash_spec c;
+  c.service = service;
+  c.at = sim_duration::from_seconds(0.1);
+  c.kill_step = 100;
+  if (restart) {
+    c.restart_after = sim_duration::from_seconds(0.1);
+    c.restart_step = 200;
+  }
+  sc.crashes = {c};
+  sc.sim.crashes = schedule_of(sc.crashes, sc.sim.followers.size());
+  return sc;
+}
+
+TEST(Crashes, APlantIsHeldWhileDownAndRestartsFromItsInitialState) {
+  const scenario sc = crash_scenario("plant-2");
+  trace t;
+  simulator(sc.sim).run(&t);
+  const auto& f2 = t.f[1];
+  ASSERT_EQ(f2.size(), 301u);
+  for (int k = 100; k < 200; ++k) {  // its last state (of step 99) is what a recorder holds
+    EXPECT_EQ(f2[k].q, f2[99].q) << k;
+    EXPECT_EQ(f2[k].x, f2[99].x) << k;
+    EXPECT_EQ(f2[k].tau, f2[99].tau) << k;       // follower 2 ran no law: its last torque is held
+    EXPECT_EQ(f2[k].theta, f2[100].theta) << k;  // ... and did not adapt (a view shows Theta_hat before step k's adaptation)
+  }
+  EXPECT_EQ(f2[200].q, sc.sim.followers[1].q0);  // back at its initial state at k_r
+  EXPECT_EQ(f2[200].qd, sc.sim.followers[1].qd0);
+  EXPECT_NE(f2[201].theta, f2[200].theta);       // and the law runs again
+  // The others never stop; before the crash nothing differs from a clean run.
+  scenario clean = sc;
+  clean.crashes.clear();
+  clean.sim.crashes = {};
+  trace c;
+  simulator(clean.sim).run(&c);
+  for (std::size_t i = 0; i < 4; ++i)
+    for (int k = 0; k < 100; ++k) ASSERT_EQ(t.f[i][k].q, c.f[i][k].q) << i << " " << k;
+  // Follower 1 listens to nobody but the leader: a neighbour's crash does not touch it.
+  for (int k = 0; k <= 300; ++k) ASSERT_EQ(t.f[0][k].q, c.f[0][k].q) << k;
+  // Follower 3 listens to plant 2 (a_32 > 0): it goes on without x_2 (held) and differs.
+  EXPECT_NE(t.f[2][150].q, c.f[2][150].q);
+}
+
+TEST(Crashes, ADeadControllerLeavesItsArmWithZeroTorqueAndRestartsFromItsInitialEstimate) {
+  const scenario sc = crash_scenario("follower-3");
+  trace t;
+  simulator(sc.sim).run(&t);
+  const auto& f3 = t.f[2];
+  // Plant 3 integrates [t_k, t_k+1) with zero torque for k = 100..199: replay it open loop.
+  const follower_setup& s3 = sc.sim.followers[2];
+  follower_setup from99 = s3;
+  from99.q0 = f3[99].q;
+  from99.qd0 = f3[99].qd;
+  plant_node open_loop(from99, sc.sim.gravity);
+  open_loop.step(f3[99].tau, false, sc.sim.step, sc.sim.substep);  // step 99 with the torque of step 99
+  EXPECT_EQ(open_loop.q(), f3[100].q);
+  const VectorXd zero = VectorXd::Zero(3);
+  for (int k = 100; k < 200; ++k) {
+    EXPECT_EQ(f3[k].tau, f3[99].tau) << k;  // recorded: the last torque it sent (held)
+    open_loop.step(zero, false, sc.sim.step, sc.sim.substep);
+    ASSERT_EQ(open_loop.q(), f3[k + 1].q) << "step " << k << ": the plant applies zero torque while its controller is down";
+  }
+  EXPECT_EQ(f3[200].theta, s3.theta_hat0);  // restarted with its initial Theta_hat
+  EXPECT_NE(f3[200].tau, f3[99].tau);
+  // Killed for good: zero torque to the end, Theta_hat frozen.
+  const scenario gone = crash_scenario("follower-3", false);
+  trace g;
+  simulator(gone.sim).run(&g);
+  for (int k = 100; k <= 300; ++k) EXPECT_EQ(g.f[2][k].theta, g.f[2][100].theta) << k;
+  EXPECT_NE(g.f[2][100].theta, g.f[2][99].theta);  // step 99 still adapted
+}
+
+TEST(Crashes, ADeadLeaderIsHeldUnderTheHoldPolicy) {
+  const scenario sc = crash_scenario("leader");
+  ASSERT_EQ(sc.sim.followers[0].missing.policy, missing_policy::hold);
+  trace t;
+  simulator(sc.sim).run(&t);
+  for (int k = 100; k < 200; ++k) EXPECT_EQ(t.f[0][k].xd, t.f[0][99].xd) << k;  // recorded x_d held
+  EXPECT_NE(t.f[0][200].xd, t.f[0][99].xd);                                    // live again at k_r
+  // Held, the law sees the leader of step 99: the same torque as a run whose leader stands still?
+  // Not quite (it moves), but the run is reproducible bit for bit:
+  trace again;
+  simulator(sc.sim).run(&again);
+  for (int k = 0; k <= 300; ++k) ASSERT_EQ(t.f[3][k].q, again.f[3][k].q);
+}
+
 TEST(Statistics, TimeBelowAndTailRms) {
   const sim_duration step = sim_duration::from_ns(1'000'000'000);
   tracking_statistics s(sim_time::from_ns(4'000'000'000), step, sim_duration::from_seconds(2.0));

@@ -96,6 +96,16 @@ int validate_command(const std::string& path, std::ostream& out) {
                                                               to_string(f.plant.integrator) + ")"
                                                         : std::string())
         << "\n";
+  if (!sc.crashes.empty()) {
+    out << "crashes (lockstep: at exact steps; realtime: at their ticks)\n";
+    for (const crash_spec& c : sc.crashes) {
+      out << "  " << c.service << ": dies after step " << c.kill_step - 1 << ", down from step " << c.kill_step << " (t = " << c.at.seconds()
+          << " s)";
+      if (c.restart_step)
+        out << ", rejoins at step " << *c.restart_step << " (t = " << sim_time::at_step(*c.restart_step, sc.sim.step).seconds() << " s)\n";
+      else out << ", for good\n";
+    }
+  }
   out << "graph (receiver <- sender: weight)\n";
   for (int i = 0; i < g.size(); ++i) {
     if (g.leader_weights()[i] > 0) out << "  " << i + 1 << " <- leader: " << g.leader_weights()[i] << "\n";

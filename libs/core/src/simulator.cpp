@@ -33,19 +33,47 @@ std::unique_ptr<plant_engine> make_builtin_plant(const follower_setup& s, const 
   return std::make_unique<plant>(model, model.theta(s.arm), s.q0, s.qd0);
 }
 
+/// One robot: its plant and its controller, and what each of them last sent (what the
+/// transport carries and a recorder holds while a sender is down).
 struct simulator::follower {
   follower(const follower_setup& s, const simulation_config& cfg, const std::optional<exosystem>& exo)
-      : id(s.id), plant(s, cfg.gravity, cfg.make_plant), ctrl(s, cfg.gravity, cfg.faults, cfg.step, false, exo) {}
+      : id(s.id),
+        setup(&s),
+        plant(s, cfg.gravity, cfg.make_plant),
+        ctrl(std::make_unique<follower_node>(s, cfg.gravity, cfg.faults, cfg.step, cfg.crashes.any(), exo)),
+        ws(plant.model()),
+        J(2, plant.dof()),
+        q(plant.q()),
+        qd(plant.qd()),
+        tau(Eigen::VectorXd::Zero(plant.dof())),
+        torque_off(Eigen::VectorXd::Zero(plant.dof())) {}
   int id;
+  const follower_setup* setup;
   plant_node plant;
-  follower_node ctrl;
+  std::unique_ptr<follower_node> ctrl;  // re-made when the controller restarts
+  arm_workspace ws;                     // sigma_min(J) of a held joint state
+  Eigen::MatrixXd J;
+  // Plant i's newest joint and end-effector state (JointState_i, EndEffectorState_i).
+  Eigen::VectorXd q, qd;
+  bool plant_diverged = false;
   Eigen::Vector2d x = Eigen::Vector2d::Zero(), xdot = Eigen::Vector2d::Zero();
+  std::int64_t state_step = -1;
+  // Follower i's newest torque (TorqueCommand_i); zeros before the first.
+  Eigen::VectorXd tau;
+  bool tau_diverged = false;
+  std::int64_t tau_step = -1;
+  const Eigen::VectorXd torque_off;  // what plant i applies when no torque came (safe torque off)
+  bool computed = false;  // the law ran at this step (on the state above)
   std::vector<neighbour_sample> inbox;
-  std::optional<sim_time> diverged;
+  std::optional<sim_time> diverged;  // as recorded: from the published flags, once set for good
   // With the leader observer only:
-  exo_vector published;                       // v_i(k), as sent at step k
-  leader_sample estimate;                     // from v_i(k), used by the law at step k
-  std::vector<neighbour_estimate> est_inbox;  // the v_j(k) of the neighbours
+  exo_vector published;                        // v_i for step published_step (LeaderEstimate_i)
+  std::int64_t published_step = -1;
+  exo_vector next;                             // v_i(k + 1), published after every follower's step k
+  bool advanced = false;
+  leader_sample estimate;                      // from v_i(k), used by the law at step k
+  std::vector<neighbour_estimate> est_inbox;   // the v_j(k) of the neighbours
+  std::vector<std::optional<exo_vector>> held;  // per 1-based neighbour: its newest estimate
 };
 
 simulator::simulator(const simulation_config& cfg)
@@ -56,20 +84,40 @@ simulator::simulator(const simulation_config& cfg)
                       std::to_string(cfg.followers.size()) + " are configured");
   steps_ = cfg.duration / cfg.step;
   sim_duration last = sim_duration::from_ns(0);
+  graphs_.reserve(cfg.graph_changes.size() + 1);
+  graphs_.push_back(graph_);
   for (const graph_change& c : cfg.graph_changes) {
     if (c.at <= last || c.at % cfg.step != 0 || c.at >= cfg.duration)
       throw input_error("graph changes must come in increasing time, after 0, before the end, on exchange steps");
     last = c.at;
-    const network_graph g(c.adjacency, c.leader_weights);
-    if (g.size() != graph_.size()) throw input_error("a graph change must keep the number of followers");
+    graphs_.emplace_back(c.adjacency, c.leader_weights);
+    if (graphs_.back().size() != graph_.size()) throw input_error("a graph change must keep the number of followers");
   }
   setup_observers();
-  const std::optional<exosystem> exo = leader_->exosystem();
-  for (const follower_setup& s : cfg.followers) f_.push_back(std::make_unique<follower>(s, cfg_, exo));
-  apply_graph(graph_);
-  for (const auto& f : f_)
-    views_.push_back({f->id, &f->plant.model(), &f->plant.q(), &f->plant.qd(), &f->x, &f->xdot, &f->ctrl.last(),
-                      &f->ctrl.theta_hat(), {}, f->ctrl.observes() ? &f->estimate : nullptr});
+  exo_ = leader_->exosystem();
+  for (const follower_setup& s : cfg_.followers) f_.push_back(std::make_unique<follower>(s, cfg_, exo_));
+  for (auto& f : f_) f->held.resize(f_.size() + 1);
+  apply_graph(0);
+  views_.resize(f_.size());
+  update_views();
+}
+
+void simulator::update_views() {
+  for (std::size_t i = 0; i < f_.size(); ++i) {
+    follower& f = *f_[i];
+    follower_view& v = views_[i];
+    v.id = f.id;
+    v.model = &f.plant.model();
+    v.q = &f.q;
+    v.qd = &f.qd;
+    v.x = &f.x;
+    v.xdot = &f.xdot;
+    v.tau = &f.tau;
+    v.out = &f.ctrl->last();
+    v.theta_hat = &f.ctrl->theta_hat();
+    v.diverged = f.diverged;
+    v.estimate = f.ctrl->observes() ? &f.estimate : nullptr;
+  }
 }
 
 void validate_leader_observer(const simulation_config& cfg) {
@@ -110,73 +158,138 @@ void simulator::setup_observers() {
 
 simulator::~simulator() = default;
 
-void simulator::apply_graph(const network_graph& g) {
+void simulator::apply_graph(std::size_t version) {
+  graph_version_ = version;
+  const network_graph& g = graphs_[version];
   for (std::size_t i = 0; i < f_.size(); ++i) {
     const std::vector<neighbour> nbs = g.neighbours(static_cast<int>(i));
-    f_[i]->ctrl.set_graph(nbs, g.leader_weights()[static_cast<Eigen::Index>(i)]);
+    f_[i]->ctrl->set_graph(nbs, g.leader_weights()[static_cast<Eigen::Index>(i)]);
     f_[i]->inbox.resize(nbs.size());
-    if (f_[i]->ctrl.observes()) f_[i]->est_inbox.resize(nbs.size());
+    if (f_[i]->ctrl->observes()) f_[i]->est_inbox.reserve(nbs.size());
   }
+}
+
+void simulator::restart_controller(std::size_t i) {
+  follower& f = *f_[i];
+  f.ctrl = std::make_unique<follower_node>(*f.setup, cfg_.gravity, cfg_.faults, cfg_.step, true, exo_);
+  const network_graph& g = graphs_[graph_version_];
+  f.ctrl->set_graph(g.neighbours(static_cast<int>(i)), g.leader_weights()[static_cast<Eigen::Index>(i)]);
+  for (auto& h : f.held) h.reset();
 }
 
 bool simulator::advance(step_observer* obs) {
   if (k_ > steps_) return false;
-  const sim_time t = sim_time::at_step(k_, cfg_.step);
-  if (next_change_ < cfg_.graph_changes.size() && cfg_.graph_changes[next_change_].at / cfg_.step == k_) {
-    const graph_change& c = cfg_.graph_changes[next_change_++];
-    apply_graph(network_graph(c.adjacency, c.leader_weights));
-  }
-  const leader_sample L = leader_->at(t);
-  // 1. Every plant's state at t_k.
-  for (auto& f : f_) f->plant.end_effector(f->x, f->xdot);
-  // Observer, step k: every follower publishes v_i(k) and the law uses its estimate.
-  for (auto& f : f_)
-    if (f->ctrl.observes()) {
-      f->published = f->ctrl.estimate_state();
-      f->estimate = f->ctrl.estimate();
+  const std::int64_t k = k_;
+  const sim_time t = sim_time::at_step(k, cfg_.step);
+  const crash_schedule& cs = cfg_.crashes;
+  if (next_change_ < cfg_.graph_changes.size() && cfg_.graph_changes[next_change_].at / cfg_.step == k)
+    apply_graph(++next_change_);
+  // The leader's sample of step k (none while it is down; a recorder holds the last).
+  const bool leader_up = up_at(cs.leader, k);
+  const leader_sample L = leader_up ? leader_->at(t) : leader_sample{};
+  if (leader_up) leader_published_ = L;
+  // 1. Plant i's step k: [t_k-1, t_k) with the torque of step k - 1 (zero if none came),
+  // then its state at t_k. A plant that (re)joins at k starts from its initial state.
+  for (std::size_t i = 0; i < f_.size(); ++i) {
+    follower& f = *f_[i];
+    if (!up_at(cs.plant(i), k)) continue;
+    if (joins_at(cs.plant(i), k)) {
+      if (k > 0) f.plant.reset();
+    } else {
+      const bool sent = f.tau_step == k - 1;
+      f.plant.step(sent ? f.tau : f.torque_off, sent && f.tau_diverged, cfg_.step, cfg_.substep);
     }
-  // 2. Every controller's tau_k from the states of step k (every sample arrives: the
-  // faults, if any, act inside the follower node's links).
-  for (auto& f : f_) {
-    if (f->diverged) continue;
-    const auto& nbs = f->ctrl.neighbours();
-    for (std::size_t m = 0; m < nbs.size(); ++m) {
-      const follower& src = *f_[static_cast<std::size_t>(nbs[m].index)];
-      f->inbox[m] = {&src.x, &src.xdot, k_};
+    f.plant.end_effector(f.x, f.xdot);
+    f.q = f.plant.q();
+    f.qd = f.plant.qd();
+    f.plant_diverged = f.plant.diverged();
+    f.state_step = k;
+  }
+  // Observer, step k: the estimates published for step k (a controller that (re)joins at
+  // k publishes its initial one); the law uses its own estimate from v_i(k).
+  for (std::size_t i = 0; i < f_.size(); ++i) {
+    follower& f = *f_[i];
+    if (!up_at(cs.follower(i), k)) continue;
+    if (k > 0 && joins_at(cs.follower(i), k)) restart_controller(i);
+    if (!f.ctrl->observes()) continue;
+    if (joins_at(cs.follower(i), k)) {
+      f.published = f.ctrl->estimate_state();
+      f.published_step = k;
     }
-    f->ctrl.compute(k_, f->plant.q(), f->plant.qd(), false, f->inbox, &L, k_);
-    if (f->ctrl.diverged()) f->diverged = t;
+    f.estimate = f.ctrl->estimate();
   }
-  for (std::size_t i = 0; i < f_.size(); ++i) views_[i].diverged = f_[i]->diverged;
-  if (obs) obs->on_step(k_, t, L, views_);
-  if (k_ == steps_) {
-    ++k_;
-    return false;
+  // 2. Follower i's step k: tau_k from its plant's state, its neighbours' end effectors
+  // and the leader of step k (what was not sent is missing: its links' policy decides).
+  for (std::size_t i = 0; i < f_.size(); ++i) {
+    follower& f = *f_[i];
+    f.computed = false;
+    f.advanced = false;
+    if (!up_at(cs.follower(i), k)) continue;
+    follower_node& c = *f.ctrl;
+    const bool uses_leader = !c.observes() || c.leader_weight() > 0.0;
+    const leader_sample* Lk = uses_leader && leader_up ? &L : nullptr;
+    if (f.state_step == k) {
+      const auto& nbs = c.neighbours();
+      for (std::size_t m = 0; m < nbs.size(); ++m) {
+        const follower& src = *f_[static_cast<std::size_t>(nbs[m].index)];
+        f.inbox[m] = src.state_step == k ? neighbour_sample{&src.x, &src.xdot, k} : neighbour_sample{};
+      }
+      const controller_output& out = c.compute(k, f.q, f.qd, f.plant_diverged, f.inbox, Lk, k);
+      f.tau = out.tau;
+      f.tau_diverged = c.diverged();
+      f.tau_step = k;
+      f.computed = true;  // Theta_hat adapts over the step after the observer has seen step k
+    }
+    // Observer, end of step k: v_i(k+1) from v_i(k), the v_j(k) published for step k (a
+    // neighbour's newest is held) and, only where b_i > 0, the leader's v(k).
+    if (c.observes() && k < steps_) {
+      f.est_inbox.clear();
+      for (const neighbour& nb : c.neighbours()) {
+        const follower& src = *f_[static_cast<std::size_t>(nb.index)];
+        auto& held = f.held[static_cast<std::size_t>(nb.index + 1)];
+        if (src.published_step == k) held = src.published;
+        if (held) f.est_inbox.push_back({nb.weight, *held});
+      }
+      c.advance_observer(f.est_inbox, Lk ? &Lk->v : nullptr);
+      f.next = c.estimate_state();
+      f.advanced = true;
+    }
   }
-  // 3. Every plant integrates [t_k, t_k+1) with tau_k held; every controller adapts.
+  // What a recorder sees at t_k: the newest of each stream, the divergence flags it carried.
+  for (std::size_t i = 0; i < f_.size(); ++i) {
+    follower& f = *f_[i];
+    if (!f.diverged && (f.plant_diverged || f.tau_diverged)) f.diverged = t;
+    follower_view& v = views_[i];
+    v.out = &f.ctrl->last();
+    v.theta_hat = &f.ctrl->theta_hat();
+    v.estimate = f.ctrl->observes() ? &f.estimate : nullptr;
+    v.diverged = f.diverged;
+    if (f.computed) {
+      v.sigma_min = v.out->sigma_min;
+      v.singular = v.out->singular;
+    } else {  // as the logger computes it from the joint state it holds
+      f.ws.set_angles(f.q);
+      jacobian(f.ws, f.J);
+      v.sigma_min = sigma_min_2xn(f.J);
+      v.singular = v.sigma_min < f.setup->controller.singular_threshold;
+    }
+  }
+  if (obs) obs->on_step(k, t, leader_published_, views_);
   for (auto& f : f_) {
-    if (f->diverged) continue;
-    if (f->plant.step(f->ctrl.last().tau, false, cfg_.step, cfg_.substep) == plant_node::outcome::diverged)
-      f->diverged = t + cfg_.step;
-    f->ctrl.adapt(cfg_.step);
-  }
-  // Observer, end of step k: v_i(k+1) from v_i(k), the v_j(k) published at step k and,
-  // only where b_i > 0, the leader's v(k).
-  for (auto& f : f_) {
-    if (!f->ctrl.observes()) continue;
-    const auto& nbs = f->ctrl.neighbours();
-    for (std::size_t m = 0; m < nbs.size(); ++m)
-      f->est_inbox[m] = {nbs[m].weight, f_[static_cast<std::size_t>(nbs[m].index)]->published};
-    f->ctrl.advance_observer(f->est_inbox, &L.v);
+    if (f->computed) f->ctrl->adapt(cfg_.step);
+    if (f->advanced) {
+      f->published = f->next;
+      f->published_step = k + 1;
+    }
   }
   ++k_;
-  return true;
+  return k < steps_;
 }
 
 std::vector<std::pair<std::string, link_stats>> simulator::link_statistics() const {
   std::vector<std::pair<std::string, link_stats>> all;
   for (const auto& f : f_)
-    for (auto& s : f->ctrl.link_statistics()) all.push_back(std::move(s));
+    for (auto& s : f->ctrl->link_statistics()) all.push_back(std::move(s));
   return all;
 }
 

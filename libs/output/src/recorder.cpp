@@ -89,9 +89,9 @@ void run_recorder::on_step(std::int64_t k, sim_time t, const leader_sample& lead
     r.n = static_cast<int>(f.q->size());
     r.q = f.q->data();
     r.qd = f.qd->data();
-    r.tau = f.out->tau.data();
-    r.sigma_min = f.out->sigma_min;
-    r.singular = f.out->singular;
+    r.tau = f.tau->data();
+    r.sigma_min = f.sigma_min;
+    r.singular = f.singular;
     r.diverged = f.diverged;
   }
   add(k, t, leader.x, scratch_);

@@ -645,9 +645,11 @@ link_fault parse_link_fault(const field& f, sim_duration duration) {
   return lf;
 }
 
-std::vector<crash_spec> parse_crashes(const field& f, int n_followers, sim_duration duration) {
+std::vector<crash_spec> parse_crashes(const field& f, int n_followers, sim_duration step, sim_duration duration) {
   if (!f.is_seq() || f.size() == 0) f.fail_value("must be a non-empty list of {service, at, restart_after} (remove the key for none)");
   std::vector<crash_spec> out;
+  std::vector<field> where;
+  const std::int64_t K = duration / step;
   for (std::size_t i = 0; i < f.size(); ++i) {
     const field c = f.at(i);
     c.allow_keys({"service", "at", "restart_after"});
@@ -664,16 +666,36 @@ std::vector<crash_spec> parse_crashes(const field& f, int n_followers, sim_durat
     } else if (cs.service != "leader" && cs.service != "topology" && cs.service != "logger") {
       c["service"].fail_value("must be leader, topology, logger, plant-<i> or follower-<i>");
     }
+    // Steps, not wall time: the crash happens at the same step in every run.
     cs.at = c["at"].as_duration();
+    if (cs.at % step != 0) c["at"].fail_value("must be a whole multiple of time.step (" + num(step.seconds()) + " s): a crash falls between two steps");
     if (cs.at >= duration) c["at"].fail_value("must be before the end of the run");
-    if (auto r = c.optional("restart_after"))
-      cs.restart_after = r->as_in_range(std::numeric_limits<double>::min(), limits::max_wall_seconds, "wall seconds, at most a day");
-    else if (cs.service == "logger")
+    cs.kill_step = cs.at / step;
+    if (auto r = c.optional("restart_after")) {
+      cs.restart_after = r->as_duration();
+      if (*cs.restart_after % step != 0)
+        r->fail_value("must be a whole multiple of time.step (" + num(step.seconds()) + " s): the restart joins at a step");
+      cs.restart_step = cs.kill_step + *cs.restart_after / step;
+      if (*cs.restart_step > K)
+        r->fail_value("the restart at t = " + num((cs.at + *cs.restart_after).seconds()) + " s comes after the end of the run (" +
+                      num(duration.seconds()) + " s): remove restart_after for a crash without restart");
+    } else if (cs.service == "logger") {
       c.fail("the logger must restart (give restart_after): nothing else records the run");
+    }
     for (const crash_spec& o : out)
       if (o.service == cs.service) c["service"].fail_value("is already in faults.crashes (one crash per service)");
     out.push_back(cs);
+    where.push_back(c);
   }
+  // A restarted follower takes its neighbour lists from the topology service: it cannot
+  // rejoin while the topology is down (the run would wait for it forever).
+  if (const crash_spec* top = crash_of(out, "topology"))
+    for (std::size_t i = 0; i < out.size(); ++i)
+      if (out[i].service.starts_with("follower-") && out[i].restart_step && top->down().contains(*out[i].restart_step))
+        where[i]["restart_after"].fail_value(out[i].service + " rejoins at t = " + num((out[i].at + *out[i].restart_after).seconds()) +
+                                             " s while the topology is down (from " + num(top->at.seconds()) + " s" +
+                                             (top->restart_after ? " to " + num((top->at + *top->restart_after).seconds()) + " s" : "") +
+                                             "): a restarted follower needs the topology's neighbour lists");
   std::stable_sort(out.begin(), out.end(), [](const crash_spec& a, const crash_spec& b) { return a.at < b.at; });
   return out;
 }
@@ -886,7 +908,10 @@ void parse_document(const YAML::Node& root, scenario& sc, std::optional<std::uin
   if (auto fs = top.optional("faults")) {
     sc.sim.faults = parse_faults(*fs, stream_seed(sc.seed, 0xFA0175), static_cast<int>(N), sc.sim.adjacency, sc.sim.duration);
     with_field(fs->has("links") ? (*fs)["links"] : *fs, [&] { check_fault_limits(sc.sim); });
-    if (auto cr = fs->optional("crashes")) sc.crashes = parse_crashes(*cr, static_cast<int>(N), sc.sim.duration);
+    if (auto cr = fs->optional("crashes")) {
+      sc.crashes = parse_crashes(*cr, static_cast<int>(N), sc.sim.step, sc.sim.duration);
+      sc.sim.crashes = schedule_of(sc.crashes, static_cast<std::size_t>(N));
+    }
   }
 
   // The leader observer's whole-scenario checks, reported where the key is written (the
@@ -959,6 +984,12 @@ void override_duration(scenario& sc, double seconds) {
     if (c.at >= sc.sim.duration)
       throw input_error("--duration " + num(seconds) + ": graph.changes has a change at " + num(c.at.seconds()) +
                         " s, not before the end of the run");
+  const std::int64_t K = sc.sim.duration / sc.sim.step;
+  for (const crash_spec& c : sc.crashes)
+    if (c.kill_step >= K || (c.restart_step && *c.restart_step > K))
+      throw input_error("--duration " + num(seconds) + ": faults.crashes has " + c.service + (c.kill_step >= K ? " killed at " : " restarted at ") +
+                        num(sim_time::at_step(c.kill_step >= K ? c.kill_step : *c.restart_step, sc.sim.step).seconds()) +
+                        " s, not before the end of the run");
   try {
     check_fault_limits(sc.sim);
   } catch (const input_error& e) {
@@ -972,6 +1003,27 @@ scenario load_scenario(const std::string& path, std::optional<std::uint64_t> see
   std::ostringstream ss;
   ss << in.rdbuf();
   return parse_scenario(ss.str(), path, seed);
+}
+
+const crash_spec* crash_of(const std::vector<crash_spec>& crashes, const std::string& service) {
+  for (const crash_spec& c : crashes)
+    if (c.service == service) return &c;
+  return nullptr;
+}
+
+crash_schedule schedule_of(const std::vector<crash_spec>& crashes, std::size_t N) {
+  crash_schedule s;
+  s.plants.resize(N);
+  s.followers.resize(N);
+  for (const crash_spec& c : crashes) {
+    const auto dash = c.service.find('-');
+    const std::string kind = c.service.substr(0, dash);
+    if (c.service == "leader") s.leader = c.down();
+    if (kind != "plant" && kind != "follower") continue;  // the logger and the topology move no arm
+    const auto i = static_cast<std::size_t>(std::stoi(c.service.substr(dash + 1)) - 1);
+    (kind == "plant" ? s.plants : s.followers).at(i) = c.down();
+  }
+  return s;
 }
 
 }  // namespace armada

@@ -120,7 +120,7 @@ public:
                   << " s" << (p.spec.restart_after ? "" : " (no restart)") << "\n";
       }
       if (p.killed && !p.restarted && p.spec.restart_after &&
-          clock_type::now() - p.killed_at >= std::chrono::duration<double>(*p.spec.restart_after)) {
+          clock_type::now() - p.killed_at >= std::chrono::duration<double>(p.spec.restart_after->seconds())) {
         set.restart(name, start_epoch_);
         p.restarted = true;
         const double down = std::chrono::duration<double>(clock_type::now() - p.killed_at).count();

@@ -10,6 +10,10 @@
 /// leader sample, and in step 3 each follower advances v_i(k) -> v_i(k+1) from the
 /// v_j(k) its neighbours published at step k and, only if b_i > 0, the leader's v(k).
 /// Followers with b_i = 0 then never read the leader.
+/// With scheduled crashes (`crash_schedule`, crashes.hpp) a service that is down sends
+/// nothing; the others go on exactly as the DDS services do (plant i integrates step k
+/// with the torque follower i sent at step k, or zero torque if none came; a follower
+/// whose plant sent no state runs no law, only its observer).
 /// The services run the same objects over DDS; only the transport differs.
 #include <Eigen/Core>
 #include <memory>
@@ -17,8 +21,9 @@
 #include <span>
 #include <vector>
 
-#include "armada/faults.hpp"
 #include "armada/controller.hpp"
+#include "armada/crashes.hpp"
+#include "armada/faults.hpp"
 #include "armada/graph.hpp"
 #include "armada/leader.hpp"
 #include "armada/nodes.hpp"
@@ -60,6 +65,7 @@ struct simulation_config {
   std::vector<follower_setup> followers;
   std::vector<graph_change> graph_changes;  ///< in increasing `at`; each keeps a spanning tree
   fault_config faults;                      ///< communication faults on the links (none by default)
+  crash_schedule crashes;                   ///< scheduled crashes of the leader, plants, followers (crashes.hpp)
   /// Builds each follower's plant; empty: make_builtin_plant (engine builtin only).
   plant_factory make_plant;
 };
@@ -69,7 +75,9 @@ struct simulation_config {
 void end_effector_state(arm_workspace& ws, Eigen::Ref<Eigen::MatrixXd> J_scratch, const Eigen::Ref<const Eigen::VectorXd>& q,
                         const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Vector2d& x, Eigen::Vector2d& xdot);
 
-/// What an observer sees of one follower at step k, before integration.
+/// What an observer sees of one follower at step k, before integration: what the plant
+/// and the controller published at step k, or, for a service that is down (a scheduled
+/// crash), the newest it published before (what a recorder holds).
 struct follower_view {
   int id;
   const planar_arm* model;
@@ -77,7 +85,10 @@ struct follower_view {
   const Eigen::VectorXd* qd;
   const Eigen::Vector2d* x;       ///< end-effector position at t_k (from the plant state)
   const Eigen::Vector2d* xdot;    ///< end-effector velocity at t_k
-  const controller_output* out;   ///< tau_k and diagnostics at t_k (stale once diverged)
+  const Eigen::VectorXd* tau;     ///< the torque published for [t_k, t_k+1) (zeros before any)
+  double sigma_min = 0.0;         ///< sigma_min(J(q)) of the joint state above
+  bool singular = false;          ///< sigma_min below the controller's threshold
+  const controller_output* out;   ///< the controller's last output (stale once diverged or down)
   const Eigen::VectorXd* theta_hat;
   std::optional<sim_time> diverged;  ///< set once the follower diverged (state then frozen)
   /// With the leader observer: the estimate of the leader used at t_k (else null).
@@ -107,17 +118,23 @@ public:
   const network_graph& graph() const { return graph_; }
   /// With faults: every link's counts so far, "leader->i" / "j->i" (empty without faults).
   std::vector<std::pair<std::string, link_stats>> link_statistics() const;
-  /// Sets every follower's neighbours from `g` (topology version change).
-  void apply_graph(const network_graph& g);
-
 private:
   struct follower;
   void setup_observers();
+  /// Sets every follower's neighbours from graphs_[version] (a topology version).
+  void apply_graph(std::size_t version);
+  /// Follower i's controller starts again (a scheduled restart): initial Theta_hat, links, estimate.
+  void restart_controller(std::size_t i);
+  void update_views();
   simulation_config cfg_;
   network_graph graph_;
   std::unique_ptr<leader_trajectory> leader_;
   std::vector<std::unique_ptr<follower>> f_;
   std::vector<follower_view> views_;
+  std::optional<exosystem> exo_;
+  std::size_t graph_version_ = 0;
+  std::vector<network_graph> graphs_;  // the initial graph and every change, in order
+  leader_sample leader_published_;     // the newest leader sample sent (held while it is down)
   std::size_t next_change_ = 0;
   std::int64_t k_ = 0;
   std::int64_t steps_ = 0;

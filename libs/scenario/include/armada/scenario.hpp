@@ -30,14 +30,24 @@ public:
 
 enum class time_mode { lockstep, realtime };
 
-/// A service crash the orchestrator injects (`faults.crashes`, DDS runs only): SIGKILL
-/// when the run reaches simulated time `at`, a restart `restart_after` seconds of wall
-/// time later (none: it stays dead).
+/// A scheduled crash (`faults.crashes`): the service dies after its step kill_step - 1,
+/// before anything of step kill_step is written, and joins again at restart_step (none:
+/// it stays dead). Steps, so that a lockstep crash run is as exact as a clean one; in
+/// realtime the same steps fall at their wall-clock ticks (docs/faults.md).
 struct crash_spec {
-  std::string service;                 ///< "leader", "topology", "logger", "plant-<i>", "follower-<i>"
-  sim_duration at;                     ///< simulated time of the kill
-  std::optional<double> restart_after; ///< wall seconds from the kill to the restart
+  std::string service;                        ///< "leader", "topology", "logger", "plant-<i>", "follower-<i>"
+  sim_duration at;                            ///< simulated time of the kill (a whole number of steps)
+  std::optional<sim_duration> restart_after;  ///< simulated time from the kill to the restart
+  std::int64_t kill_step = 0;                 ///< at / time.step
+  std::optional<std::int64_t> restart_step;   ///< kill_step + restart_after / time.step
+  /// The steps it is down: [kill_step, restart_step).
+  [[nodiscard]] outage down() const { return {kill_step, restart_step}; }
 };
+/// The crash of `service` in `crashes` (one per service at most), or null.
+const crash_spec* crash_of(const std::vector<crash_spec>& crashes, const std::string& service);
+/// The outages of the leader, plants and followers of `crashes` (N followers), for the
+/// simulator (simulation_config::crashes).
+crash_schedule schedule_of(const std::vector<crash_spec>& crashes, std::size_t N);
 
 struct output_config {
   sim_duration sample_period = sim_duration::from_ns(10'000'000);  ///< trajectory.csv period
@@ -57,7 +67,7 @@ struct scenario {
   /// as lost (the peer is taken for dead until it sends again). Also a peer whose
   /// liveliness DDS reports lost is taken for dead at once.
   double lockstep_timeout = 10.0;
-  std::vector<crash_spec> crashes;  ///< faults.crashes, in time order
+  std::vector<crash_spec> crashes;  ///< faults.crashes, in time order (sim.crashes: their outages that move the arms)
   simulation_config sim;   ///< with every initial value resolved (random draws done)
   Eigen::MatrixXd P;       ///< Lyapunov weight: given in graph.P or computed
   bool P_given = false;
