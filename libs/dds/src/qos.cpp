@@ -121,4 +121,9 @@ qos& qos::resource_limits(std::int32_t max_samples, std::int32_t max_instances,
   return *this;
 }
 
+qos& qos::user_data(std::string_view bytes) {
+  dds_qset_userdata(qos_, bytes.data(), bytes.size());
+  return *this;
+}
+
 }  // namespace armada::dds

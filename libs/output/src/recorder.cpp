@@ -207,7 +207,9 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
       }
       crashes.push_back({{"service", c.service},
                          {"killed_at_s", c.at_s},
-                         {"restarted", c.down_s.has_value()},
+                         {"killed_at_step", c.killed_at_step},
+                         {"restarted", c.rejoined_at_step.has_value()},
+                         {"rejoined_at_step", c.rejoined_at_step ? json(*c.rejoined_at_step) : json(nullptr)},
                          {"down_s", c.down_s ? json(*c.down_s) : json(nullptr)},
                          {"detected", first.has_value()},
                          {"detected_after_s", first ? json(*first) : json(nullptr)},

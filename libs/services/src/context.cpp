@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 
@@ -96,8 +97,55 @@ dds::qos run_env::report_qos(std::int32_t depth) const {
 dds::qos run_env::fault_log_qos() const { return dds::qos().reliable(std::chrono::seconds(5)).keep_all(); }
 
 // ---------------------------------------------------------------------------------------
+std::optional<outage> run_env::outage_of(const std::string& service) const {
+  if (const crash_spec* c = crash_of(sc_.crashes, service)) return c->down();
+  return std::nullopt;
+}
+
+int run_env::incarnation_at(const std::string& service, std::int64_t k) const {
+  const std::optional<outage> o = outage_of(service);
+  return o && o->until && k >= *o->until ? 1 : 0;
+}
+
+std::vector<std::int64_t> run_env::restart_steps(const std::string& except) const {
+  std::vector<std::int64_t> out;
+  for (const crash_spec& c : sc_.crashes)
+    if (c.service != except && c.restart_step) out.push_back(*c.restart_step);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+namespace {
+/// "armada:NAME#N" -> (NAME, N); none for another tag (a reader that is not armada's).
+std::optional<std::pair<std::string, int>> parse_tag(const std::string& t) {
+  constexpr std::string_view prefix = "armada:";
+  const auto hash = t.rfind('#');
+  if (!t.starts_with(prefix) || hash == std::string::npos || hash < prefix.size()) return std::nullopt;
+  int n = 0;
+  const auto [p, ec] = std::from_chars(t.data() + hash + 1, t.data() + t.size(), n);
+  if (ec != std::errc() || p != t.data() + t.size()) return std::nullopt;
+  return std::pair{t.substr(prefix.size(), hash - prefix.size()), n};
+}
+}  // namespace
+
+bool run_context::readers_matched(const dds::writer_base& w, const std::string& topic, std::int64_t k) {
+  const topic_entry* t = cat().find_topic(topic);
+  if (!t) return true;
+  const std::vector<std::string> tags = w.matched_readers_user_data();
+  for (const std::string& r : t->readers) {
+    if (!env_->up(r, k)) continue;  // down by the schedule at k: not waited for
+    const int want = env_->incarnation_at(r, k);
+    const bool have = std::any_of(tags.begin(), tags.end(), [&](const std::string& tag) {
+      const auto p = parse_tag(tag);
+      return p && p->first == r && p->second >= want;
+    });
+    if (!have) return false;
+  }
+  return true;
+}
+
 run_context::run_context(run_env& env, std::string name, std::shared_ptr<spdlog::logger> log,
-                         boost::asio::any_io_executor executor, std::function<void(bool step_input)> on_data)
+                         boost::asio::any_io_executor executor, std::function<void(bool step_input)> on_data, int incarnation)
     : env_(&env),
       name_(std::move(name)),
       sender_(sender_of(name_)),
@@ -106,7 +154,9 @@ run_context::run_context(run_env& env, std::string name, std::shared_ptr<spdlog:
       pub_(pp_, partition_of(env.options())),
       sub_(pp_, partition_of(env.options())),
       executor_(std::move(executor)),
-      on_data_(std::move(on_data)) {
+      on_data_(std::move(on_data)),
+      incarnation_(incarnation),
+      tag_("armada:" + name_ + "#" + std::to_string(incarnation)) {
   const std::size_t n = sc().sim.followers.size();
   ee_topics_.resize(n);
   joint_topics_.resize(n);
@@ -258,6 +308,11 @@ armada_SampleHeader run_context::header(std::int64_t k) const {
 
 void run_context::event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related, double value,
                         std::uint64_t step, const std::string& peer) {
+  event_at(wall_now(), kind, text, related, value, step, peer);
+}
+
+void run_context::event_at(double wall, armada_ServiceEventKind kind, const std::string& text, std::uint32_t related, double value,
+                           std::uint64_t step, const std::string& peer) {
   if (kind == armada_EVENT_ERROR) log_->error("{}", text);
   else if (kind == armada_EVENT_WARNING || kind == armada_EVENT_DEADLINE_MISSED || kind == armada_EVENT_LIVELINESS_CHANGED ||
            kind == armada_EVENT_INPUT_LOST || kind == armada_EVENT_CRASH_INJECTED || kind == armada_EVENT_RESET)
@@ -272,7 +327,7 @@ void run_context::event(armada_ServiceEventKind kind, const std::string& text, s
   ev.value = value;
   std::snprintf(ev.service, sizeof ev.service, "%s", name_.c_str());
   std::snprintf(ev.peer, sizeof ev.peer, "%s", peer.c_str());
-  ev.wall_time = wall_now();
+  ev.wall_time = wall;
   try {
     events_->write(ev);
   } catch (const std::exception& e) {

@@ -37,6 +37,8 @@ public:
   void record(std::uint16_t channel, const armada_SampleHeader& h, std::span<const std::byte> cdr);
   /// Closes the open chunk if it is old enough (bounded loss if the logger is killed).
   void flush_if_due() { writer_.flush_if_due(); }
+  /// Closes the current chunk and writes it out now (readable up to here).
+  void flush_chunk() { writer_.flush(); }
   /// Writes the counts as metadata ("armada.recording") and closes the file. Idempotent.
   void finish();
   /// What was recorded, per topic and sender.

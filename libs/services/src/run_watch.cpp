@@ -16,6 +16,7 @@
 #include <iostream>
 #include <thread>
 
+#include "armada/services/host.hpp"
 #include "armada/services/orchestrator.hpp"
 #include "armada/services/wire.hpp"
 #include "service_sets.hpp"
@@ -81,10 +82,12 @@ public:
   bool here(const std::string& name) const {
     return std::find(plan_.services.begin(), plan_.services.end(), name) != plan_.services.end();
   }
-  /// Killed by the scenario and not yet restarted: its exit is no failure.
   bool error_told(const std::string& name) const { return errors_told_.count(name) > 0; }
-  bool crashed_on_purpose(const std::string& name) const {
-    return std::any_of(crashes_.begin(), crashes_.end(), [&](const pending_crash& p) { return p.spec.service == name && p.killed && !p.restarted; });
+  /// Exit status `st` of `name` is its crash schedule's (dead by it, and not restarted or
+  /// about to be): no failure, not the end of the run.
+  bool crashed_on_purpose(const std::string& name, std::optional<int> st) const {
+    return st == scheduled_crash_exit &&
+           std::any_of(crashes_.begin(), crashes_.end(), [&](const pending_crash& p) { return p.spec.service == name; });
   }
 
   /// Takes progress and events: simulated time, the realtime start, the logger's end, errors.
@@ -106,34 +109,37 @@ public:
     });
   }
 
-  /// Injected crashes (scenario faults.crashes): killed when the run reaches `at`,
-  /// restarted (as a restart) `restart_after` wall seconds later.
-  void inject_crashes(service_set& set) {
+  /// Scheduled crashes (scenario faults.crashes): each service dies by itself at its step
+  /// (exit status scheduled_crash_exit); here it is announced and, if the schedule says so,
+  /// started again at once as a restart, which joins exactly at its step.
+  void follow_crashes(service_set& set) {
     for (pending_crash& p : crashes_) {
       const std::string& name = p.spec.service;
-      if (!p.killed && sim_t_ >= p.spec.at.seconds() && !set.status(name)) {
-        set.kill(name);
-        p.killed = true;
-        p.killed_at = clock_type::now();
-        ctx_.event(armada_EVENT_CRASH_INJECTED, fmt::format("killed {} at t = {:.3f} s", name, sim_t_), 0, sim_t_, 0, name);
-        std::cerr << (tty_ ? "\r" : "") << "fault: killed " << name << " at t = " << std::fixed << std::setprecision(2) << sim_t_
-                  << " s" << (p.spec.restart_after ? "" : " (no restart)") << "\n";
-      }
-      if (p.killed && !p.restarted && p.spec.restart_after &&
-          clock_type::now() - p.killed_at >= std::chrono::duration<double>(p.spec.restart_after->seconds())) {
-        set.restart(name, start_epoch_);
-        p.restarted = true;
-        const double down = std::chrono::duration<double>(clock_type::now() - p.killed_at).count();
-        ctx_.event(armada_EVENT_RESTARTED, fmt::format("restarted {} after {:.3f} s", name, down), 0, down, 0, name);
-        std::cerr << (tty_ ? "\r" : "") << "fault: restarted " << name << " after " << std::setprecision(2) << down << " s\n";
-      }
+      if (p.killed || set.status(name) != scheduled_crash_exit) continue;
+      p.killed = true;
+      const double at = p.spec.at.seconds();
+      // Dated when it died (as far as this host saw it), so that detections count from then.
+      const double died = set.ended_at(name).value_or(std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
+      ctx_.event_at(died, armada_EVENT_CRASH_INJECTED,
+                    fmt::format("{} died by the crash schedule before step {} (t = {:.3f} s)", name, p.spec.kill_step, at), 0, at,
+                    static_cast<std::uint64_t>(p.spec.kill_step), name);
+      std::cerr << (tty_ ? "\r" : "") << "fault: killed " << name << " at step " << p.spec.kill_step << " (t = " << std::fixed
+                << std::setprecision(3) << at << " s) by the crash schedule" << (p.spec.restart_step ? "" : " (no restart)") << "\n";
+      if (!p.spec.restart_step) continue;
+      set.restart(name, start_epoch_);
+      p.restarted = true;
+      const double back = sim_time::at_step(*p.spec.restart_step, sc_.sim.step).seconds();
+      ctx_.event(armada_EVENT_RESTARTED, fmt::format("restarted {}: it rejoins at step {} (t = {:.3f} s)", name, *p.spec.restart_step, back), 0,
+                 p.spec.restart_after->seconds(), static_cast<std::uint64_t>(*p.spec.restart_step), name);
+      std::cerr << (tty_ ? "\r" : "") << "fault: restarted " << name << ": it rejoins at step " << *p.spec.restart_step << " (t = "
+                << back << " s)\n";
     }
   }
 
   /// Whether the run is over, and if a service failed (named on stderr).
   enum class verdict { running, ended, failed };
   verdict check(service_set& set, std::ostream& out) {
-    if (here("logger") && !crashed_on_purpose("logger") && set.status("logger")) return verdict::ended;
+    if (const auto st = set.status("logger"); here("logger") && st && !crashed_on_purpose("logger", st)) return verdict::ended;
     if (!here("logger") && logger_stopped_) {
       out << "the logger announced the end of the run: stopping the services of this host\n";
       return verdict::ended;
@@ -142,7 +148,7 @@ public:
     for (const std::string& name : plan_.services) {
       const std::optional<int> st = set.status(name);
       all_ended = all_ended && st.has_value();
-      if (st && *st != 0 && !crashed_on_purpose(name)) {
+      if (st && *st != 0 && !crashed_on_purpose(name, st)) {
         std::cerr << (tty_ ? "\n" : "") << "service " << name << " exited with status " << *st << " (see " << set.log_of(name).string()
                   << ")\n";
         failed = true;
@@ -170,7 +176,6 @@ private:
   struct pending_crash {
     crash_spec spec;
     bool killed = false, restarted = false;
-    clock_type::time_point killed_at{};
   };
   const run_command_options& o_;
   const scenario& sc_;
@@ -205,7 +210,7 @@ int final_code(service_set& set, const service_plan& plan, const run_watch& w, b
     const int st = set.status(name).value_or(0);
     if (name == "logger" && st == 5) {
       inexact = true;
-    } else if (st != 0 && st != 128 + SIGTERM && !w.crashed_on_purpose(name)) {
+    } else if (st != 0 && st != 128 + SIGTERM && !w.crashed_on_purpose(name, st)) {
       const std::string why = w.error_told(name) ? std::string() : last_error_in(set.log_of(name));
       std::cerr << "service " << name << " exited with status " << st << (why.empty() ? "" : ": " + why) << " (see "
                 << set.log_of(name).string() << ")\n";
@@ -245,7 +250,7 @@ int run_services(const run_command_options& o, const scenario& sc, const service
   int rc = 0;
   while (true) {
     watch.drain();
-    watch.inject_crashes(*set);
+    watch.follow_crashes(*set);
     if (const int sig = g_signal.load()) {  // SIGINT/SIGTERM to this process (nothing else in it handles them)
       std::cerr << (watch.tty() ? "\n" : "") << "interrupted (" << strsignal(sig) << "): stopping every service\n";
       set->stop_all(grace);

@@ -101,6 +101,10 @@ public:
     reap();
     return find(name).status;
   }
+  std::optional<double> ended_at(const std::string& name) override {
+    reap();
+    return find(name).ended;
+  }
   void kill(const std::string& name) override {
     child& c = find(name);
     if (c.status) return;
@@ -117,6 +121,7 @@ public:
     ++c.restarts;
     c.pid = spawn(c.exe, args, dir_ / "logs" / (c.name + ".restart-" + std::to_string(c.restarts) + ".log"), c.name);
     c.status.reset();
+    c.ended.reset();
   }
   /// SIGTERM to every running child, then SIGKILL to those still running after `grace`.
   void stop_all(std::chrono::milliseconds grace) override {
@@ -144,13 +149,17 @@ private:
     std::vector<std::string> args;
     pid_t pid = -1;
     std::optional<int> status;  // exit code, or 128 + signal
+    std::optional<double> ended;  // when its exit was seen [s since the epoch]
     int restarts = 0;
   };
   void reap() {
     for (auto& c : kids_) {
       if (c.status || c.pid <= 0) continue;
       int st = 0;
-      if (waitpid(c.pid, &st, WNOHANG) == c.pid) c.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      if (waitpid(c.pid, &st, WNOHANG) == c.pid) {
+        c.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+        c.ended = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+      }
     }
   }
   child& find(const std::string& name) {
@@ -176,9 +185,11 @@ public:
 
   std::optional<int> status(const std::string& name) override {
     if (killed_.count(name)) return 128 + SIGKILL;
+    if (host_->crashed(name)) return scheduled_crash_exit;
     if (ended_) return host_->failed(name) ? 4 : name == "logger" && rc_ != 4 ? rc_.load() : 0;
     return std::nullopt;
   }
+  std::optional<double> ended_at(const std::string& name) override { return host_->crashed_at(name); }
   void kill(const std::string& name) override {
     host_->kill(name);
     killed_.insert(name);

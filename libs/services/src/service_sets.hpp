@@ -18,6 +18,8 @@ public:
   virtual ~service_set() = default;
   /// The service's exit status once it ended (a code, or 128 + signal); none while it runs.
   virtual std::optional<int> status(const std::string& name) = 0;
+  /// When the service's last exit was seen [s since the Unix epoch]; none while it runs.
+  virtual std::optional<double> ended_at(const std::string& name) = 0;
   /// Stops the service abruptly, as a crash (SIGKILL, or its participant deleted).
   virtual void kill(const std::string& name) = 0;
   /// Starts a killed service again as a restart (it joins where the run is);

@@ -24,14 +24,15 @@ std::unique_ptr<component> make_component(run_context& ctx);
 /// Whether `w`, a writer of `topic`, is matched with every reader the catalog lists (in
 /// lockstep nothing may be written before: a volatile sample written before a reader
 /// matched would never reach it). Logs now and then while it waits.
+/// Readers are told apart by the tags they carry (run_context::readers_matched), at the
+/// step the context is asked for (its first step, or a step at which a reader rejoins).
 template <class W>
 bool all_readers_matched(run_context& ctx, const W& w, const std::string& topic) {
-  const std::size_t want = ctx.cat().reader_count(topic);
-  const std::size_t have = w.matched_count();
-  if (have >= want) return true;
+  if (ctx.readers_matched(w, topic, ctx.match_step())) return true;
   static thread_local steady_clock::time_point last_report{};
   if (steady_clock::now() - last_report > std::chrono::seconds(5)) {
-    ctx.log().info("waiting for {} readers of {} (have {})", want, topic, have);
+    ctx.log().info("waiting for the readers of {} at step {} ({} listed, {} matched)", topic, ctx.match_step(),
+                   ctx.cat().reader_count(topic), w.matched_count());
     last_report = steady_clock::now();
   }
   return false;

@@ -67,16 +67,18 @@ struct recording_info {
   std::vector<recorded_stream> streams;
 };
 
-/// One service crash of a DDS run (scenario faults.crashes) and who noticed it.
+/// One scheduled service crash of a DDS run (scenario faults.crashes) and who noticed it.
 struct crash_report {
   struct detection {
     std::string by;     ///< the service that noticed ("follower-2")
-    std::string how;    ///< "liveliness" (a writer's lease ran out) or "input_lost" (a lockstep input given up)
-    double after_s = 0; ///< wall seconds from the kill
+    std::string how;    ///< "liveliness" (a writer's lease ran out) or "input_lost" (an input down by the schedule, or given up)
+    double after_s = 0; ///< wall seconds from the kill (0 for one the schedule told before the death was seen)
   };
   std::string service;               ///< "plant-2"
   double at_s = 0;                   ///< simulated time of the kill
-  std::optional<double> down_s;      ///< wall seconds until the restart (none: not restarted)
+  std::int64_t killed_at_step = 0;   ///< it ran its steps up to this one - 1
+  std::optional<std::int64_t> rejoined_at_step;  ///< where its restart joined (none: not restarted)
+  std::optional<double> down_s;      ///< simulated seconds it was down (none: not restarted)
   std::vector<detection> detections; ///< first per (by, how), in time order
   double limit_s = 0;                ///< twice the configured lease: detection must come before
   std::vector<std::string> notes;    ///< what the others did (resets, rejoins)

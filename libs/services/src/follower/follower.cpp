@@ -56,7 +56,11 @@ public:
 
   std::optional<std::int64_t> join(const join_point& at) override {
     std::int64_t first = 0;
-    if (at.restart) {
+    if (at.scheduled) {
+      first = at.step;  // the crash schedule says where: nothing to wait for
+      ctx_.event(armada_EVENT_RESTARTED, fmt::format("follower {} restarted: resuming from step {} with its initial estimate", id_, first),
+                 id_, 0.0, static_cast<std::uint64_t>(first));
+    } else if (at.restart) {
       // Join where the run is: the first step at which every input has data (old steps of
       // the leader and the neighbours went by before this service subscribed).
       const auto patience = std::chrono::duration_cast<steady_clock::duration>(std::chrono::duration<double>(ctx_.sc().lockstep_timeout));
@@ -85,6 +89,7 @@ public:
 
   /// The plant went on without this controller (or restarted): join it there.
   std::optional<std::int64_t> resync(std::int64_t k) override {
+    if (!own_.expected(k)) return std::nullopt;  // its plant is down by the schedule: step on (the observer runs)
     if (own_.queue().has(static_cast<std::uint64_t>(k)) || !own_.skipped(k) || !own_.queue().oldest_step()) return std::nullopt;
     const auto to = static_cast<std::int64_t>(*own_.queue().oldest_step());
     if (to <= k) return std::nullopt;
@@ -93,10 +98,16 @@ public:
     return to;
   }
 
+  /// Step k runs the law when its plant sends the state of step k (by the crash
+  /// schedule); else only the leader observer, which needs the estimates and the leader.
   bool ready(std::int64_t k) override {
-    if (!own_.get(k) || !lists_.at(static_cast<std::uint64_t>(k))) return false;
-    bool ok = !uses_leader(k) || leader_->settled(k);
-    for_each_neighbour(k, [&](neighbour_in& nb, const neighbour&) { ok = ok && nb.ee.settled(k) && (!nb.est || nb.est->settled(k)); });
+    if (!lists_.at(static_cast<std::uint64_t>(k))) return false;
+    const bool law = own_.expected(k);
+    if (law && !own_.get(k)) return false;
+    bool ok = (!law && !node_.observes()) || !uses_leader(k) || leader_->settled(k);
+    for_each_neighbour(k, [&](neighbour_in& nb, const neighbour&) {
+      ok = ok && (!law || nb.ee.settled(k)) && (!nb.est || nb.est->settled(k));
+    });
     return ok;
   }
 
@@ -125,7 +136,7 @@ private:
       ests.emplace(f.ctx_, f.ctx_.estimate_topic(static_cast<int>(j)), f.ctx_.env().state_qos(), "leader estimate", 256);
       ests->watch("leader estimate of " + std::to_string(j), service_name("follower", static_cast<int>(j)));
       est.emplace(f.inputs_, "the leader estimate of follower " + std::to_string(j), service_name("follower", static_cast<int>(j)),
-                  "", [&f, j](std::int64_t k) { return f.lists_.lists(static_cast<std::uint64_t>(k), j); });
+                  "", [&f, j](std::int64_t k) { return f.lists_.lists(static_cast<std::uint64_t>(k), j); }, 0, written::ahead);
     }
     inbox<armada_EndEffectorState> ees;
     step_input<ee_payload> ee;
@@ -181,7 +192,7 @@ private:
 };
 
 void follower::step(std::int64_t k) {
-  const joint_payload* js = own_.get(k);
+  const joint_payload* js = own_.expected(k) ? own_.get(k) : nullptr;  // null: its plant is down (the schedule)
   const neighbour_lists::version* lv = lists_.at(static_cast<std::uint64_t>(k));
   if (lv != applied_) {
     node_.set_graph(lv->nbs, lv->b);
@@ -200,14 +211,19 @@ void follower::step(std::int64_t k) {
     if (const leader_sample* est = nb.est->get(k)) last_est_[j] = est->v;
     if (last_est_[j]) est_inbox_.push_back({n.weight, *last_est_[j]});
   });
-  const bool was_diverged = node_.diverged();
-  const controller_output& out = node_.compute(k, js->q, js->qd, js->diverged, samples_, L, leader_sent);
-  faults_.note(node_.offers(), k);
-  if (!was_diverged && node_.diverged_at() == k)
-    ctx_.event(armada_EVENT_ERROR, fmt::format("follower {} diverged at t = {} s", id_, sim_time::at_step(k, ctx_.sc().sim.step).seconds()),
-               id_, sim_time::at_step(k, ctx_.sc().sim.step).seconds(), static_cast<std::uint64_t>(k));
-  publish(k, out);
-  node_.adapt(ctx_.sc().sim.step);
+  if (js) {
+    const bool was_diverged = node_.diverged();
+    const controller_output& out = node_.compute(k, js->q, js->qd, js->diverged, samples_, L, leader_sent);
+    faults_.note(node_.offers(), k);
+    if (!was_diverged && node_.diverged_at() == k)
+      ctx_.event(armada_EVENT_ERROR,
+                 fmt::format("follower {} diverged at t = {} s", id_, sim_time::at_step(k, ctx_.sc().sim.step).seconds()), id_,
+                 sim_time::at_step(k, ctx_.sc().sim.step).seconds(), static_cast<std::uint64_t>(k));
+    publish(k, out);
+    node_.adapt(ctx_.sc().sim.step);
+  } else if (k % protocol::fault_log_period_steps == protocol::fault_log_period_steps - 1) {
+    faults_.flush(k);  // no law without its plant: no torque, no diagnostics, no adaptation
+  }
   // The observer's end of step k: v_i(k + 1), published for step k + 1 (it runs on after
   // the arm diverged: it keeps serving its neighbours).
   if (node_.observes() && k < ctx_.steps()) {

@@ -26,33 +26,49 @@ std::vector<link_incidents> incidents_of(std::span<const logged_event> events) {
   return out;
 }
 
-std::vector<crash_report> crashes_of(std::span<const logged_event> events, double limit_s) {
+std::vector<crash_report> crashes_of(std::span<const logged_event> events, double limit_s, double step_s) {
   std::vector<crash_report> out;
   for (const logged_event& kill : events) {
     if (kill.kind != armada_EVENT_CRASH_INJECTED) continue;
+    // The dying service's own event and the orchestrator's name the same crash (one per service).
+    if (std::any_of(out.begin(), out.end(), [&](const crash_report& c) { return c.service == kill.peer; })) continue;
+    double death = kill.wall;
+    for (const logged_event& e : events)
+      if (e.kind == armada_EVENT_CRASH_INJECTED && e.peer == kill.peer) death = std::min(death, e.wall);
     crash_report c;
     c.service = kill.peer;
     c.at_s = kill.value;
+    c.killed_at_step = static_cast<std::int64_t>(kill.step);
     c.limit_s = limit_s;
-    std::optional<double> restart_wall;
+    // Its restart: its own RESTARTED (or, for a plant, RESET) at a step after the kill.
+    std::optional<double> rejoin_wall;
     for (const logged_event& e : events) {
-      if (e.wall < kill.wall) continue;
-      if (e.kind == armada_EVENT_RESTARTED && e.peer == c.service && !restart_wall) {
-        restart_wall = e.wall;
-        c.down_s = e.value;
+      const bool own = e.service == c.service && ((e.kind == armada_EVENT_RESTARTED && e.peer.empty()) || e.kind == armada_EVENT_RESET);
+      if (own && static_cast<std::int64_t>(e.step) >= c.killed_at_step &&
+          (!c.rejoined_at_step || static_cast<std::int64_t>(e.step) < *c.rejoined_at_step)) {
+        c.rejoined_at_step = static_cast<std::int64_t>(e.step);
+        rejoin_wall = e.wall;
       }
-      const bool noticed = e.peer == c.service && (e.kind == armada_EVENT_LIVELINESS_CHANGED || e.kind == armada_EVENT_INPUT_LOST);
-      if (noticed && e.service != c.service && (!restart_wall || e.wall < *restart_wall)) {
+    }
+    if (c.rejoined_at_step) c.down_s = static_cast<double>(*c.rejoined_at_step - c.killed_at_step) * step_s;
+    for (const logged_event& e : events) {
+      const auto step = static_cast<std::int64_t>(e.step);
+      const bool before_rejoin_wall = !rejoin_wall || e.wall < *rejoin_wall;
+      const bool in_outage = step >= c.killed_at_step && (!c.rejoined_at_step || step < *c.rejoined_at_step);
+      const bool noticed = e.peer == c.service && e.service != c.service &&
+                           ((e.kind == armada_EVENT_LIVELINESS_CHANGED && e.wall >= death && before_rejoin_wall) ||
+                            (e.kind == armada_EVENT_INPUT_LOST && in_outage));
+      if (noticed) {
         const std::string how = e.kind == armada_EVENT_LIVELINESS_CHANGED ? "liveliness" : "input_lost";
         const bool known = std::any_of(c.detections.begin(), c.detections.end(),
                                        [&](const crash_report::detection& d) { return d.by == e.service && d.how == how; });
-        if (!known) c.detections.push_back({e.service, how, e.wall - kill.wall});
+        if (!known) c.detections.push_back({e.service, how, std::max(0.0, e.wall - death)});
       }
       // What the others did: the restarted service's reset and start, inputs from it back.
-      const bool own_restart = restart_wall && e.wall >= *restart_wall && e.service == c.service &&
+      const bool own_restart = rejoin_wall && e.wall >= *rejoin_wall && e.service == c.service &&
                                (e.kind == armada_EVENT_RESET || e.kind == armada_EVENT_STARTED || (e.kind == armada_EVENT_RESTARTED && e.peer.empty()));
-      if (own_restart || (e.kind == armada_EVENT_INPUT_RESUMED && e.peer == c.service))
-        c.notes.push_back(fmt::format("{} (+{:.3f} s)", e.text, e.wall - kill.wall));
+      const bool back = e.kind == armada_EVENT_INPUT_RESUMED && e.peer == c.service && c.rejoined_at_step && step >= *c.rejoined_at_step;
+      if (own_restart || back) c.notes.push_back(fmt::format("{} (+{:.3f} s)", e.text, e.wall - death));
     }
     out.push_back(std::move(c));
   }
@@ -78,7 +94,6 @@ exactness exactness_of(const exactness_facts& f) {
   x.steps_missing = static_cast<std::uint64_t>(std::max<std::int64_t>(0, want - f.steps_recorded));
   x.recording_gaps = f.recording_gaps;
   auto join = [](const std::vector<std::string>& v) { return fmt::format("{}", fmt::join(v, ", ")); };
-  if (!f.crashes.empty()) x.reasons.push_back("the scenario injects crashes (" + join(f.crashes) + ")");
   if (x.inputs_lost > 0)
     x.reasons.push_back(fmt::format("{} lockstep inputs were given up (their samples did not come), by {}", x.inputs_lost, join(losers)));
   if (x.steps_held > 0) x.reasons.push_back(fmt::format("{} steps were recorded with a stream held or missing", x.steps_held));

@@ -23,11 +23,12 @@ struct logged_event {
 /// resumed, from every service's events.
 std::vector<link_incidents> incidents_of(std::span<const logged_event> events);
 
-/// Per crash the orchestrator injected (EVENT_CRASH_INJECTED): when it was down, who
-/// noticed (a liveliness loss or a given-up input naming it, before its restart), and what
-/// the others did (its reset and restarted start, inputs from it resumed). `limit_s`: by
-/// when it must be noticed (twice the lease).
-std::vector<crash_report> crashes_of(std::span<const logged_event> events, double limit_s);
+/// Per scheduled crash (EVENT_CRASH_INJECTED, from the orchestrator once the service died):
+/// the steps it was down (from the kill to its own restart event), who noticed (a
+/// liveliness loss or an input down or given up naming it, from the kill's step on and
+/// before its restart), and what the others did (its reset and restarted start, inputs from
+/// it back). `limit_s`: by when it must be noticed (twice the lease); `step_s`: time.step.
+std::vector<crash_report> crashes_of(std::span<const logged_event> events, double limit_s, double step_s);
 
 /// What exactness is judged on.
 struct exactness_facts {
@@ -36,10 +37,10 @@ struct exactness_facts {
   std::uint64_t steps_held = 0;              ///< steps the logger recorded with a stream held
   std::int64_t first_step = 0, steps_recorded = 0, last_step = 0;  ///< what was recorded of 0..last_step
   std::uint64_t recording_gaps = 0;
-  std::vector<std::string> crashes;          ///< the scenario's injected crashes, described
 };
 /// A lockstep run is exact when no input was given up, every step was recorded from the
 /// samples of that step, no stream had a second writer and the run went to its end.
+/// Scheduled crashes are part of the scenario: they take nothing from exactness.
 exactness exactness_of(const exactness_facts& f);
 
 }  // namespace armada::svc

@@ -37,8 +37,10 @@ public:
   std::optional<std::int64_t> join(const join_point& at) override {
     if (!rec_) open(at.restart);
     if (!at.restart) return 0;
-    // A restart joins where the run is: the first step at which every stream has data.
-    const auto first = first_step_with_data(at, protocol::restart_patience, 0, [&](auto&& fn) { for_each_queue(fn); });
+    // A restart joins where the run is: by the crash schedule exactly there, else at the
+    // first step at which every stream has data.
+    const auto first =
+        at.scheduled ? std::optional(at.step) : first_step_with_data(at, protocol::restart_patience, 0, [&](auto&& fn) { for_each_queue(fn); });
     if (!first) return std::nullopt;
     first_step_ = *first;
     ctx_.event(armada_EVENT_RESTARTED, fmt::format("logger restarted: recording from step {}", first_step_), 0, 0.0,
@@ -70,16 +72,23 @@ public:
     ctx_.log().warn("stopped at step {} of {}: outputs cover the steps recorded so far", next_, K_);
     write_outputs();
   }
+  /// Dying by the schedule, it leaves what it recorded on disk, as its flushes would have
+  /// by now on a slower run: every row up to its last step, and run.mcap up to its last chunk.
+  void crash() override {
+    if (!rec_) return;
+    rec_->flush();
+    if (mcap_) mcap_->flush_chunk();
+  }
   void housekeeping() override { flush_if_due(); }
   int exit_code() const override { return exit_code_; }
 
 private:
   /// Step k need not wait for this stream: its sample of step k is in, its sender is past
-  /// k (it restarted), or it is given up; and there is a value to record (a torque may be
+  /// k (it restarted), it is given up or down by the crash schedule; and there is a value to record (a torque may be
   /// missing: a follower without inputs published none, and its plant held nothing).
   template <class P>
   static bool stream_ready(step_input<P>& in, const std::optional<P>& last, std::int64_t k, bool needs_value) {
-    const bool settled = in.has(k) || in.skipped(k) || in.lost(k);
+    const bool settled = in.has(k) || in.skipped(k) || in.lost(k) || !in.expected(k);
     return settled && (!needs_value || last || in.held(k));
   }
   /// The value recorded for a stream at step k: its sample of the step, or the newest
@@ -88,7 +97,7 @@ private:
   static bool take_value(step_input<P>& in, std::optional<P>& last, std::int64_t k) {
     const P* v = in.held(k);
     if (v) last = *v;
-    return v && in.fresh(k);
+    return (v && in.fresh(k)) || !in.expected(k);
   }
   template <class F>
   void for_each_queue(F&& fn) {
@@ -164,6 +173,7 @@ void logger::open(bool restart) {
 }
 
 void logger::step(std::int64_t k) {
+  // A stream down by the crash schedule is held as simulate holds it: that is exact.
   bool exact = take_value(lq_, last_leader_, k);
   for (auto& r : robots_)
     exact = take_value(r->jq, r->last_joint, k) & take_value(r->eq, r->last_ee, k) & take_value(r->tq, r->last_torque, k) & exact;
@@ -222,8 +232,8 @@ bool logger::finish(steady_clock::duration waited) {
   auto missing = [&](const char* topic, auto&& has) {
     std::vector<std::string> out;
     if (const topic_entry* t = ctx_.cat().find_topic(topic))
-      for (const std::string& w : t->writers)
-        if (w != "logger" && !ctx_.peer_lost(w) && !has(w)) out.push_back(w);
+      for (const std::string& w : t->writers)  // (a service down at the end by the schedule sends nothing)
+        if (w != "logger" && !ctx_.peer_lost(w) && ctx_.env().up(w, K_) && !has(w)) out.push_back(w);
     return out;
   };
   const auto no_report = missing("ServiceReport", [&](const std::string& w) { return reports_.accounts.count(w) > 0; });
@@ -257,10 +267,10 @@ void logger::write_outputs() {
   write_summary((dir_ / "summary.json").string(), ctx_.sc(), rec_->statistics(), info);
   ctx_.event(armada_EVENT_STOPPED, fmt::format("logger wrote {} steps in {:.3f} s", next_, wall), 0, wall,
              static_cast<std::uint64_t>(next_));
-  // 0: complete (and exact, in lockstep); 3: stopped early; 5: complete but a lockstep run
-  // that is not exact (for a reason other than the crashes the scenario injects).
+  // 0: complete (and exact, in lockstep: scheduled crashes included); 3: stopped early;
+  // 5: complete but a lockstep run that is not exact.
   if (next_ <= K_) exit_code_ = 3;
-  else if (info.exact && !info.exact->exact && ctx_.sc().crashes.empty()) exit_code_ = 5;
+  else if (info.exact && !info.exact->exact) exit_code_ = 5;
   if (info.exact && !info.exact->exact)
     for (const std::string& r : info.exact->reasons) ctx_.log().warn("not exact: {}", r);
 }

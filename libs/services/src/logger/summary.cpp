@@ -22,7 +22,7 @@ run_info assemble_run_info(const run_facts& f) {
     info.deadline_missed = missed;
   }
   info.incidents = incidents_of(r.log);
-  info.crashes = crashes_of(r.log, 2 * f.ctx.options().lease);
+  info.crashes = crashes_of(r.log, 2 * f.ctx.options().lease, sc.sim.step.seconds());
   // Links in the order simulate lists them: per follower, the leader link, then by neighbour.
   for (std::size_t i = 1; i <= N; ++i) {
     const std::string suffix = "->" + std::to_string(i);
@@ -45,15 +45,14 @@ run_info assemble_run_info(const run_facts& f) {
   if (sc.mode == time_mode::lockstep) {
     exactness_facts x;
     x.reports = info.services;
-    for (const std::string& s : service_names(static_cast<int>(N)))
-      if (s != "logger") x.expected.push_back(s);
+    for (const std::string& s : service_names(static_cast<int>(N)))  // not those the schedule leaves dead at the end
+      if (s != "logger" && f.ctx.env().up(s, K)) x.expected.push_back(s);
     x.steps_held = f.steps_held;
     x.first_step = f.first_step;
     x.steps_recorded = info.steps;
     x.last_step = K;
     if (f.recording)
       for (const recorded_stream& s : f.recording->streams) x.recording_gaps += s.gaps;
-    for (const crash_spec& c : sc.crashes) x.crashes.push_back(fmt::format("{} at {} s", c.service, c.at.seconds()));
     info.exact = exactness_of(x);
   }
   return info;

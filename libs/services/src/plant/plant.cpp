@@ -56,9 +56,11 @@ public:
 
   void step(std::int64_t k) override {
     if (k > first_) {
-      const torque_payload* tau = torque_.get(k);
-      if (!tau || !torque_.fresh(k)) ++late_;
-      if (!tau && torque_.lost(k)) ++off_steps_;
+      // No torque was sent by the crash schedule (its controller is down): torque off.
+      const bool sent = torque_.expected(k);
+      const torque_payload* tau = sent ? torque_.get(k) : nullptr;
+      if (sent && (!tau || !torque_.fresh(k))) ++late_;
+      if (!tau && (!sent || torque_.lost(k))) ++off_steps_;
       if (!tau) tau = &torque_off_;
       const sim_time t = sim_time::at_step(k, ctx_.sc().sim.step);
       if (node_.step(tau->tau, tau->diverged, ctx_.sc().sim.step, ctx_.sc().sim.substep) == plant_node::outcome::diverged)

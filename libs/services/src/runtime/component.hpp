@@ -38,6 +38,8 @@ struct join_point {
   std::int64_t step = 0;
   /// How long join() has been asked (a restart waits a bounded time for data).
   steady_clock::duration waited{};
+  /// A restart by the crash schedule: `step` is exactly where it rejoins (nothing to learn).
+  bool scheduled = false;
   /// Realtime: the run's start [s since the Unix epoch], which the leader announces.
   std::optional<double> start_epoch;
 };
@@ -69,6 +71,10 @@ public:
   virtual void step(std::int64_t k) = 0;
   virtual bool finish(steady_clock::duration waited) = 0;
   virtual void stop() {}
+  /// It dies now by the crash schedule, as a killed process would: nothing more is written
+  /// (no reports, no stop event); only what a process flushes as it goes is kept (the
+  /// logger's rows of the steps it recorded).
+  virtual void crash() {}
   /// Now and then while it waits (every protocol::idle_period): flush outputs.
   virtual void housekeeping() {}
   /// Realtime: how many steps ran on an older sample of an input (late inputs).

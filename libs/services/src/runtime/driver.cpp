@@ -4,12 +4,17 @@
 
 #include "runtime/protocol.hpp"
 
+#include <algorithm>
+
 namespace armada::svc {
 
 bool driver::lifecycle(slot& s, const std::function<join_point()>& where) {
   const auto now = steady_clock::now();
   if (s.st == slot::state::preparing) {
+    // Its writers must reach the readers of its first step (0, or where it rejoins).
+    if (const auto j = scheduled_join(s)) s.ctx->set_match_step(j->step);
     if (!s.c->prepare()) return false;
+    s.matched_at = s.ctx->match_step();
     s.st = slot::state::joining;
     s.since = now;
   }
@@ -18,6 +23,7 @@ bool driver::lifecycle(slot& s, const std::function<join_point()>& where) {
     if (at.step < 0) return false;  // where the run is is not known yet
     at.restart = s.restart;
     at.waited = now - s.since;
+    if (at.scheduled) s.ctx->set_match_step(at.step);
     const std::optional<std::int64_t> first = s.c->join(at);
     if (!first) return false;
     s.next = *first;
@@ -27,12 +33,37 @@ bool driver::lifecycle(slot& s, const std::function<join_point()>& where) {
   return s.st == slot::state::running;
 }
 
+bool driver::dies_before(slot& s, std::int64_t k) {
+  if (s.restart || !s.crash || k != s.crash->from) return false;
+  h_.crash(s);
+  return true;
+}
+
+bool driver::rejoined_readers_matched(slot& s, std::int64_t k) {
+  if (k <= s.matched_at || !std::binary_search(s.rejoins.begin(), s.rejoins.end(), k)) return true;
+  s.ctx->set_match_step(k);
+  if (!s.c->prepare()) return false;
+  s.matched_at = k;
+  return true;
+}
+
+std::optional<join_point> driver::scheduled_join(const slot& s) const {
+  if (!s.restart || !s.crash || !s.crash->until) return std::nullopt;
+  join_point at;
+  at.restart = true;
+  at.scheduled = true;
+  at.step = *s.crash->until;
+  return at;
+}
+
 void driver::run_steps(slot& s) {
   component& c = *s.c;
   input_set& in = c.inputs();
   const std::int64_t last = c.last_step();
   while (s.next <= last) {
     const std::int64_t k = s.next;
+    if (dies_before(s, k)) return;
+    if (!rejoined_readers_matched(s, k)) break;
     in.seen(k);
     if (const auto to = c.resync(k)) {
       s.next = *to;

@@ -34,7 +34,12 @@ struct slot {
   std::atomic<bool> again{false};          // data came during its own poll: poll once more
   std::atomic<int> waiters{0};             // threads blocked on m (the executor: it must not starve)
   std::atomic<state> st{state::preparing};
+  std::atomic<bool> crashed{false};        // died by its crash schedule (until restarted)
+  std::atomic<double> crashed_wall{0.0};   // ... at this time [s since the Unix epoch]
   std::int64_t next = 0;                   // the next step to run
+  std::optional<outage> crash;             // its scheduled crash (faults.crashes), if any
+  std::vector<std::int64_t> rejoins;       // steps at which other services rejoin (sorted)
+  std::int64_t matched_at = 0;             // the last step at which its writers were checked (rejoins)
   std::int64_t steps_run = 0;
   steady_clock::time_point since{};        // when the current state began
   steady_clock::time_point progressed{};   // when the last step ran (or the state began)
@@ -58,6 +63,9 @@ struct host_view {
   /// Runs `fn` on service `s` under its mutex, unless it is dead; an exception marks the
   /// service failed (named in the log) and stops the host.
   std::function<void(slot&, const std::function<void()>&)> guarded;
+  /// Service `s` dies by its crash schedule, now (called under its mutex): its process
+  /// exits, or, beside others in one process, its participant is deleted.
+  std::function<void(slot&)> crash;
 };
 
 class driver {
@@ -88,6 +96,13 @@ protected:
   void poll_at(slot& s, steady_clock::time_point at);
   /// Reports a step that waits longer than the run's deadline, at most once per deadline.
   void report_stall(slot& s, steady_clock::time_point now);
+  /// The crash schedule before step k: true if `s` dies here (after its step k - 1).
+  bool dies_before(slot& s, std::int64_t k);
+  /// Before step k: where a reader service rejoins at k (the crash schedule), every
+  /// writer of `s` must be matched with its new incarnation first (prepare() again, at k).
+  bool rejoined_readers_matched(slot& s, std::int64_t k);
+  /// A scheduled restart's join point at step `k` (none if `s` has no scheduled restart).
+  std::optional<join_point> scheduled_join(const slot& s) const;
   host_view h_;
 };
 

@@ -4,6 +4,7 @@
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 #include <sys/prctl.h>
+#include <unistd.h>
 
 #include <boost/asio/post.hpp>
 #include <boost/asio/signal_set.hpp>
@@ -35,7 +36,8 @@ struct component_host::impl {
       slots.emplace_back().name = name;
     }
     if (slots.empty()) throw input_error("no services to run");
-    const host_view view{io, env, start_epoch, [this](slot& s, const std::function<void()>& fn) { guarded(s, fn); }};
+    const host_view view{io, env, start_epoch, [this](slot& s, const std::function<void()>& fn) { guarded(s, fn); },
+                         [this](slot& s) { crash(s); }};
     drv = env.lockstep() ? make_lockstep_driver(view) : make_realtime_driver(view);
     for (slot& s : slots) create(s, env.options().restart);
   }
@@ -119,7 +121,12 @@ struct component_host::impl {
   void create(slot& s, bool restart) {
     s.restart = restart;
     s.log = make_log(s);
-    s.ctx = std::make_unique<run_context>(env, s.name, s.log, io.get_executor(), on_data(s));
+    const int incarnation = s.restarts + (env.options().restart ? 1 : 0);
+    s.ctx = std::make_unique<run_context>(env, s.name, s.log, io.get_executor(), on_data(s), incarnation);
+    s.crash = env.outage_of(s.name);
+    s.rejoins = env.restart_steps(s.name);
+    s.matched_at = 0;
+    s.crashed = false;
     s.c = make_component(*s.ctx);
     s.c->inputs().set_policy(drv->policy());
     s.batched = !s.c->phase();
@@ -133,6 +140,27 @@ struct component_host::impl {
     s.lateness_us.clear();
     s.since = s.progressed = steady_clock::now();
     s.st = slot::state::preparing;
+  }
+
+  /// Service `s` dies by its crash schedule (under its mutex, from its driver): what it
+  /// wrote of its last step is delivered, then it ends as a SIGKILL would end it: a
+  /// process of its own exits at once; beside others its participant is deleted without
+  /// the end-of-run protocol.
+  void crash(slot& s) {
+    const sim_time at = sim_time::at_step(s.next, env.sc().sim.step);
+    s.ctx->event(armada_EVENT_CRASH_INJECTED, fmt::format("{} dies by the crash schedule before step {}", s.name, s.next), 0, at.seconds(),
+                 static_cast<std::uint64_t>(s.next), s.name);
+    s.c->crash();
+    static_cast<void>(dds_wait_for_acks(s.ctx->pub().get(), DDS_MSECS(500)));
+    s.log->flush();
+    if (hopt.exit_on_crash && slots.size() == 1) _exit(scheduled_crash_exit);
+    s.st = slot::state::dead;
+    s.crashed_wall = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    s.crashed = true;
+    boost::asio::post(io, [this, &s] {
+      std::lock_guard lock(s.m);
+      destroy(s);
+    });
   }
 
   /// Deletes the service's DDS entities (its participant last), as a crash leaves them.
@@ -279,6 +307,7 @@ void component_host::restart(const std::string& service) {
     slot& s = p_->find(service);
     std::lock_guard lock(s.m);
     ++s.restarts;
+    p_->destroy(s);  // (a crash has deleted it already)
     p_->create(s, true);
     boost::asio::post(p_->io, [this, &s] { p_->guarded(s, [this, &s] { p_->drv->poll(s); }); });
   });
@@ -288,6 +317,18 @@ bool component_host::failed(const std::string& service) const {
   for (const slot& s : p_->slots)
     if (s.name == service) return s.st == slot::state::failed;
   return false;
+}
+
+bool component_host::crashed(const std::string& service) const {
+  for (const slot& s : p_->slots)
+    if (s.name == service) return s.crashed.load();
+  return false;
+}
+
+std::optional<double> component_host::crashed_at(const std::string& service) const {
+  for (const slot& s : p_->slots)
+    if (s.name == service && s.crashed.load()) return s.crashed_wall.load();
+  return std::nullopt;
 }
 
 bool component_host::finished(const std::string& service) const {

@@ -35,6 +35,7 @@ int host_main(int argc, char** argv, const std::string& program) {
     h.services.push_back(program == "plant" || program == "follower" ? service_name(program, o.id) : program);
   }
   spdlog::set_pattern("[%H:%M:%S.%e] [" + (program == "host" ? std::string("host") : h.services.front()) + "] [%l] %v");
+  h.exit_on_crash = h.services.size() == 1;  // a process of one service dies with it
   try {
     component_host host(o, h);
     return host.run();

@@ -6,8 +6,10 @@
 
 namespace armada::svc {
 
-std::size_t input_set::add(std::string what, std::string peer, std::string upstream, missing_fn missing, newest_fn newest) {
+std::size_t input_set::add(std::string what, std::string peer, std::string upstream, missing_fn missing, newest_fn newest,
+                           down_fn down) {
   input in;
+  in.down = std::move(down);
   in.what = std::move(what);
   in.peer = std::move(peer);
   in.upstream = std::move(upstream);
@@ -17,6 +19,10 @@ std::size_t input_set::add(std::string what, std::string peer, std::string upstr
   return inputs_.size() - 1;
 }
 
+std::optional<outage> input_set::outage_of(const std::string& service) const {
+  return service.empty() ? std::nullopt : ctx_->env().outage_of(service);
+}
+
 bool input_set::any_lost(std::int64_t k) const {
   if (lost_now_ > 0) return true;
   return std::any_of(inputs_.begin(), inputs_.end(), [k](const input& in) { return in.late_at == k; });
@@ -24,6 +30,16 @@ bool input_set::any_lost(std::int64_t k) const {
 
 void input_set::seen(std::int64_t k) {
   for (input& in : inputs_) {
+    // The crash schedule: the same steps in every run, never a loss.
+    if (in.down && in.down(k) != in.scheduled_down) {
+      in.scheduled_down = !in.scheduled_down;
+      if (in.scheduled_down)
+        ctx_->event(armada_EVENT_INPUT_LOST, fmt::format("{}: {} is down by the crash schedule from step {}", ctx_->name(), in.what, k), 0,
+                    0.0, static_cast<std::uint64_t>(k), in.peer);
+      else
+        ctx_->event(armada_EVENT_INPUT_RESUMED, fmt::format("{}: {} is back at step {} (the crash schedule)", ctx_->name(), in.what, k),
+                    0, static_cast<double>(k), static_cast<std::uint64_t>(k), in.peer);
+    }
     const std::optional<std::uint64_t> newest = in.newest();
     if (newest) in.newest_seen = std::max(in.newest_seen.value_or(0), *newest);
     if (in.late_at && *in.late_at < k) in.late_at.reset();

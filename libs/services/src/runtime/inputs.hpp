@@ -8,6 +8,11 @@
 /// it takes (a service that starts late is not dead). Without crashes nothing is ever
 /// lost, and lockstep stays exact.
 ///
+/// A scheduled crash (faults.crashes) is no loss: every service knows the schedule, so a
+/// step need not wait for a peer that is down by it; such an input is "down by the
+/// schedule" at that step (EVENT_INPUT_LOST and EVENT_INPUT_RESUMED say when, at the same
+/// steps in every run) and never counts as lost, so the run stays exact.
+///
 /// The driver sets the policy: lockstep gives up after `time.lockstep_timeout` and an
 /// input stays lost until it is back; realtime (for a service that runs on its data, the
 /// logger) waits at most a few periods for a step and gives up for that step only.
@@ -17,6 +22,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "armada/crashes.hpp"
 
 namespace armada::svc {
 
@@ -36,14 +43,19 @@ public:
   /// newest step it has queued.
   using missing_fn = std::function<bool(std::int64_t)>;
   using newest_fn = std::function<std::optional<std::uint64_t>()>;
+  /// `down(k)`: the input is one of step k, but its sender sends nothing for it by the
+  /// crash schedule.
+  using down_fn = std::function<bool(std::int64_t)>;
 
   explicit input_set(run_context& ctx) : ctx_(&ctx) {}
+  /// The crash schedule's outage of `service` (none for an empty name or no crash).
+  std::optional<outage> outage_of(const std::string& service) const;
   void set_policy(policy p) { policy_ = p; }
   bool exact() const { return policy_.exact; }
 
   /// `what` names the stream in events, `peer` the service that writes it; `upstream`: a
   /// service the peer itself depends on (a controller whose plant died sends nothing).
-  std::size_t add(std::string what, std::string peer, std::string upstream, missing_fn missing, newest_fn newest);
+  std::size_t add(std::string what, std::string peer, std::string upstream, missing_fn missing, newest_fn newest, down_fn down = {});
   std::size_t size() const { return inputs_.size(); }
 
   /// Input i counts as lost at step k (its term is missing, the step need not wait).
@@ -53,7 +65,8 @@ public:
   }
   bool any_lost(std::int64_t k) const;
   /// Step k is next: lost inputs that sent a sample newer than any before the loss, of
-  /// step k - 1 or later, are back.
+  /// step k - 1 or later, are back; inputs that go down or come back by the crash schedule
+  /// at k say so.
   void seen(std::int64_t k);
   /// Step k has waited `stalled`: marks as lost the inputs missing at step k whose peer
   /// DDS reports dead, or all missing ones once `stalled` exceeds the policy's limit.
@@ -63,6 +76,7 @@ public:
   /// a cheap test for the step path.
   bool may_give_up(clock::duration stalled) const;
 
+  /// Inputs given up (not those down by the crash schedule) and back again.
   std::uint64_t lost_count() const { return lost_events_; }
   std::uint64_t resumed_count() const { return resumed_events_; }
 
@@ -71,6 +85,8 @@ private:
     std::string what, peer, upstream;
     missing_fn missing;
     newest_fn newest;
+    down_fn down;
+    bool scheduled_down = false;  // down by the crash schedule at the last step seen
     bool lost = false;
     std::optional<std::int64_t> late_at;  // non-sticky policy: given up for this step only
     std::optional<std::uint64_t> newest_seen, newest_when_lost;

@@ -27,13 +27,24 @@ public:
 
   void idle(slot& s) override {
     poll(s);
+    if (s.st == slot::state::dead) return;
     s.c->housekeeping();
     if (s.st == slot::state::running) report_stall(s, steady_clock::now());
+    // A service without steps (the topology) dies by its schedule once the run is there.
+    if (s.c->last_step() < 0 && s.st != slot::state::preparing && s.progress && s.crash && !s.restart &&
+        s.progress->recorded() >= s.crash->from)
+      h_.crash(s);
   }
 
 private:
-  /// A restart joins at the steps the logger recorded last (waiting a little for news).
+  /// A restart joins at the steps the logger recorded last (waiting a little for news);
+  /// a scheduled one exactly where the schedule says (a service without steps once the
+  /// run is there).
   join_point where(slot& s) {
+    if (auto j = scheduled_join(s)) {
+      if (s.c->last_step() < 0 && (!s.progress || s.progress->recorded() < j->step)) j->step = -1;
+      return *j;
+    }
     join_point at;
     if (!s.restart || !s.progress) return at;
     const std::int64_t recorded = s.progress->recorded();
@@ -44,8 +55,8 @@ private:
 
   bool may_step(slot& s, std::int64_t k) override {
     if (!s.progress) return true;  // the logger itself: it makes the progress
-    if (k <= s.progress->last() + protocol::progress_window) return true;
-    if (k <= s.progress->recorded() + protocol::progress_window) return true;
+    if (k <= window_base(s.progress->last()) + protocol::progress_window) return true;
+    if (k <= window_base(s.progress->recorded()) + protocol::progress_window) return true;
     // Beyond the window only while the logger is gone, at pace_without_logger x real time.
     if (s.progress->since_news() < timeout_ && !s.ctx->peer_lost("logger")) return false;
     const auto now = steady_clock::now();
@@ -57,7 +68,18 @@ private:
     return false;
   }
 
+  /// The steps recorded, for the progress window: once the logger's scheduled crash
+  /// falls within the window, nothing of its down steps will ever be recorded, so the
+  /// window counts from its rejoin (where every writer waits for it, see run_steps).
+  std::int64_t window_base(std::int64_t recorded) const {
+    if (logger_down_ && recorded + protocol::progress_window >= logger_down_->from && logger_down_->until &&
+        recorded < *logger_down_->until)
+      return *logger_down_->until;
+    return recorded;
+  }
+
   steady_clock::duration timeout_, paced_period_;
+  std::optional<outage> logger_down_ = h_.env.outage_of("logger");
 };
 
 }  // namespace

@@ -43,8 +43,13 @@ public:
 
   void idle(slot& s) override {
     poll(s);
+    if (s.st == slot::state::dead) return;
     s.c->housekeeping();
     if (s.st == slot::state::running && !s.c->phase()) report_stall(s, steady_clock::now());
+    // A service without steps (the topology) dies by its schedule at the tick of its step.
+    if (s.c->last_step() < 0 && s.st != slot::state::preparing && s.crash && !s.restart && h_.start_epoch &&
+        steady_clock::now() >= steady_start() + period_ * s.crash->from)
+      h_.crash(s);
   }
 
 private:
@@ -83,9 +88,15 @@ private:
       return at;
     }
     if (!s.restart) return at;
-    // A restart joins at the first tick that is not yet due.
+    // A restart joins at the first tick that is not yet due; a scheduled one not before
+    // the tick of its step (restart_after at the run's real-time factor).
     const auto t0 = steady_start(), now = steady_clock::now();
     at.step = now <= t0 ? 0 : (now - t0) / period_ + 1;
+    if (const auto j = scheduled_join(s)) {
+      if (s.c->last_step() < 0 && now < t0 + period_ * j->step) at.step = -1;  // not yet (no ticks to wait at)
+      else at.step = std::max(at.step, j->step);
+      at.scheduled = true;
+    }
     return at;
   }
 
@@ -107,6 +118,8 @@ private:
     s.lateness_us.push_back(std::chrono::duration<double, std::micro>(steady_clock::now() - due).count());
     s.c->drain();
     const std::int64_t k = s.next;
+    if (dies_before(s, k)) return;
+    s.c->inputs().seen(k);
     if (s.c->ready(k)) {
       s.c->step(k);
       ++s.steps_run;

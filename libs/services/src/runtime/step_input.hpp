@@ -11,20 +11,27 @@
 
 namespace armada::svc {
 
+/// When its sender writes the sample a step uses: at that step (states, torques), or one
+/// step ahead and at its join (a leader estimate v_j(k) is written at j's step k - 1).
+enum class written { at_step, ahead };
+
 template <class P>
 class step_input {
 public:
   /// `relevant(k)`: whether it is an input of step k at all (a follower's neighbour only
   /// while the topology lists it); unset: always. `lag`: step k uses the sample of step
   /// k - lag (a plant's step k integrates with the torque of step k - 1); every `k` below
-  /// is the service's step.
+  /// is the service's step. `peer` sends nothing while the crash schedule has it down, nor
+  /// while `upstream` is down (a controller runs no law without its plant's state).
   step_input(input_set& set, std::string what, std::string peer, std::string upstream = {},
-             std::function<bool(std::int64_t)> relevant = {}, int lag = 0)
-      : set_(&set), lag_(lag) {
+             std::function<bool(std::int64_t)> relevant = {}, int lag = 0, written when = written::at_step)
+      : set_(&set), lag_(lag), when_(when), peer_down_(set.outage_of(peer)), upstream_down_(set.outage_of(upstream)) {
+    auto is_input = [relevant](std::int64_t k) { return !relevant || relevant(k); };
     index_ = set.add(
-        std::move(what), std::move(peer), std::move(upstream),
-        [this, relevant = std::move(relevant)](std::int64_t k) { return (!relevant || relevant(k)) && missing(k); },
-        [this] { return q_.newest_step(); });
+        std::move(what), std::move(peer), std::move(upstream), [this, is_input](std::int64_t k) { return is_input(k) && missing(k); },
+        [this] { return q_.newest_step(); },
+        peer_down_ || upstream_down_ ? input_set::down_fn([this, is_input](std::int64_t k) { return is_input(k) && !expected(k); })
+                                     : input_set::down_fn{});
   }
   step_input(const step_input&) = delete;
   step_input& operator=(const step_input&) = delete;
@@ -52,16 +59,28 @@ public:
   }
   /// Whether the sample of step k (k - lag) is queued.
   bool has(std::int64_t k) const { return k >= lag_ && q_.has(static_cast<std::uint64_t>(k - lag_)); }
-  /// Step k lacks this input's sample, and will get it (its sender is not past k).
-  bool missing(std::int64_t k) const { return k >= lag_ && !has(k) && !skipped(k); }
+  /// Step k lacks this input's sample, and will get it (its sender sends it by the crash
+  /// schedule and is not past k).
+  bool missing(std::int64_t k) const { return k >= lag_ && expected(k) && !has(k) && !skipped(k); }
   bool lost(std::int64_t k) const { return set_->lost(index_, k); }
+  /// Whether its sender writes the sample of step k, by the crash schedule.
+  bool expected(std::int64_t k) const {
+    if (k < lag_) return false;
+    const std::int64_t s = k - lag_;
+    if (when_ == written::ahead) return joins_at(peer_down_, s) || up_at(peer_down_, s - 1);
+    return up_at(peer_down_, s) && up_at(upstream_down_, s);
+  }
   /// Step k need not wait for it: its sample is there (as the policy reads it), its
-  /// sender is past k, or it is given up.
-  bool settled(std::int64_t k) { return (set_->exact() ? has(k) : held(k) != nullptr) || skipped(k) || lost(k); }
+  /// sender is past k, it is given up, or its sender is down by the crash schedule.
+  bool settled(std::int64_t k) {
+    return (set_->exact() ? has(k) : held(k) != nullptr) || skipped(k) || lost(k) || !expected(k);
+  }
 
 private:
   input_set* set_;
   int lag_;
+  written when_;
+  std::optional<outage> peer_down_, upstream_down_;
   std::size_t index_ = 0;
   step_queue<P> q_;
 };

@@ -20,8 +20,11 @@ public:
   std::optional<double> phase() const override { return std::nullopt; }
   std::int64_t last_step() const override { return -1; }  // no steps: it publishes once, at its start
   bool prepare() override { return true; }
-  std::optional<std::int64_t> join(const join_point&) override {
+  std::optional<std::int64_t> join(const join_point& at) override {
     publish();
+    if (at.restart)
+      ctx_.event(armada_EVENT_RESTARTED, fmt::format("topology restarted at step {}: neighbour lists published again", at.step), 0, 0.0,
+                 static_cast<std::uint64_t>(std::max<std::int64_t>(0, at.step)));
     return 0;
   }
   void drain() override {}

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <string_view>
 
 namespace armada::dds {
 
@@ -56,6 +57,9 @@ public:
   qos& partition(const std::string& name);
   /// Publisher/subscriber partitions (several names).
   qos& partitions(std::span<const std::string> names);
+  /// USER_DATA: opaque bytes that discovery carries to the matched peers (they read them
+  /// with `writer_base::matched_readers_user_data`). Not part of matching.
+  qos& user_data(std::string_view bytes);
   /// Resource limits; DDS_LENGTH_UNLIMITED (-1) for no limit.
   qos& resource_limits(std::int32_t max_samples, std::int32_t max_instances,
                        std::int32_t max_samples_per_instance);

@@ -9,6 +9,8 @@
 #include <dds/dds.h>
 
 #include <chrono>
+#include <string>
+#include <vector>
 #include <cstddef>
 
 namespace armada::dds {
@@ -26,6 +28,10 @@ public:
   void flush();
   /// Number of currently matched readers. Throws `armada::dds::error`.
   [[nodiscard]] std::size_t matched_count() const;
+  /// The USER_DATA of every matched reader (qos::user_data; empty for a reader without),
+  /// one entry per reader. Allocates: for start-up and rare checks, not the step loop.
+  /// Throws `armada::dds::error`.
+  [[nodiscard]] std::vector<std::string> matched_readers_user_data() const;
   /// Polls (1 ms period) until at least `n` readers are matched; false on timeout.
   /// For start-up and tests, not for the step loop. Throws `armada::dds::error`.
   [[nodiscard]] bool wait_for_matched(std::size_t n, std::chrono::nanoseconds timeout) const;

@@ -106,6 +106,17 @@ public:
   /// step waits before it is reported.
   std::chrono::nanoseconds deadline() const;
 
+  /// The scheduled crash of `service` (faults.crashes), or none.
+  std::optional<outage> outage_of(const std::string& service) const;
+  /// Whether `service` is up at step k by the crash schedule (every service is, without one).
+  bool up(const std::string& service, std::int64_t k) const { return up_at(outage_of(service), k); }
+  /// The incarnation of `service` that runs at step k: 0 before its scheduled restart, 1
+  /// from it (a service crashes at most once).
+  int incarnation_at(const std::string& service, std::int64_t k) const;
+  /// The steps at which a service restarts by the schedule, other than `except`'s: a
+  /// writer of that service's inputs waits there until it has joined.
+  std::vector<std::int64_t> restart_steps(const std::string& except) const;
+
 private:
   service_options opt_;
   scenario sc_;
@@ -137,8 +148,10 @@ public:
   /// on the writing thread, for a writer in this process): it must be short and must not
   /// call into DDS. Status changes (liveliness, deadlines) run on `executor`.
   /// Throws armada::dds::error.
+  /// `incarnation`: 0 for a service's first start, n after its n-th restart; every reader
+  /// carries "armada:NAME#N" as USER_DATA, so that writers know whom they are matched with.
   run_context(run_env& env, std::string name, std::shared_ptr<spdlog::logger> log, boost::asio::any_io_executor executor,
-              std::function<void(bool step_input)> on_data);
+              std::function<void(bool step_input)> on_data, int incarnation = 0);
   ~run_context();
   run_context(const run_context&) = delete;
   run_context& operator=(const run_context&) = delete;
@@ -154,6 +167,22 @@ public:
   std::uint64_t run_id() const { return env_->run_id(); }
   std::int64_t steps() const { return env_->steps(); }
   bool observer() const { return env_->observer(); }
+
+  int incarnation() const { return incarnation_; }
+  /// The USER_DATA of this service's readers: "armada:NAME#INCARNATION".
+  const std::string& reader_tag() const { return tag_; }
+  /// The reader QoS `q` with this service's tag (every reader a service makes uses it).
+  dds::qos tagged(const dds::qos& q) const { return dds::qos(q).user_data(tag_); }
+  /// Whether writer `w` of `topic` is matched with every reader the catalog lists, in the
+  /// incarnation that runs at step `k` (services down at k by the crash schedule are not
+  /// waited for; an unscheduled restart counts as any later incarnation). A lockstep
+  /// writer checks this before its first write and before each step at which a reader
+  /// service rejoins: a volatile sample written before a reader matched never reaches it.
+  bool readers_matched(const dds::writer_base& w, const std::string& topic, std::int64_t k);
+  /// The step that readers_matched() is asked for by all_readers_matched (services.hpp):
+  /// the service's first step, or a step at which a peer rejoins.
+  void set_match_step(std::int64_t k) { match_step_ = k; }
+  std::int64_t match_step() const { return match_step_; }
 
   dds::participant& participant() { return pp_; }
   dds::publisher& pub() { return pub_; }
@@ -182,6 +211,9 @@ public:
   /// Publishes a ServiceEvent and logs it.
   void event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related = 0, double value = 0.0,
              std::uint64_t step = 0, const std::string& peer = {});
+  /// The same, for something that happened at `wall` [s since the Unix epoch], not now.
+  void event_at(double wall, armada_ServiceEventKind kind, const std::string& text, std::uint32_t related = 0, double value = 0.0,
+                std::uint64_t step = 0, const std::string& peer = {});
   /// Publishes the logger's progress on RunProgress (EVENT_INFO, "progress", step = k,
   /// value = t [s]) without logging it.
   void progress(std::int64_t k, double t);
@@ -256,6 +288,9 @@ private:
   std::vector<std::optional<dds::topic<armada_LeaderState>>> estimate_topics_;
   boost::asio::any_io_executor executor_;
   std::function<void(bool step_input)> on_data_;
+  int incarnation_ = 0;
+  std::string tag_;
+  std::int64_t match_step_ = 0;
   std::atomic<std::uint64_t> deadline_missed_{0};
   std::atomic<bool> streams_ended_{false};
   intake_counts intake_;

@@ -16,6 +16,11 @@
 
 namespace armada::svc {
 
+/// The exit status of a service process that died by its crash schedule
+/// (faults.crashes): what tells `armada run` that the death was the scenario's, not a
+/// real crash (a SIGKILL from outside is 128 + 9, and a failure).
+inline constexpr int scheduled_crash_exit = 86;
+
 struct host_options {
   std::vector<std::string> services;  ///< as in armada::service_names(); each at most once
   /// Empty: every service logs to stderr; else each to LOG_DIR/<service>.log (a restart to
@@ -24,6 +29,10 @@ struct host_options {
   /// Handle SIGINT/SIGTERM itself (a process of its own); else the caller calls
   /// request_stop().
   bool handle_signals = true;
+  /// A service that dies by its crash schedule ends this process (_exit with
+  /// scheduled_crash_exit, as abruptly as a SIGKILL): for a process of one service. Else
+  /// (several services in one process) its participant is deleted.
+  bool exit_on_crash = false;
 };
 
 class component_host {
@@ -56,6 +65,10 @@ public:
   /// Whether the service failed (an exception in one of its calls: logged, and sent as an
   /// EVENT_ERROR naming what failed, e.g. the file and the OS error of a full disk).
   bool failed(const std::string& service) const;
+  /// Thread-safe: whether the service died by its crash schedule (and was not restarted since).
+  bool crashed(const std::string& service) const;
+  /// When it died by its crash schedule [s since the Unix epoch], if it did.
+  std::optional<double> crashed_at(const std::string& service) const;
 
   const run_env& env() const;
 

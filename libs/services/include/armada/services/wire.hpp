@@ -64,7 +64,7 @@ public:
   /// (not so for events, whose step is only informative).
   inbox(run_context& ctx, dds::topic<T>& tp, const dds::qos& q, std::string name, std::size_t capacity = 64,
         bool ordered = true)
-      : ctx_(&ctx), name_(std::move(name)), reader_(ctx.sub(), tp, q), buf_(capacity), ordered_(ordered) {}
+      : ctx_(&ctx), name_(std::move(name)), reader_(ctx.sub(), tp, ctx.tagged(q)), buf_(capacity), ordered_(ordered) {}
 
   /// Called with every valid sample and its wire bytes before any check (a recorder
   /// keeps everything, rejected samples too). Set it before the first drain.
