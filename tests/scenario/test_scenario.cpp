@@ -112,8 +112,8 @@ TEST(Scenario, CrashesParseInTimeOrderWithTheLockstepTimeout) {
   const auto pos = text.find("duration: 0.5}");
   ASSERT_NE(pos, std::string::npos);
   text.replace(pos, 14, "duration: 0.5, lockstep_timeout: 1.5}");
-  text += "\nfaults:\n  crashes:\n    - {service: follower-2, at: 0.3}\n    - {service: plant-1, at: 0.1, restart_after: 0.25}\n"
-          "    - {service: logger, at: 0.2, restart_after: 0.3}\n";
+  text += "\nfaults:\n  crashes:\n    - {service: follower-2, at: 0.47}\n    - {service: plant-1, at: 0.1, restart_after: 0.25}\n"
+          "    - {service: logger, at: 0.36, restart_after: 0.1}\n";
   scenario sc = parse_scenario(text, "crashes.yaml");
   EXPECT_DOUBLE_EQ(sc.lockstep_timeout, 1.5);
   ASSERT_EQ(sc.crashes.size(), 3u);
@@ -125,6 +125,7 @@ TEST(Scenario, CrashesParseInTimeOrderWithTheLockstepTimeout) {
   EXPECT_EQ(sc.crashes[0].kill_step, per_s / 10);
   EXPECT_EQ(sc.crashes[0].restart_step, per_s / 10 + per_s / 4);
   EXPECT_EQ(sc.crashes[1].service, "logger");
+  EXPECT_EQ(sc.crashes[1].restart_step, per_s * 46 / 100);
   EXPECT_EQ(sc.crashes[2].service, "follower-2");
   EXPECT_FALSE(sc.crashes[2].restart_after.has_value());
   EXPECT_FALSE(sc.crashes[2].restart_step.has_value());
@@ -142,7 +143,7 @@ TEST(Scenario, CrashesParseInTimeOrderWithTheLockstepTimeout) {
   EXPECT_FALSE(up_at(sc.sim.crashes.plant(0), per_s / 10));
   EXPECT_TRUE(joins_at(sc.sim.crashes.plant(0), per_s / 10 + per_s / 4));
   // --duration may not cut a crash off.
-  EXPECT_THROW(override_duration(sc, 0.31), input_error);
+  EXPECT_THROW(override_duration(sc, 0.45), input_error);
   EXPECT_NO_THROW(override_duration(sc, 0.5));
 }
 
@@ -294,7 +295,7 @@ INSTANTIATE_TEST_SUITE_P(Files, BadScenario, ::testing::ValuesIn(bad_files()),
 // Pinned on purpose: adding a malformed file raises the count, removing one lowers it; a
 // file that no test would read (another extension, a subfolder, an unreferenced model)
 // fails below.
-constexpr std::size_t kMalformedScenarios = 129;  // *.yaml, each a Files/BadScenario test
+constexpr std::size_t kMalformedScenarios = 136;  // *.yaml, each a Files/BadScenario test
 constexpr std::size_t kMalformedModels = 11;      // *.xml, each the model of some *.yaml
 
 TEST(Scenario, EveryMalformedFileIsExercised) {

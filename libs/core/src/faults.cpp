@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace armada {
 
@@ -10,11 +11,9 @@ namespace {
 // Stream ids of the links' random streams (stream_seed(seed, kind_id, from << 32 | to)).
 constexpr std::uint64_t neighbour_stream = 0xFA017'0001;
 constexpr std::uint64_t leader_stream = 0xFA017'0002;
-
-std::uint64_t link_seed(std::uint64_t seed, link_kind k, int from, int to) {
-  return stream_seed(seed, k == link_kind::neighbour ? neighbour_stream : leader_stream,
-                     (static_cast<std::uint64_t>(from) << 32) | static_cast<std::uint32_t>(to));
-}
+constexpr std::uint64_t joint_stream = 0xFA017'0003;
+constexpr std::uint64_t torque_stream = 0xFA017'0004;
+constexpr std::uint64_t estimate_stream = 0xFA017'0005;
 
 /// Standard normal by Box–Muller from our own uniform draws (std::normal_distribution is
 /// implementation-defined, so it would differ between standard libraries).
@@ -25,6 +24,41 @@ double standard_normal(rng& r) {
 }
 
 }  // namespace
+
+std::uint64_t link_seed(std::uint64_t seed, link_kind k, int from, int to) {
+  std::uint64_t stream = neighbour_stream;
+  switch (k) {
+    case link_kind::neighbour: stream = neighbour_stream; break;
+    case link_kind::leader: stream = leader_stream; break;
+    case link_kind::joint: stream = joint_stream; break;
+    case link_kind::torque: stream = torque_stream; break;
+    case link_kind::estimate: stream = estimate_stream; break;
+  }
+  return stream_seed(seed, stream, (static_cast<std::uint64_t>(from) << 32) | static_cast<std::uint32_t>(to));
+}
+
+const char* to_string(link_kind k) {
+  switch (k) {
+    case link_kind::neighbour: return "end_effector";
+    case link_kind::leader: return "leader";
+    case link_kind::joint: return "joint";
+    case link_kind::torque: return "torque";
+    case link_kind::estimate: return "estimate";
+  }
+  return "?";
+}
+
+std::string link_name(link_kind k, int from, int to) {
+  const std::string i = std::to_string(to);
+  switch (k) {
+    case link_kind::neighbour: return std::to_string(from) + "->" + i;
+    case link_kind::leader: return "leader->" + i;
+    case link_kind::joint: return "joint->" + i;
+    case link_kind::torque: return "torque->" + i;
+    case link_kind::estimate: return "estimate " + std::to_string(from) + "->" + i;
+  }
+  return "?";
+}
 
 const char* to_string(missing_policy p) {
   switch (p) {
@@ -51,8 +85,14 @@ bool link_selector::matches(link_kind k, int from_id, int to_id) const {
     case group::all: return true;
     case group::neighbours: return k == link_kind::neighbour;
     case group::leader: return k == link_kind::leader;
+    case group::plant: return k == link_kind::joint || k == link_kind::torque;
+    case group::joint: return k == link_kind::joint;
+    case group::torque: return k == link_kind::torque;
+    case group::estimates: return k == link_kind::estimate;
     case group::one:
-      return (from == 0 ? k == link_kind::leader : k == link_kind::neighbour && from == from_id) && to == to_id;
+      if (kind == link_kind::neighbour || kind == link_kind::leader)
+        return (from == 0 ? k == link_kind::leader : k == link_kind::neighbour && from == from_id) && to == to_id;
+      return k == kind && from == from_id && to == to_id;
   }
   return false;
 }
@@ -109,55 +149,83 @@ follower_links::follower_links(int id, const fault_config& faults, const missing
       faults_(&faults),
       missing_(missing),
       step_(step),
-      leader_filter_(faults.fault_of(link_kind::leader, 0, id), link_seed(faults.seed, link_kind::leader, 0, id), step) {
-  leader_inbox_.reserve(static_cast<std::size_t>(faults.fault_of(link_kind::leader, 0, id).max_delay_steps(step) + 2));
-}
+      leader_(faults, link_kind::leader, 0, id, step),
+      joint_(faults, link_kind::joint, id, id, step),
+      joint_faulty_(faults.fault_of(link_kind::joint, id, id).any()) {}
 
 follower_links::nb_link& follower_links::neighbour_link(int j) {
   auto it = links_.find(j);
-  if (it == links_.end()) {
-    const link_fault f = faults_->fault_of(link_kind::neighbour, j, id_);
-    it = links_.emplace(j, nb_link{link_filter(f, link_seed(faults_->seed, link_kind::neighbour, j, id_), step_), {}}).first;
-    it->second.inbox.reserve(static_cast<std::size_t>(f.max_delay_steps(step_) + 2));
-  }
+  if (it == links_.end()) it = links_.emplace(j, nb_link(*faults_, link_kind::neighbour, j, id_, step_)).first;
   return it->second;
 }
 
-follower_links::outcome follower_links::offer_leader(std::int64_t s, const leader_sample& L) {
-  const std::uint64_t cut = leader_filter_.stats().cut;
-  const auto a = leader_filter_.arrival_step(s);
-  if (a) leader_inbox_.push(s, *a, L);
-  return {a ? std::optional<std::int64_t>(*a - s) : std::nullopt, leader_filter_.stats().cut != cut};
+follower_links::est_link& follower_links::estimate_link(int j) {
+  auto it = estimates_.find(j);
+  if (it == estimates_.end()) it = estimates_.emplace(j, est_link(*faults_, link_kind::estimate, j, id_, step_)).first;
+  return it->second;
 }
 
+follower_links::outcome follower_links::offer_leader(std::int64_t s, const leader_sample& L) { return leader_.offer(s, L); }
+
 follower_links::outcome follower_links::offer_neighbour(int j, std::int64_t s, const Eigen::Vector2d& x, const Eigen::Vector2d& xd) {
-  nb_link& l = neighbour_link(j);
-  const std::uint64_t cut = l.filter.stats().cut;
-  const auto a = l.filter.arrival_step(s);
-  if (a) l.inbox.push(s, *a, ee{x, xd});
-  return {a ? std::optional<std::int64_t>(*a - s) : std::nullopt, l.filter.stats().cut != cut};
+  return neighbour_link(j).offer(s, ee{x, xd});
+}
+
+follower_links::outcome follower_links::offer_joint(std::int64_t s, const joint_sample& js) {
+  if (joint_faulty_) return joint_.offer(s, js);
+  joint_offered_ = &js;  // (the caller keeps it until joint() of this step)
+  return {0, false};
+}
+
+follower_links::outcome follower_links::offer_estimate(int j, std::int64_t s, const exo_vector& v) { return estimate_link(j).offer(s, v); }
+
+const follower_links::leader_input& follower_links::leader(std::int64_t k) {
+  if (k == leader_k_) return leader_in_;
+  leader_k_ = k;
+  leader_in_.present = leader_.at(k, missing_, step_) != nullptr;
+  if (const leader_sample* L = leader_.inbox.latest()) leader_in_.sample = *L;
+  return leader_in_;
 }
 
 follower_links::leader_input follower_links::inputs(std::int64_t k, std::span<const neighbour> nbs,
                                                    std::vector<neighbour_state>& out) {
   out.clear();
-  for (const neighbour& nb : nbs) {
-    nb_link& l = neighbour_link(nb.index + 1);
-    if (const ee* e = l.inbox.at(k, missing_, step_)) out.push_back({nb.weight, e->x, e->xd});
-    else ++l.filter.stats().missing_steps;
+  for (const neighbour& nb : nbs)
+    if (const ee* e = neighbour_link(nb.index + 1).at(k, missing_, step_)) out.push_back({nb.weight, e->x, e->xd});
+  return leader(k);
+}
+
+const joint_sample* follower_links::joint(std::int64_t k) {
+  if (!joint_faulty_) return std::exchange(joint_offered_, nullptr);
+  if (k != joint_k_) {
+    joint_k_ = k;
+    joint_in_ = joint_.at(k, missing_, step_);
   }
-  leader_input in;
-  in.present = leader_inbox_.at(k, missing_, step_) != nullptr;
-  if (!in.present) ++leader_filter_.stats().missing_steps;
-  if (const leader_sample* L = leader_inbox_.latest()) in.sample = *L;
-  return in;
+  return joint_in_;
+}
+
+void follower_links::estimates(std::int64_t k, std::span<const neighbour> nbs, std::vector<neighbour_estimate>& out) {
+  out.clear();
+  for (const neighbour& nb : nbs)
+    if (const exo_vector* v = estimate_link(nb.index + 1).at(k, missing_, step_)) out.push_back({nb.weight, *v});
 }
 
 std::vector<std::pair<std::string, link_stats>> follower_links::stats() const {
   std::vector<std::pair<std::string, link_stats>> s;
-  s.emplace_back("leader->" + std::to_string(id_), leader_filter_.stats());
-  for (const auto& [j, l] : links_) s.emplace_back(std::to_string(j) + "->" + std::to_string(id_), l.filter.stats());
+  s.emplace_back(link_name(link_kind::leader, 0, id_), leader_.filter.stats());
+  for (const auto& [j, l] : links_) s.emplace_back(link_name(link_kind::neighbour, j, id_), l.filter.stats());
+  // The plant link and the estimate links only where a rule gives them a fault.
+  if (joint_faulty_) s.emplace_back(link_name(link_kind::joint, id_, id_), joint_.filter.stats());
+  for (const auto& [j, l] : estimates_)
+    if (faults_->fault_of(link_kind::estimate, j, id_).any()) s.emplace_back(link_name(link_kind::estimate, j, id_), l.filter.stats());
   return s;
+}
+
+plant_links::plant_links(int id, const fault_config& faults, const missing_data& missing, sim_duration step)
+    : id_(id), missing_(missing), step_(step), torque_(faults, link_kind::torque, id, id, step) {}
+
+std::vector<std::pair<std::string, link_stats>> plant_links::stats() const {
+  return {{link_name(link_kind::torque, id_, id_), torque_.filter.stats()}};
 }
 
 }  // namespace armada

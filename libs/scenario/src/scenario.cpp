@@ -519,7 +519,7 @@ plant_spec parse_plant(const field& f) {
 }
 
 follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::Vector2d& gravity, double kp, int expected_id) {
-  f.allow_keys({"id", "links", "friction", "controller", "initial", "missing_data", "plant"});
+  f.allow_keys({"id", "links", "friction", "controller", "initial", "missing_data", "missing_torque", "plant"});
   follower_setup s;
   const field idf = f["id"];
   const std::int64_t id = idf.as_int();
@@ -574,12 +574,16 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
   const field th = init["theta_hat"];
   if (th.is_scalar() && th.node().Scalar() == "true_parameters") s.theta_hat0 = theta;
   else s.theta_hat0 = parse_initial_vector(th, model.num_params(), stream_seed(seed, uid, 3));
-  if (auto m = f.optional("missing_data")) {
-    m->allow_keys({"policy", "max_age"});
-    s.missing.policy = static_cast<missing_policy>((*m)["policy"].as_choice({"hold", "age_limit", "drop"}));
-    if (s.missing.policy == missing_policy::age_limit) s.missing.max_age = (*m)["max_age"].as_duration();
-    else if (m->has("max_age")) (*m)["max_age"].fail("only with policy: age_limit");
-  }
+  auto missing = [](const field& m) {
+    m.allow_keys({"policy", "max_age"});
+    missing_data d;
+    d.policy = static_cast<missing_policy>(m["policy"].as_choice({"hold", "age_limit", "drop"}));
+    if (d.policy == missing_policy::age_limit) d.max_age = m["max_age"].as_duration();
+    else if (m.has("max_age")) m["max_age"].fail("only with policy: age_limit");
+    return d;
+  };
+  if (auto m = f.optional("missing_data")) s.missing = missing(*m);
+  if (auto m = f.optional("missing_torque")) s.missing_torque = missing(*m);
   return s;
 }
 
@@ -696,11 +700,23 @@ std::vector<crash_spec> parse_crashes(const field& f, int n_followers, sim_durat
                                              " s while the topology is down (from " + num(top->at.seconds()) + " s" +
                                              (top->restart_after ? " to " + num((top->at + *top->restart_after).seconds()) + " s" : "") +
                                              "): a restarted follower needs the topology's neighbour lists");
+  // A restarted logger has only what it receives: a stream that is down when it rejoins
+  // would have nothing to record (the value to hold was sent before it came back).
+  if (const crash_spec* lg = crash_of(out, "logger"))
+    for (std::size_t i = 0; i < out.size(); ++i)
+      if (out[i].service != "logger" && out[i].service != "topology" && lg->restart_step && out[i].down().contains(*lg->restart_step)) {
+        const std::size_t at = static_cast<std::size_t>(std::find_if(out.begin(), out.end(), [](const crash_spec& c) { return c.service == "logger"; }) - out.begin());
+        where[at]["restart_after"].fail_value("the logger rejoins at t = " + num((lg->at + *lg->restart_after).seconds()) + " s while " +
+                                              out[i].service + " is down (from " + num(out[i].at.seconds()) + " s" +
+                                              (out[i].restart_after ? " to " + num((out[i].at + *out[i].restart_after).seconds()) + " s" : "") +
+                                              "): it would have nothing of " + out[i].service + " to record");
+      }
   std::stable_sort(out.begin(), out.end(), [](const crash_spec& a, const crash_spec& b) { return a.at < b.at; });
   return out;
 }
 
-fault_config parse_faults(const field& f, std::uint64_t seed, int n_followers, const Eigen::MatrixXd& adjacency, sim_duration duration) {
+fault_config parse_faults(const field& f, std::uint64_t seed, int n_followers, const Eigen::MatrixXd& adjacency, sim_duration duration,
+                          bool observer) {
   f.allow_keys({"seed", "links", "leader_silent", "crashes"});
   fault_config fc;
   fc.seed = seed;
@@ -716,22 +732,44 @@ fault_config parse_faults(const field& f, std::uint64_t seed, int n_followers, c
       links->fail("has " + std::to_string(links->size()) + " rules, at most " + std::to_string(limits::max_fault_rules) + " are allowed");
     for (std::size_t i = 0; i < links->size(); ++i) {
       const field r = links->at(i);
-      r.allow_keys({"links", "from", "to", "delay", "jitter", "loss", "gilbert_elliott", "down"});
+      r.allow_keys({"links", "from", "to", "stream", "delay", "jitter", "loss", "gilbert_elliott", "down"});
       fault_rule rule;
       if (r.has("links")) {
-        if (r.has("from") || r.has("to")) r["links"].fail("give either links: (a group) or from: + to: (one link)");
-        rule.links.which = static_cast<link_selector::group>(r["links"].as_choice({"all", "neighbours", "leader"}));
+        if (r.has("from") || r.has("to") || r.has("stream"))
+          r["links"].fail("give either links: (a group) or from: + to: (one link, with its stream:)");
+        using g = link_selector::group;
+        static constexpr g groups[] = {g::all, g::neighbours, g::leader, g::plant, g::joint, g::torque, g::estimates};
+        rule.links.which = groups[r["links"].as_choice({"all", "neighbours", "leader", "plant", "joint", "torque", "estimates"})];
+        if (rule.links.which == g::estimates && !observer)
+          r["links"].fail_value("no leader estimates travel without the leader observer (controller.leader_observer)");
       } else {
         rule.links.which = link_selector::group::one;
-        const std::int64_t from = r["from"].as_int(), to = r["to"].as_int();
-        if (from < 0 || from > n_followers) r["from"].fail_value("must be 0 (the leader) or a follower id 1.." + std::to_string(n_followers));
+        static constexpr link_kind streams[] = {link_kind::neighbour, link_kind::estimate, link_kind::joint, link_kind::torque};
+        const link_kind stream = r.has("stream") ? streams[r["stream"].as_choice({"end_effector", "estimate", "joint", "torque"})]
+                                                 : link_kind::neighbour;
+        rule.links.kind = stream;
+        const std::int64_t to = r["to"].as_int();
         if (to < 1 || to > n_followers) r["to"].fail_value("must be a follower id 1.." + std::to_string(n_followers));
-        if (from == to) r["to"].fail_value("a link goes from one follower to another");
-        if (from > 0 && !(adjacency(to - 1, from - 1) > 0))
-          r.fail("follower " + std::to_string(to) + " does not receive follower " + std::to_string(from) +
-                 " in the initial graph (a_ij = 0): the rule would only matter after a topology change");
-        rule.links.from = static_cast<int>(from);
-        rule.links.to = static_cast<int>(to);
+        if (stream == link_kind::joint || stream == link_kind::torque) {
+          // A robot's own link: plant i's joint state to follower i, or follower i's torque to plant i.
+          if (r.has("from") && r["from"].as_int() != to)
+            r["from"].fail_value("a " + std::string(to_string(stream)) + " link joins robot " + std::to_string(to) +
+                                 "'s plant and controller: give to: only (or from: equal to to:)");
+          rule.links.from = rule.links.to = static_cast<int>(to);
+        } else {
+          const std::int64_t from = r["from"].as_int();
+          if (stream == link_kind::estimate && !observer)
+            r["stream"].fail_value("no leader estimates travel without the leader observer (controller.leader_observer)");
+          if (from < (stream == link_kind::estimate ? 1 : 0) || from > n_followers)
+            r["from"].fail_value(stream == link_kind::estimate ? "must be a follower id 1.." + std::to_string(n_followers)
+                                                               : "must be 0 (the leader) or a follower id 1.." + std::to_string(n_followers));
+          if (from == to) r["to"].fail_value("a link goes from one follower to another");
+          if (from > 0 && !(adjacency(to - 1, from - 1) > 0))
+            r.fail("follower " + std::to_string(to) + " does not receive follower " + std::to_string(from) +
+                   " in the initial graph (a_ij = 0): the rule would only matter after a topology change");
+          rule.links.from = static_cast<int>(from);
+          rule.links.to = static_cast<int>(to);
+        }
       }
       rule.fault = parse_link_fault(r, duration);
       fc.rules.push_back(std::move(rule));
@@ -757,12 +795,18 @@ void check_fault_limits(const simulation_config& cfg) {
                         " s) must be shorter than time.duration (" + num(cfg.duration.seconds()) + " s)");
     return lf.max_delay_steps(cfg.step) + 2;  // what the receiver reserves (faults.cpp)
   };
+  const bool observer = !cfg.followers.empty() && cfg.followers.front().observer.has_value();
   std::int64_t in_flight = 0;
   for (int i = 1; i <= n; ++i) {
-    in_flight += steps_of(cfg.faults.fault_of(link_kind::leader, 0, i), "leader->" + std::to_string(i));
+    for (const link_kind k : {link_kind::leader, link_kind::joint, link_kind::torque}) {
+      const int from = k == link_kind::leader ? 0 : i;
+      in_flight += steps_of(cfg.faults.fault_of(k, from, i), link_name(k, from, i));
+    }
     for (int j = 1; j <= n && used.rows() == n; ++j)
-      if (used(i - 1, j - 1) > 0.0)
-        in_flight += steps_of(cfg.faults.fault_of(link_kind::neighbour, j, i), std::to_string(j) + "->" + std::to_string(i));
+      if (used(i - 1, j - 1) > 0.0) {
+        in_flight += steps_of(cfg.faults.fault_of(link_kind::neighbour, j, i), link_name(link_kind::neighbour, j, i));
+        if (observer) in_flight += steps_of(cfg.faults.fault_of(link_kind::estimate, j, i), link_name(link_kind::estimate, j, i));
+      }
   }
   if (in_flight > limits::max_samples_in_flight)
     throw input_error("the delays would hold up to " + std::to_string(in_flight) + " samples in flight over all links (at most " +
@@ -906,7 +950,8 @@ void parse_document(const YAML::Node& root, scenario& sc, std::optional<std::uin
   // faults added later (armada sweep) draw as they would from the file.
   sc.sim.faults.seed = stream_seed(sc.seed, 0xFA0175);
   if (auto fs = top.optional("faults")) {
-    sc.sim.faults = parse_faults(*fs, stream_seed(sc.seed, 0xFA0175), static_cast<int>(N), sc.sim.adjacency, sc.sim.duration);
+    const bool observer = !sc.sim.followers.empty() && sc.sim.followers.front().observer.has_value();
+    sc.sim.faults = parse_faults(*fs, stream_seed(sc.seed, 0xFA0175), static_cast<int>(N), sc.sim.adjacency, sc.sim.duration, observer);
     with_field(fs->has("links") ? (*fs)["links"] : *fs, [&] { check_fault_limits(sc.sim); });
     if (auto cr = fs->optional("crashes")) {
       sc.crashes = parse_crashes(*cr, static_cast<int>(N), sc.sim.step, sc.sim.duration);

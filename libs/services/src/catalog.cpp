@@ -59,6 +59,7 @@ catalog::catalog(const scenario& sc) {
   f.realtime = sc.mode == time_mode::realtime;
   f.listens = [&sim](int i, int j) { return listens(sim, i, j); };
   f.reads_leader = [&sim](int i) { return reads_leader(sim, i); };
+  f.torque_faults = [&sim](int i) { return sim.faults.fault_of(link_kind::torque, i, i).any(); };
   build(f);
 }
 
@@ -68,6 +69,7 @@ catalog catalog::superset(int followers) {
   f.observer = f.faults = f.realtime = true;
   f.listens = [](int i, int j) { return i != j; };
   f.reads_leader = [](int) { return true; };
+  f.torque_faults = [](int) { return true; };
   catalog c;
   c.build(f);
   return c;
@@ -109,9 +111,14 @@ void catalog::build(const features& f) {
   add_topic("RunProgress", "armada::ServiceEvent", topic_kind::durable, false, {"logger"}, progress_readers);
   if (realtime) add_topic("LoopTiming", "armada::LoopTiming", topic_kind::report, false, paced, {"logger"});
   add_topic("ServiceReport", "armada::ServiceReport", topic_kind::report, false, all, {"logger"});
-  if (faults) {
-    add_topic("LinkStats", "armada::LinkStats", topic_kind::report, false, followers, {"logger"});
-    add_topic("LinkFaultLog", "armada::LinkFaultLog", topic_kind::log, false, followers, {"logger"});
+  if (faults) {  // every follower's links and every faulty torque link (its plant's)
+    std::vector<std::string> receivers;
+    for (int i = 1; i <= N; ++i) {
+      receivers.push_back(follower(i));
+      if (f.torque_faults(i)) receivers.push_back(plant(i));
+    }
+    add_topic("LinkStats", "armada::LinkStats", topic_kind::report, false, receivers, {"logger"});
+    add_topic("LinkFaultLog", "armada::LinkFaultLog", topic_kind::log, false, receivers, {"logger"});
   }
   for (int j = 1; j <= N; ++j) {
     const std::string n = std::string("_").append(std::to_string(j));

@@ -34,12 +34,23 @@ namespace armada {
 
 struct follower_setup;
 
+/// What a link did with one sample offered to it at a step (for the fault log).
+struct link_offer {
+  std::int64_t sent;    ///< the step it was sent at
+  std::uint32_t from;   ///< 0: the leader, j: plant or follower j (1-based)
+  link_kind kind;
+  link_outcome outcome;
+};
+
 /// The robot of follower i: its dynamics (eq. 1), its end-effector state, divergence.
 class plant_node {
 public:
   /// The plant is built by `make_plant` (empty: make_builtin_plant, engine builtin only).
-  /// Throws input_error on an arm, initial state or plant spec that does not fit.
-  plant_node(const follower_setup& s, const Eigen::Vector2d& gravity, const plant_factory& make_plant = {});
+  /// With `faults` that give its torque link a fault, its torque comes through that link
+  /// (faults.hpp) under follower_setup::missing_torque. Throws input_error on an arm, initial
+  /// state or plant spec that does not fit.
+  plant_node(const follower_setup& s, const Eigen::Vector2d& gravity, const plant_factory& make_plant = {},
+             const fault_config* faults = nullptr, sim_duration step = sim_duration::from_ns(1'000'000));
   plant_node(const plant_node&) = delete;
   plant_node& operator=(const plant_node&) = delete;
 
@@ -55,7 +66,18 @@ public:
   /// `controller_diverged`: the controller stopped; the plant stops with it, as a drive
   /// whose command went bad would.
   outcome step(const Eigen::Ref<const Eigen::VectorXd>& tau, bool controller_diverged, sim_duration dt, sim_duration substep);
+  /// Plant step k (k > its first step): integrates [t_k-1, t_k) with the torque its
+  /// controller sent (`sent`, of step `sent_step` = k - 1 in lockstep; null: none came),
+  /// through its torque link if it has one; none to apply (missing under the policy, or
+  /// `controller_down`: its controller is down by the crash schedule): zero torque, as a
+  /// drive's safe torque off. No allocation.
+  outcome advance(std::int64_t k, const torque_sample* sent, std::int64_t sent_step, bool controller_down, sim_duration dt,
+                  sim_duration substep);
   bool diverged() const { return diverged_; }
+  /// What its torque link did in the last advance (empty without one).
+  std::span<const link_offer> offers() const { return offers_; }
+  std::vector<std::pair<std::string, link_stats>> link_statistics() const;
+  bool has_links() const { return links_.has_value(); }
   /// Back to the initial state, not diverged (a restarted plant).
   void reset();
 
@@ -65,11 +87,16 @@ public:
   int dof() const { return model_.dof(); }
 
 private:
+  int id_;
   planar_arm model_;
   std::unique_ptr<plant_engine> plant_;
   Eigen::VectorXd q0_, qd0_;
   arm_workspace ws_;
   Eigen::MatrixXd J_;
+  Eigen::VectorXd zero_;
+  std::optional<plant_links> links_;
+  std::int64_t offered_ = -1;
+  std::vector<link_offer> offers_;
   bool diverged_ = false;
 };
 
@@ -102,21 +129,25 @@ public:
   const std::vector<neighbour>& neighbours() const { return nbs_; }
   double leader_weight() const { return b_; }
 
-  /// Step k, part 1: tau_k (compute().tau) from the joint state (q, qd) of step k, the
-  /// neighbours' samples `nbs` (nbs[m] for neighbours()[m]) and the leader's sample
-  /// `leader` sent at step `leader_sent` (null: none arrived or not subscribed; with the
-  /// observer the law uses the own estimate). `plant_diverged`: the plant stopped, so
-  /// does the controller. Once diverged (also when this call finds a non-finite output,
-  /// see diverged()), returns the last output unchanged. No allocation after warm-up.
-  const controller_output& compute(std::int64_t k, const Eigen::Ref<const Eigen::VectorXd>& q,
-                                   const Eigen::Ref<const Eigen::VectorXd>& qd, bool plant_diverged,
-                                   std::span<const neighbour_sample> nbs, const leader_sample* leader,
-                                   std::int64_t leader_sent);
+  /// Step k, part 1: what follower i sends at step k, from its plant's joint state of step
+  /// k as sent (`own`; null: none was sent, its plant is down: nothing is sent, null is
+  /// returned), the neighbours' samples `nbs` (nbs[m] for neighbours()[m]) and the
+  /// leader's sample `leader` sent at step `leader_sent` (null: none arrived or not
+  /// subscribed; with the observer the law uses the own estimate). Through a faulty joint
+  /// link the law may use an older state, or none under the missing-data policy: then it
+  /// sends zero torque and does not adapt (ran() is false). A diverged plant stops the
+  /// controller. Once diverged (also when this call finds a non-finite output, see
+  /// diverged()), returns the last output unchanged. No allocation after warm-up.
+  const controller_output* compute(std::int64_t k, const joint_sample* own, std::span<const neighbour_sample> nbs,
+                                   const leader_sample* leader, std::int64_t leader_sent);
+  /// The law ran at the last compute (its output is new; adapt() integrates it).
+  bool ran() const { return ran_; }
   /// The controller diverged (non-finite output) or stopped with its plant.
   bool diverged() const { return diverged_; }
   /// The step at which compute() found the output non-finite (none if it never did).
   std::optional<std::int64_t> diverged_at() const { return diverged_at_; }
-  /// Step k, part 2: Theta_hat over the step from the last compute (none once diverged).
+  /// Step k, part 2: Theta_hat over the step from the last compute (none once diverged,
+  /// or if the law did not run).
   void adapt(sim_duration dt);
   const controller_output& last() const { return ctrl_.last(); }
   const Eigen::VectorXd& theta_hat() const { return ctrl_.theta_hat(); }
@@ -127,23 +158,24 @@ public:
   const exo_vector& estimate_state() const { return obs_->state(); }
   /// The estimate of the leader from v_i(k), as the law uses it at step k.
   leader_sample estimate() const { return obs_->estimate(); }
-  /// Step k, part 3: v_i(k) -> v_i(k+1) from the neighbours' v_j(k) and, if `leader_v` is
-  /// set and b_i > 0, the leader's v(k). Runs on after the arm diverged (the observer
-  /// does not depend on it and keeps serving its neighbours).
-  void advance_observer(std::span<const neighbour_estimate> nbs, const exo_vector* leader_v);
+  /// Step k, part 3: v_i(k) -> v_i(k+1) from the neighbours' estimates sent for step k
+  /// (ests[m] for neighbours()[m]; null: none came) and, if b_i > 0, the leader's sample
+  /// of step k (null: none), both through their links (faults, the missing-data policy)
+  /// when it has links, else a neighbour's newest estimate is held. Runs on after the arm
+  /// diverged and while its plant is down (the observer keeps serving its neighbours).
+  void advance_observer(std::int64_t k, std::span<const exo_vector* const> ests, const leader_sample* leader,
+                        std::int64_t leader_sent);
 
-  /// What the links did with each sample offered in the last compute (for the fault log).
-  struct offer {
-    std::int64_t sent;          ///< the step it was sent at
-    std::uint32_t from;         ///< 0: the leader, j: neighbour j (1-based)
-    follower_links::outcome outcome;
-  };
+  using offer = link_offer;
+  /// What the links did with each sample offered at the last step (for the fault log).
   std::span<const offer> offers() const { return offers_; }
   /// Per link ("leader->i", "j->i") what the fault model did (empty without links).
   std::vector<std::pair<std::string, link_stats>> link_statistics() const;
   bool has_links() const { return links_.has_value(); }
 
 private:
+  /// Whether a sample of `link` (0: the leader, j: neighbour j) sent at `sent` is new.
+  bool fresh(std::size_t link, std::int64_t sent);
   int id_;
   planar_arm model_;
   adaptive_controller ctrl_;
@@ -152,8 +184,15 @@ private:
   std::vector<neighbour> nbs_;
   double b_ = 0.0;
   std::vector<neighbour_state> inbox_;
-  std::vector<std::int64_t> offered_;  // per 1-based sender (0: the leader): the last step offered
+  std::vector<std::int64_t> offered_;      // per 1-based sender (0: the leader): the last step offered
+  std::vector<std::int64_t> offered_est_;  // per 1-based neighbour: its last estimate offered
+  std::int64_t offered_joint_ = -1;
   std::vector<offer> offers_;
+  std::int64_t offers_step_ = -1;          // the step offers_ is about
+  controller_output idle_;                 // zero torque: no usable joint state
+  std::vector<neighbour_estimate> est_in_;
+  std::vector<std::optional<exo_vector>> held_est_;  // without links: per 1-based neighbour, its newest
+  bool ran_ = false;
   bool diverged_ = false;
   std::optional<std::int64_t> diverged_at_;
 };

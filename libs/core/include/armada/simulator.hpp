@@ -40,6 +40,9 @@ struct follower_setup {
   controller_config controller;
   Eigen::VectorXd q0, qd0, theta_hat0;
   missing_data missing;  ///< what the controller does when an input is missing (faults)
+  /// What plant i does when its torque link delivers nothing new: hold the newest torque,
+  /// or (age_limit past max_age, drop) apply zero torque. Only with faults.
+  missing_data missing_torque;
   /// Set: the distributed leader observer (observer.hpp) replaces the leader sample in the
   /// law. Given for every follower or for none; needs a leader with an exosystem.
   std::optional<observer_gains> observer;

@@ -4,7 +4,7 @@
 // leader estimates), and publishes the torque of step k.
 #include <map>
 
-#include "follower/fault_log.hpp"
+#include "fault_log.hpp"
 #include "follower/neighbour_lists.hpp"
 #include "runtime/step_input.hpp"
 #include "services.hpp"
@@ -37,7 +37,6 @@ public:
       leader_.emplace(inputs_, "the leader state", "leader", "", [this](std::int64_t k) { return uses_leader(k); });
     }
     if (node_.observes()) west_.emplace(ctx.pub(), ctx.estimate_topic(id), ctx.env().state_qos());
-    last_est_.resize(N_ + 1);
   }
 
   std::optional<double> phase() const override { return 0.5; }
@@ -187,8 +186,7 @@ private:
   fault_log faults_;
   std::int64_t sample_every_;
   std::vector<neighbour_sample> samples_;
-  std::vector<neighbour_estimate> est_inbox_;
-  std::vector<std::optional<exo_vector>> last_est_;  // a lost neighbour's estimate is held
+  std::vector<const exo_vector*> ests_;  // per listed neighbour: its estimate for the step (null: none)
 };
 
 void follower::step(std::int64_t k) {
@@ -202,38 +200,35 @@ void follower::step(std::int64_t k) {
   const leader_sample* L = uses_leader(k) ? got : nullptr;
   const std::int64_t leader_sent = L ? static_cast<std::int64_t>(*leader_->front_step()) : 0;
   samples_.clear();
-  est_inbox_.clear();
-  for_each_neighbour(k, [&](neighbour_in& nb, const neighbour& n) {
+  ests_.clear();
+  for_each_neighbour(k, [&](neighbour_in& nb, const neighbour&) {
     const ee_payload* e = nb.ee.get(k);
     samples_.push_back(e ? neighbour_sample{&e->x, &e->xd, static_cast<std::int64_t>(*nb.ee.front_step())} : neighbour_sample{});
     if (!nb.est) return;
-    const auto j = static_cast<std::size_t>(n.index + 1);
-    if (const leader_sample* est = nb.est->get(k)) last_est_[j] = est->v;
-    if (last_est_[j]) est_inbox_.push_back({n.weight, *last_est_[j]});
+    const leader_sample* est = nb.est->get(k);
+    ests_.push_back(est ? &est->v : nullptr);
   });
-  if (js) {
-    const bool was_diverged = node_.diverged();
-    const controller_output& out = node_.compute(k, js->q, js->qd, js->diverged, samples_, L, leader_sent);
-    faults_.note(node_.offers(), k);
+  // Without its plant's state (down by the schedule) it runs no law and sends nothing.
+  const bool was_diverged = node_.diverged();
+  if (const controller_output* out = node_.compute(k, js, samples_, L, leader_sent)) {
     if (!was_diverged && node_.diverged_at() == k)
       ctx_.event(armada_EVENT_ERROR,
                  fmt::format("follower {} diverged at t = {} s", id_, sim_time::at_step(k, ctx_.sc().sim.step).seconds()), id_,
                  sim_time::at_step(k, ctx_.sc().sim.step).seconds(), static_cast<std::uint64_t>(k));
-    publish(k, out);
+    publish(k, *out);
     node_.adapt(ctx_.sc().sim.step);
-  } else if (k % protocol::fault_log_period_steps == protocol::fault_log_period_steps - 1) {
-    faults_.flush(k);  // no law without its plant: no torque, no diagnostics, no adaptation
   }
   // The observer's end of step k: v_i(k + 1), published for step k + 1 (it runs on after
-  // the arm diverged: it keeps serving its neighbours).
+  // the arm diverged or while its plant is down: it keeps serving its neighbours).
   if (node_.observes() && k < ctx_.steps()) {
-    node_.advance_observer(est_inbox_, L ? &L->v : nullptr);
+    node_.advance_observer(k, ests_, L, leader_sent);
     publish_estimate(k + 1);
   }
+  faults_.note(node_.offers(), k);
+  if (k % protocol::fault_log_period_steps == protocol::fault_log_period_steps - 1) faults_.flush(k);
 }
 
 void follower::publish(std::int64_t k, const controller_output& out) {
-  if (k % protocol::fault_log_period_steps == protocol::fault_log_period_steps - 1) faults_.flush(k);
   armada_TorqueCommand tc{};
   tc.header = ctx_.header(k);
   tc.id = id_;
@@ -242,7 +237,7 @@ void follower::publish(std::int64_t k, const controller_output& out) {
   wt_.write(tc);
   // Diagnostics at the output sample period (and the last step): they are for plots.
   // The logger's statistics recompute sigma_min(J) from the joint state.
-  if (k % sample_every_ != 0 && k != ctx_.steps()) return;
+  if ((k % sample_every_ != 0 && k != ctx_.steps()) || !(node_.ran() || node_.diverged())) return;  // (none without a state to use)
   armada_ControllerDiagnostics d{};
   d.header = ctx_.header(k);
   d.id = id_;

@@ -238,9 +238,7 @@ bool logger::finish(steady_clock::duration waited) {
   };
   const auto no_report = missing("ServiceReport", [&](const std::string& w) { return reports_.accounts.count(w) > 0; });
   const auto no_timing = missing("LoopTiming", [&](const std::string& w) { return reports_.timing.count(w) > 0; });
-  const auto no_links = missing("LinkStats", [&](const std::string& w) {
-    return reports_.link_reporters.count(static_cast<std::uint32_t>(parse_service_name(w).second)) > 0;
-  });
+  const auto no_links = missing("LinkStats", [&](const std::string& w) { return reports_.link_reporters.count(w) > 0; });
   if ((!no_report.empty() || !no_timing.empty() || !no_links.empty()) && waited < limit) return false;
   if (!no_timing.empty()) ctx_.log().warn("no loop timing from {}", fmt::join(no_timing, ", "));
   if (!no_links.empty()) ctx_.log().warn("no link statistics from {}", fmt::join(no_links, ", "));

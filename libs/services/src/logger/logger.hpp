@@ -49,7 +49,7 @@ struct end_reports {
   std::vector<logged_event> log;                      // every event, in arrival order
   std::map<std::string, loop_timing> timing;          // by service
   std::map<std::string, link_stats> link_by_name;
-  std::set<std::uint32_t> link_reporters;             // followers whose link stats came
+  std::set<std::string> link_reporters;               // services whose link stats came
   std::map<std::string, service_account> accounts;    // by service
   void drain(spdlog::logger& log_to);
 };

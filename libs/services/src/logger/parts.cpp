@@ -73,7 +73,8 @@ void end_reports::drain(spdlog::logger& log_to) {
     st.delay_steps_max = s.delay_steps_max;
     st.missing_steps = s.missing_steps;
     link_by_name[s.link] = st;
-    link_reporters.insert(s.id);
+    // Plant i reports its torque link, follower i every other (both carry id i).
+    link_reporters.insert(service_name(std::string_view(s.link).starts_with("torque->") ? "plant" : "follower", static_cast<int>(s.id)));
     return std::nullopt;
   });
   reports.drain([&](const armada_ServiceReport& r) -> std::optional<reject> {

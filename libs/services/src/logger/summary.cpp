@@ -23,12 +23,17 @@ run_info assemble_run_info(const run_facts& f) {
   }
   info.incidents = incidents_of(r.log);
   info.crashes = crashes_of(r.log, 2 * f.ctx.options().lease, sc.sim.step.seconds());
-  // Links in the order simulate lists them: per follower, the leader link, then by neighbour.
-  for (std::size_t i = 1; i <= N; ++i) {
-    const std::string suffix = "->" + std::to_string(i);
-    if (auto it = r.link_by_name.find("leader" + suffix); it != r.link_by_name.end()) info.links.push_back(*it);
-    for (std::size_t j = 1; j <= N; ++j)
-      if (auto it = r.link_by_name.find(std::to_string(j) + suffix); it != r.link_by_name.end()) info.links.push_back(*it);
+  // Links in the order simulate lists them: per robot i, the leader link, the neighbour
+  // links by neighbour, its joint link, its neighbours' estimate links, its torque link.
+  for (int i = 1; i <= static_cast<int>(N); ++i) {
+    auto add = [&](link_kind k, int from) {
+      if (auto it = r.link_by_name.find(link_name(k, from, i)); it != r.link_by_name.end()) info.links.push_back(*it);
+    };
+    add(link_kind::leader, 0);
+    for (int j = 1; j <= static_cast<int>(N); ++j) add(link_kind::neighbour, j);
+    add(link_kind::joint, i);
+    for (int j = 1; j <= static_cast<int>(N); ++j) add(link_kind::estimate, j);
+    add(link_kind::torque, i);
   }
   info.recording = f.recording;
   // Every service's own account, the logger's included.

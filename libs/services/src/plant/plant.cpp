@@ -2,6 +2,7 @@
 // with the torque of step k - 1 held (none at its first step) and publishes its joint
 // state and end-effector state of step k.
 #include "armada/plants.hpp"
+#include "fault_log.hpp"
 #include "runtime/step_input.hpp"
 #include "services.hpp"
 
@@ -14,15 +15,16 @@ public:
   plant(run_context& ctx, int id)
       : component(ctx),
         id_(static_cast<std::uint32_t>(id)),
-        node_(follower_of(ctx, id), ctx.sc().sim.gravity, make_plant),  // its engine: builtin RK4 or MuJoCo
+        // Its engine (builtin RK4 or MuJoCo) and, with faults, its torque link.
+        node_(follower_of(ctx, id), ctx.sc().sim.gravity, make_plant, &ctx.sc().sim.faults, ctx.sc().sim.step),
         torques_(ctx, ctx.torque_topic(id), ctx.env().state_qos(), "torque"),
         // If the controller is gone (its torque given up), the drive switches the torque
         // off (zero torque, like a drive's safe torque off: holding the last torque for
         // seconds would fling the arm) and the plant keeps stepping.
         torque_(inputs_, "the torque of follower " + std::to_string(id), service_name("follower", id), {}, {}, 1),
-        torque_off_{small_vector::Zero(node_.dof()), false},
         wj_(ctx.pub(), ctx.joint_topic(id), ctx.env().state_qos()),
-        we_(ctx.pub(), ctx.ee_topic(id), ctx.env().state_qos()) {
+        we_(ctx.pub(), ctx.ee_topic(id), ctx.env().state_qos()),
+        faults_(ctx, id_, node_.has_links()) {
     torques_.watch("torque of follower " + std::to_string(id), service_name("follower", id));
   }
 
@@ -32,7 +34,8 @@ public:
 
   bool prepare() override {
     return all_readers_matched(ctx_, wj_, "JointState_" + std::to_string(id_)) &&
-           all_readers_matched(ctx_, we_, "EndEffectorState_" + std::to_string(id_));
+           all_readers_matched(ctx_, we_, "EndEffectorState_" + std::to_string(id_)) &&
+           (!faults_.writer() || all_readers_matched(ctx_, *faults_.writer(), "LinkFaultLog"));
   }
 
   std::optional<std::int64_t> join(const join_point& at) override {
@@ -56,14 +59,18 @@ public:
 
   void step(std::int64_t k) override {
     if (k > first_) {
-      // No torque was sent by the crash schedule (its controller is down): torque off.
+      // No torque was sent by the crash schedule (its controller is down): torque off. The
+      // node applies what its torque link delivers (with faults).
       const bool sent = torque_.expected(k);
       const torque_payload* tau = sent ? torque_.get(k) : nullptr;
       if (sent && (!tau || !torque_.fresh(k))) ++late_;
       if (!tau && (!sent || torque_.lost(k))) ++off_steps_;
-      if (!tau) tau = &torque_off_;
+      const std::int64_t sent_step = tau ? static_cast<std::int64_t>(*torque_.front_step()) : k - 1;
       const sim_time t = sim_time::at_step(k, ctx_.sc().sim.step);
-      if (node_.step(tau->tau, tau->diverged, ctx_.sc().sim.step, ctx_.sc().sim.substep) == plant_node::outcome::diverged)
+      const auto outcome = node_.advance(k, tau, sent_step, !sent, ctx_.sc().sim.step, ctx_.sc().sim.substep);
+      faults_.note(node_.offers(), k);
+      if (k % protocol::fault_log_period_steps == protocol::fault_log_period_steps - 1) faults_.flush(k);
+      if (outcome == plant_node::outcome::diverged)
         ctx_.event(armada_EVENT_ERROR, fmt::format("plant {} diverged at t = {} s", id_, t.seconds()), id_, t.seconds(),
                    static_cast<std::uint64_t>(k));
     }
@@ -71,6 +78,8 @@ public:
   }
 
   bool finish(steady_clock::duration) override {
+    faults_.flush(ctx_.steps());
+    faults_.publish_stats(node_.link_statistics());
     if (off_steps_ > 0)
       ctx_.event(armada_EVENT_WARNING, fmt::format("plant {} ran {} steps with the torque off (no controller)", id_, off_steps_),
                  id_, static_cast<double>(off_steps_));
@@ -101,9 +110,9 @@ private:
   plant_node node_;
   inbox<armada_TorqueCommand> torques_;
   step_input<torque_payload> torque_;
-  const torque_payload torque_off_;
   dds::writer<armada_JointState> wj_;
   dds::writer<armada_EndEffectorState> we_;
+  fault_log faults_;
   Eigen::Vector2d x_, xdot_;
   std::int64_t first_ = 0;
   std::uint64_t late_ = 0, off_steps_ = 0;

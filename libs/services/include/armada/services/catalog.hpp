@@ -82,6 +82,7 @@ private:
     bool observer = false, faults = false, realtime = false;
     std::function<bool(int, int)> listens;  // follower i reads robot j (1-based)
     std::function<bool(int)> reads_leader;
+    std::function<bool(int)> torque_faults;  ///< plant i's torque link has a fault (it writes LinkStats)
   };
   void build(const features& f);
   void add_topic(std::string name, std::string type, topic_kind kind, bool stepped, std::vector<std::string> writers,

@@ -22,7 +22,7 @@
 namespace armada::svc {
 
 /// A joint- or task-space vector without heap storage (services handle n <= 16).
-using small_vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 16, 1>;
+using small_vector = joint_vector;
 
 inline void borrow(armada_Vector& seq, const double* data, Eigen::Index n) {
   dds::borrow(seq, std::span<const double>(data, static_cast<std::size_t>(n)));
@@ -185,17 +185,11 @@ private:
   std::deque<std::pair<std::uint64_t, P>> q_;
 };
 
-struct joint_payload {
-  small_vector q, qd;
-  bool diverged = false;
-};
+using joint_payload = joint_sample;  // (faults.hpp: the core's, what the links carry)
 struct ee_payload {
   Eigen::Vector2d x, xd;
 };
-struct torque_payload {
-  small_vector tau;
-  bool diverged = false;
-};
+using torque_payload = torque_sample;
 
 /// Payload checks shared by the services. They return the reason to reject, if any.
 std::optional<reject> check_joint(const armada_JointState& s, int n);

@@ -1,4 +1,4 @@
-# expect: followers[0].controller.leader_observer: not available with faults
+# expect: faults.links[0].stream: must be one of: end_effector, estimate, joint, torque
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}
@@ -9,7 +9,7 @@ graph:
   leader_weights: [1, 0]
 follower_defaults:
   friction: [1.0, 1.0]
-  controller: {variant: local, gamma: 10, leader_observer: {gain: 10}}
+  controller: {variant: local, gamma: 10}
   initial: {q: [0.3, 0.2], qd: [0, 0], theta_hat: true_parameters}
 followers:
   - id: 1
@@ -20,7 +20,7 @@ followers:
     links:
       - {mass: 1.2, length: 1.4, inertia: uniform_rod}
       - {mass: 0.7, length: 1.6, inertia: uniform_rod}
+output: {sample_period: 0.01}
 faults:
   links:
-    - {links: neighbours, loss: 0.1}
-output: {sample_period: 0.01}
+    - {from: 1, to: 2, stream: velocity, loss: 0.1}

@@ -1,7 +1,7 @@
 #pragma once
-/// Every sample the fault model delayed or dropped on a follower's links, published in
-/// batches (LinkFaultLog) for the recording, next to the data it concerns; and the links'
-/// counts at the end of the run (LinkStats).
+/// Every sample the fault model delayed or dropped on a follower's links (or a plant's
+/// torque link), published in batches (LinkFaultLog) for the recording, next to the data
+/// it concerns; and the links' counts at the end of the run (LinkStats).
 #include <optional>
 #include <vector>
 
@@ -21,15 +21,25 @@ public:
   /// Writers to match before the first step (none without faults).
   const dds::writer<armada_LinkFaultLog>* writer() const { return w_ ? &*w_ : nullptr; }
 
-  void note(std::span<const follower_node::offer> offers, std::int64_t k) {
+  void note(std::span<const link_offer> offers, std::int64_t k) {
     if (!w_) return;
     for (const auto& o : offers) {
       if (o.outcome.delay_steps && *o.outcome.delay_steps == 0) continue;
       steps_.push_back(static_cast<std::uint64_t>(o.sent));
       from_.push_back(o.from);
       delay_.push_back(o.outcome.delay_steps ? static_cast<std::int32_t>(*o.outcome.delay_steps) : (o.outcome.cut ? -2 : -1));
+      stream_.push_back(stream_of(o.kind));
     }
     if (steps_.size() >= 8192 - 64) flush(k);
+  }
+  /// The LinkFaultLog stream code of a link kind (idl/armada.idl).
+  static std::uint8_t stream_of(link_kind k) {
+    switch (k) {
+      case link_kind::joint: return 1;
+      case link_kind::torque: return 2;
+      case link_kind::estimate: return 3;
+      default: return 0;
+    }
   }
   void flush(std::int64_t k) {
     if (!w_ || steps_.empty()) return;
@@ -39,10 +49,12 @@ public:
     dds::borrow(b.sent_step, std::span<const std::uint64_t>(steps_));
     dds::borrow(b.from_id, std::span<const std::uint32_t>(from_));
     dds::borrow(b.delay_steps, std::span<const std::int32_t>(delay_));
+    dds::borrow(b.stream, std::span<const std::uint8_t>(stream_));
     w_->write(b);
     steps_.clear();
     from_.clear();
     delay_.clear();
+    stream_.clear();
   }
 
   /// The links' counts for the run's summary (durable: the logger may read it after its
@@ -64,7 +76,7 @@ public:
       stats_writer_->write(s);
       dropped += st.dropped;
     }
-    ctx_->event(armada_EVENT_FAULT_INJECTED, fmt::format("follower {}: the fault model dropped {} samples on its links", id_, dropped),
+    ctx_->event(armada_EVENT_FAULT_INJECTED, fmt::format("{}: the fault model dropped {} samples on its links", ctx_->name(), dropped),
                 id_, static_cast<double>(dropped), static_cast<std::uint64_t>(ctx_->steps()));
   }
 
@@ -76,6 +88,7 @@ private:
   std::vector<std::uint64_t> steps_;
   std::vector<std::uint32_t> from_;
   std::vector<std::int32_t> delay_;
+  std::vector<std::uint8_t> stream_;
 };
 
 }  // namespace armada::svc
