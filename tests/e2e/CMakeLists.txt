@@ -38,16 +38,18 @@ add_test(NAME faults.sweep_dds
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds/sweep_dds.py $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_sweep)
 set_tests_properties(faults.sweep_dds PROPERTIES LABELS "e2e;faults" TIMEOUT 600)
-# One crash-and-restart run per service kind (scenario faults.crashes), and one crash
-# without restart (lockstep goes on without the dead controller), in both layouts: every
-# service in one process (the default; a killed service's participant is deleted) and a
-# process per service (SIGKILL).
+# One crash-and-restart run per service kind (scenario faults.crashes), one crash without
+# restart (lockstep goes on without the dead controller), the shipped example with two
+# crashes, and a plant that rejoins while the logger is down, in both layouts: every
+# service in one process (the default; a dying service's participant is deleted) and a
+# process per service (it exits as abruptly as a SIGKILL). Each lockstep case is
+# byte-identical to simulate, also when run again with both cores busy.
 foreach(layout single per-service)
   set(suffix "")
   if(layout STREQUAL "per-service")
     set(suffix ".per_service")
   endif()
-  foreach(svc leader topology logger plant-2 follower-3)
+  foreach(svc leader topology logger plant-2 follower-3 shipped logger-down-restart)
     add_test(NAME faults.crash.${svc}${suffix}
       COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_run.py ${svc} $<TARGET_FILE_DIR:armada>
               ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_${svc}_${layout} --processes ${layout})

@@ -312,6 +312,10 @@ void fields(csv_builder& b, const armada_LinkFaultLog& s, std::size_t k) {
   b.col("from_id"), b.row.integer(s.from_id._buffer[k]);
   b.col("delay_steps"), b.row.sinteger(s.delay_steps._buffer[k]);
   b.col("fate"), b.row.text(s.delay_steps._buffer[k] >= 0 ? "delayed" : s.delay_steps._buffer[k] == -2 ? "cut" : "lost");
+  // The link's stream (idl/armada.idl; older recordings have none: an end effector, or the leader).
+  static constexpr const char* streams[] = {"end_effector", "joint", "torque", "estimate"};
+  const std::uint8_t code = k < s.stream._length ? s.stream._buffer[k] : 0;
+  b.col("stream"), b.row.text(code == 0 && s.from_id._buffer[k] == 0 ? "leader" : code < 4 ? streams[code] : "?");
 }
 template <class T>
 void fields(csv_builder& b, const T& s, std::size_t) { fields(b, s); }

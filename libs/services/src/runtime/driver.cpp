@@ -26,7 +26,7 @@ bool driver::lifecycle(slot& s, const std::function<join_point()>& where) {
     if (at.scheduled) s.ctx->set_match_step(at.step);
     const std::optional<std::int64_t> first = s.c->join(at);
     if (!first) return false;
-    s.next = *first;
+    s.next = s.joined_at = *first;
     s.st = slot::state::running;
     s.since = s.progressed = now;
   }

@@ -37,6 +37,7 @@ struct slot {
   std::atomic<bool> crashed{false};        // died by its crash schedule (until restarted)
   std::atomic<double> crashed_wall{0.0};   // ... at this time [s since the Unix epoch]
   std::int64_t next = 0;                   // the next step to run
+  std::int64_t joined_at = 0;              // the step it started at (0, or where it rejoined)
   std::optional<outage> crash;             // its scheduled crash (faults.crashes), if any
   std::vector<std::int64_t> rejoins;       // steps at which other services rejoin (sorted)
   std::int64_t matched_at = 0;             // the last step at which its writers were checked (rejoins)

@@ -147,9 +147,10 @@ struct component_host::impl {
   /// process of its own exits at once; beside others its participant is deleted without
   /// the end-of-run protocol.
   void crash(slot& s) {
-    const sim_time at = sim_time::at_step(s.next, env.sc().sim.step);
-    s.ctx->event(armada_EVENT_CRASH_INJECTED, fmt::format("{} dies by the crash schedule before step {}", s.name, s.next), 0, at.seconds(),
-                 static_cast<std::uint64_t>(s.next), s.name);
+    const std::int64_t k = s.crash->from;  // (a service without steps dies somewhere after it)
+    const sim_time at = sim_time::at_step(k, env.sc().sim.step);
+    s.ctx->event(armada_EVENT_CRASH_INJECTED, fmt::format("{} dies by the crash schedule before step {}", s.name, k), 0, at.seconds(),
+                 static_cast<std::uint64_t>(k), s.name);
     s.c->crash();
     static_cast<void>(dds_wait_for_acks(s.ctx->pub().get(), DDS_MSECS(500)));
     s.log->flush();

@@ -7,9 +7,10 @@
 namespace armada::svc {
 
 std::size_t input_set::add(std::string what, std::string peer, std::string upstream, missing_fn missing, newest_fn newest,
-                           down_fn down) {
+                           down_fn down, down_fn rejoining) {
   input in;
   in.down = std::move(down);
+  in.rejoining = std::move(rejoining);
   in.what = std::move(what);
   in.peer = std::move(peer);
   in.upstream = std::move(upstream);
@@ -66,8 +67,9 @@ bool input_set::give_up(std::int64_t k, clock::duration stalled) {
   bool changed = false;
   for (input& in : inputs_) {
     if (in.lost || in.late_at == k || !in.missing(k)) continue;
-    const bool dead = ctx_->peer_lost(in.peer);
-    const bool upstream_dead = !in.upstream.empty() && ctx_->peer_lost(in.upstream);
+    const bool stale = in.rejoining && in.rejoining(k);  // what DDS says dead is the old incarnation
+    const bool dead = !stale && ctx_->peer_lost(in.peer);
+    const bool upstream_dead = !stale && !in.upstream.empty() && ctx_->peer_lost(in.upstream);
     // A stream that never sent is waited for (a service that starts late is not dead).
     if (!dead && !upstream_dead && (stalled < policy_.give_up_after || !in.newest_seen)) continue;
     changed = true;

@@ -55,7 +55,11 @@ public:
 
   /// `what` names the stream in events, `peer` the service that writes it; `upstream`: a
   /// service the peer itself depends on (a controller whose plant died sends nothing).
-  std::size_t add(std::string what, std::string peer, std::string upstream, missing_fn missing, newest_fn newest, down_fn down = {});
+  /// `rejoining(k)`: its peer (or upstream) rejoined by the crash schedule at or before
+  /// step k and nothing of its new incarnation has come yet: a lost liveliness is the old
+  /// incarnation's, so the input is waited for (up to give_up_after), not given up.
+  std::size_t add(std::string what, std::string peer, std::string upstream, missing_fn missing, newest_fn newest, down_fn down = {},
+                  down_fn rejoining = {});
   std::size_t size() const { return inputs_.size(); }
 
   /// Input i counts as lost at step k (its term is missing, the step need not wait).
@@ -85,7 +89,7 @@ private:
     std::string what, peer, upstream;
     missing_fn missing;
     newest_fn newest;
-    down_fn down;
+    down_fn down, rejoining;
     bool scheduled_down = false;  // down by the crash schedule at the last step seen
     bool lost = false;
     std::optional<std::int64_t> late_at;  // non-sticky policy: given up for this step only

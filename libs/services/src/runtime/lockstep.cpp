@@ -55,8 +55,8 @@ private:
 
   bool may_step(slot& s, std::int64_t k) override {
     if (!s.progress) return true;  // the logger itself: it makes the progress
-    if (k <= window_base(s.progress->last()) + protocol::progress_window) return true;
-    if (k <= window_base(s.progress->recorded()) + protocol::progress_window) return true;
+    if (k <= window_base(s, s.progress->last()) + protocol::progress_window) return true;
+    if (k <= window_base(s, s.progress->recorded()) + protocol::progress_window) return true;
     // Beyond the window only while the logger is gone, at pace_without_logger x real time.
     if (s.progress->since_news() < timeout_ && !s.ctx->peer_lost("logger")) return false;
     const auto now = steady_clock::now();
@@ -71,10 +71,12 @@ private:
   /// The steps recorded, for the progress window: once the logger's scheduled crash
   /// falls within the window, nothing of its down steps will ever be recorded, so the
   /// window counts from its rejoin (where every writer waits for it, see run_steps).
-  std::int64_t window_base(std::int64_t recorded) const {
-    if (logger_down_ && recorded + protocol::progress_window >= logger_down_->from && logger_down_->until &&
-        recorded < *logger_down_->until)
-      return *logger_down_->until;
+  /// A service that rejoined while the logger is down has no progress to go by (the
+  /// killed logger's durable sample died with it), but knows that the logger got there.
+  std::int64_t window_base(const slot& s, std::int64_t recorded) const {
+    if (!logger_down_ || !logger_down_->until) return recorded;
+    if (s.restart && logger_down_->contains(s.joined_at)) recorded = std::max(recorded, logger_down_->from - protocol::progress_window);
+    if (recorded + protocol::progress_window >= logger_down_->from && recorded < *logger_down_->until) return *logger_down_->until;
     return recorded;
   }
 

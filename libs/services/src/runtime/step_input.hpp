@@ -29,9 +29,14 @@ public:
     auto is_input = [relevant](std::int64_t k) { return !relevant || relevant(k); };
     index_ = set.add(
         std::move(what), std::move(peer), std::move(upstream), [this, is_input](std::int64_t k) { return is_input(k) && missing(k); },
-        [this] { return q_.newest_step(); },
+        [this] {
+          const auto n = q_.newest_step();
+          if (n && (!newest_ever_ || static_cast<std::int64_t>(*n) > *newest_ever_)) newest_ever_ = static_cast<std::int64_t>(*n);
+          return n;
+        },
         peer_down_ || upstream_down_ ? input_set::down_fn([this, is_input](std::int64_t k) { return is_input(k) && !expected(k); })
-                                     : input_set::down_fn{});
+                                     : input_set::down_fn{},
+        peer_down_ || upstream_down_ ? input_set::down_fn([this](std::int64_t k) { return rejoining(k); }) : input_set::down_fn{});
   }
   step_input(const step_input&) = delete;
   step_input& operator=(const step_input&) = delete;
@@ -77,9 +82,19 @@ public:
   }
 
 private:
+  /// Its sender rejoined by the schedule at or before the sample step k uses, and nothing
+  /// of its new incarnation has come yet.
+  bool rejoining(std::int64_t k) const {
+    const std::int64_t s = k - lag_;
+    auto waiting_for = [&](const std::optional<outage>& o) {
+      return o && o->until && s >= *o->until && (!newest_ever_ || *newest_ever_ < *o->until);
+    };
+    return waiting_for(peer_down_) || waiting_for(upstream_down_);
+  }
   input_set* set_;
   int lag_;
   written when_;
+  std::optional<std::int64_t> newest_ever_;  // the newest step ever queued
   std::optional<outage> peer_down_, upstream_down_;
   std::size_t index_ = 0;
   step_queue<P> q_;
