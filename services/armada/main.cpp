@@ -103,13 +103,17 @@ int main(int argc, char** argv) {
 
   armada::sweep_options sw;
   std::string sweep_delays, sweep_losses;
-  auto* sweepc = app.add_subcommand("sweep", "Run a delay x loss grid of faults on every neighbour link (in-process)");
+  auto* sweepc = app.add_subcommand("sweep", "Run a delay x loss grid of faults on every neighbour link, or those of --links (in-process)");
   sweepc->add_option("scenario", sw.scenario_path, "Scenario file (YAML)")->required();
   sweepc->add_option("--delay", sweep_delays, "Delays [s], comma-separated, e.g. 0,0.01,0.05")->required();
   sweepc->add_option("--loss", sweep_losses, "Loss fractions, comma-separated, e.g. 0,0.1,0.3")->required();
   sweepc->add_option("--out", sw.out_dir, "Output folder (sweep.csv, sweep.html)")->required();
   sweepc->add_option("--jobs", sw.jobs, "Runs in parallel")->check(CLI::PositiveNumber);
   sweepc->add_option("--duration", sw.duration, "Override time.duration [s]")->check(armada::svc::finite_positive(" [s]"));
+  std::string sweep_link_set = "neighbour";
+  sweepc->add_option("--links", sweep_link_set, "Which links the grid applies to: neighbour | plant | observer | all")
+      ->check(CLI::IsMember({"neighbour", "plant", "observer", "all"}))
+      ->capture_default_str();
   bool sweep_dds = false;
   sweepc->add_flag("--dds", sweep_dds, "Run each cell over DDS (armada run, lockstep), one after another");
 
@@ -205,6 +209,7 @@ int main(int argc, char** argv) {
           if (rc != 0) std::cerr << log.str();
           return rc;
         };
+      sw.links = armada::parse_sweep_links(sweep_link_set, "--links");
       sw.delays = parse_list(sweep_delays, "--delay");
       sw.losses = parse_list(sweep_losses, "--loss");
       return armada::sweep_command(sw, std::cout);

@@ -32,6 +32,17 @@ add_test(NAME e2e.faults.lossy_lockstep
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds/faults.py $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_faults)
 set_tests_properties(e2e.faults.lossy_lockstep PROPERTIES LABELS "e2e;faults" TIMEOUT 600)
+# Faults on the leader-estimate links and on the plant links (torque, joint state), both layouts.
+foreach(layout single per-service)
+  set(name e2e.faults.links)
+  if(layout STREQUAL "per-service")
+    set(name e2e.faults.links.per_service)
+  endif()
+  add_test(NAME ${name}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds/link_faults.py $<TARGET_FILE_DIR:armada>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_link_faults_${layout} --processes ${layout})
+  set_tests_properties(${name} PROPERTIES LABELS "e2e;faults" TIMEOUT 600)
+endforeach()
 # Wall-clock pacing is judged against simulate: keep other heavy tests off the cores meanwhile.
 set_tests_properties(e2e.dds.realtime PROPERTIES RUN_SERIAL TRUE)
 add_test(NAME faults.sweep_dds

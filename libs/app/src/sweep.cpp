@@ -27,8 +27,50 @@ struct cell_result {
   double delay = 0, loss = 0;
   std::vector<std::optional<double>> rms;  // per follower; null if diverged
   std::vector<bool> diverged;
-  std::uint64_t dropped = 0, sent = 0;
+  std::uint64_t dropped = 0, sent = 0;              // on the neighbour links
+  std::uint64_t swept_dropped = 0, swept_sent = 0;  // on the swept links
 };
+
+/// The scenario group of the swept links, and whether a link (by its name) is one of them.
+const char* group_of(sweep_links l) {
+  switch (l) {
+    case sweep_links::neighbour: return "neighbours";
+    case sweep_links::plant: return "plant";
+    case sweep_links::observer: return "estimates";
+    case sweep_links::all: return "all";
+  }
+  return "?";
+}
+link_selector::group selector_of(sweep_links l) {
+  switch (l) {
+    case sweep_links::neighbour: return link_selector::group::neighbours;
+    case sweep_links::plant: return link_selector::group::plant;
+    case sweep_links::observer: return link_selector::group::estimates;
+    case sweep_links::all: return link_selector::group::all;
+  }
+  return link_selector::group::all;
+}
+bool is_neighbour_link(const std::string& name) { return !name.empty() && name[0] >= '0' && name[0] <= '9'; }
+bool is_swept(sweep_links l, const std::string& name) {
+  switch (l) {
+    case sweep_links::neighbour: return is_neighbour_link(name);
+    case sweep_links::plant: return name.rfind("joint->", 0) == 0 || name.rfind("torque->", 0) == 0;
+    case sweep_links::observer: return name.rfind("estimate ", 0) == 0;
+    case sweep_links::all: return true;
+  }
+  return false;
+}
+/// A run's link counts into the cell: the neighbour links and the swept ones.
+void count_link(cell_result& res, sweep_links l, const std::string& name, std::uint64_t sent, std::uint64_t dropped) {
+  if (is_neighbour_link(name)) {
+    res.sent += sent;
+    res.dropped += dropped;
+  }
+  if (is_swept(l, name)) {
+    res.swept_sent += sent;
+    res.swept_dropped += dropped;
+  }
+}
 
 /// Background colour of a cell: log10 RMS from 1 mm (green) to 10 m (red); grey = diverged.
 std::string cell_colour(const std::optional<double>& rms) {
@@ -48,6 +90,24 @@ std::string num(double v) {
 
 }  // namespace
 
+sweep_links parse_sweep_links(const std::string& text, const std::string& what) {
+  if (text == "neighbour") return sweep_links::neighbour;
+  if (text == "plant") return sweep_links::plant;
+  if (text == "observer") return sweep_links::observer;
+  if (text == "all") return sweep_links::all;
+  throw input_error(what + ": '" + text + "' is not a set of links (neighbour | plant | observer | all)");
+}
+
+const char* to_string(sweep_links l) {
+  switch (l) {
+    case sweep_links::neighbour: return "neighbour";
+    case sweep_links::plant: return "plant";
+    case sweep_links::observer: return "observer";
+    case sweep_links::all: return "all";
+  }
+  return "?";
+}
+
 int sweep_command(const sweep_options& o, std::ostream& out) {
   if (o.delays.empty() || o.losses.empty()) throw input_error("--delay and --loss need at least one value each");
   for (double d : o.delays)
@@ -57,11 +117,13 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
   if (o.jobs < 1) throw input_error("--jobs must be >= 1");
   scenario base = load_scenario(o.scenario_path);  // bad input fails here, before any run
   if (o.duration > 0) override_duration(base, o.duration);
+  if (o.links == sweep_links::observer && (base.sim.followers.empty() || !base.sim.followers.front().observer))
+    throw input_error("--links observer: " + o.scenario_path + " has no leader observer (controller.leader_observer): no estimates travel");
   {
     // The largest delay must fit the fault model's limits (armada/limits.hpp), as in a file.
     scenario worst = base;
     fault_rule r;
-    r.links.which = link_selector::group::neighbours;
+    r.links.which = selector_of(o.links);
     r.fault.delay = sim_duration::from_seconds(*std::max_element(o.delays.begin(), o.delays.end()));
     worst.sim.faults.rules.push_back(r);
     try {
@@ -84,7 +146,7 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
   auto run_dds_cell = [&](cell_result& res) {
     YAML::Node root = YAML::Load(base.text);
     YAML::Node rule;
-    rule["links"] = "neighbours";
+    rule["links"] = group_of(o.links);
     rule["delay"] = res.delay;
     rule["loss"] = res.loss;
     root["faults"]["links"].push_back(rule);
@@ -103,7 +165,7 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
     {
       std::ofstream f(file);
       f << "# " << o.scenario_path << " with delay " << num(res.delay) << " s and loss " << num(res.loss)
-        << " on every neighbour link (armada sweep --dds)\n"
+        << " on the links '" << group_of(o.links) << "' (armada sweep --dds --links " << to_string(o.links) << ")\n"
         << YAML::Dump(root) << "\n";
       if (!f) throw std::runtime_error(file.string() + ": cannot write");
     }
@@ -119,10 +181,7 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
     }
     if (doc.contains("faults"))
       for (const auto& l : doc.at("faults").at("links"))
-        if (l.at("link").get<std::string>().rfind("leader", 0) != 0) {
-          res.sent += l.at("sent").get<std::uint64_t>();
-          res.dropped += l.at("dropped").get<std::uint64_t>();
-        }
+        count_link(res, o.links, l.at("link").get<std::string>(), l.at("sent").get<std::uint64_t>(), l.at("dropped").get<std::uint64_t>());
   };
   std::mutex m;
   std::size_t next = 0, done = 0;
@@ -145,7 +204,7 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
       }
       scenario sc = base;
       fault_rule r;
-      r.links.which = link_selector::group::neighbours;
+      r.links.which = selector_of(o.links);
       r.fault.delay = sim_duration::from_seconds(cells[c].delay);
       r.fault.loss = cells[c].loss;
       sc.sim.faults.rules.push_back(r);
@@ -157,11 +216,7 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
         res.diverged.push_back(st.diverged().has_value());
         res.rms.push_back(st.diverged() ? std::nullopt : std::optional<double>(st.rms_tail()));
       }
-      for (const auto& [name, ls] : sim.link_statistics())
-        if (name.rfind("leader", 0) != 0) {
-          res.sent += ls.sent;
-          res.dropped += ls.dropped;
-        }
+      for (const auto& [name, ls] : sim.link_statistics()) count_link(res, o.links, name, ls.sent, ls.dropped);
       std::lock_guard lock(m);
       ++done;
       out << "cell " << done << "/" << cells.size() << ": delay " << num(res.delay) << " s, loss " << num(res.loss) << "\n"
@@ -188,7 +243,8 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
   {
     std::ofstream csv(dir / "sweep.csv");
     if (!csv) throw std::runtime_error((dir / "sweep.csv").string() + ": cannot open for writing");
-    csv << "delay_s,loss,follower,rms_e_last10,diverged,neighbour_samples_sent,neighbour_samples_dropped\n";
+    csv << "delay_s,loss,follower,rms_e_last10,diverged,neighbour_samples_sent,neighbour_samples_dropped,links,samples_sent,"
+           "samples_dropped\n";
     for (const cell_result& c : cells)
       for (std::size_t i = 0; i < N; ++i) {
         csv << num(c.delay) << "," << num(c.loss) << "," << i + 1 << ",";
@@ -197,7 +253,8 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
           append_number(v, *c.rms[i]);
           csv << v;
         }
-        csv << "," << (c.diverged[i] ? 1 : 0) << "," << c.sent << "," << c.dropped << "\n";
+        csv << "," << (c.diverged[i] ? 1 : 0) << "," << c.sent << "," << c.dropped << "," << to_string(o.links) << "," << c.swept_sent
+            << "," << c.swept_dropped << "\n";
       }
   }
   {
@@ -209,7 +266,11 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
          << "td,th{border:1px solid #fff;padding:.4em .6em;text-align:center;font-size:.9em}td{color:#fff;min-width:4.5em}"
          << "caption{font-weight:bold;margin-bottom:.4em}</style></head><body>";
     html << "<h1>Delay × loss sweep: " << report::html_escape(base.name) << "</h1><p>"
-         << report::html_escape(o.scenario_path) << "; every neighbour link delayed and lossy (Bernoulli), " << (o.dds_run ? "over DDS (lockstep)" : "in-process") << ", "
+         << report::html_escape(o.scenario_path) << "; " << (o.links == sweep_links::neighbour ? "every neighbour link"
+                                                              : o.links == sweep_links::plant  ? "every joint-state and torque link"
+                                                              : o.links == sweep_links::observer ? "every leader-estimate link"
+                                                                                                  : "every link")
+         << " delayed and lossy (Bernoulli), " << (o.dds_run ? "over DDS (lockstep)" : "in-process") << ", "
          << cells.size() << " runs. Cell: RMS |e| over the last 10 s [m] (green 1 mm … red 10 m); grey ✕: diverged.</p>";
     for (std::size_t i = 0; i < N; ++i) {
       html << "<table><caption>follower " << i + 1 << "</caption><tr><th>delay [s] \\ loss</th>";

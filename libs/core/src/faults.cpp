@@ -105,6 +105,12 @@ link_fault fault_config::fault_of(link_kind kind, int from, int to) const {
   return f;
 }
 
+bool fault_config::covers(link_kind kind, int from, int to) const {
+  for (const fault_rule& r : rules)
+    if (r.links.matches(kind, from, to)) return true;
+  return kind == link_kind::leader && !leader_silent.empty();
+}
+
 link_filter::link_filter(const link_fault& f, std::uint64_t seed, sim_duration step) : f_(f), rng_(seed), step_(step) {}
 
 std::optional<std::int64_t> link_filter::arrival_step(std::int64_t s) {
@@ -151,7 +157,7 @@ follower_links::follower_links(int id, const fault_config& faults, const missing
       step_(step),
       leader_(faults, link_kind::leader, 0, id, step),
       joint_(faults, link_kind::joint, id, id, step),
-      joint_faulty_(faults.fault_of(link_kind::joint, id, id).any()) {}
+      joint_faulty_(faults.covers(link_kind::joint, id, id)) {}
 
 follower_links::nb_link& follower_links::neighbour_link(int j) {
   auto it = links_.find(j);
@@ -214,10 +220,10 @@ std::vector<std::pair<std::string, link_stats>> follower_links::stats() const {
   std::vector<std::pair<std::string, link_stats>> s;
   s.emplace_back(link_name(link_kind::leader, 0, id_), leader_.filter.stats());
   for (const auto& [j, l] : links_) s.emplace_back(link_name(link_kind::neighbour, j, id_), l.filter.stats());
-  // The plant link and the estimate links only where a rule gives them a fault.
+  // The joint link and the estimate links only where a rule names them.
   if (joint_faulty_) s.emplace_back(link_name(link_kind::joint, id_, id_), joint_.filter.stats());
   for (const auto& [j, l] : estimates_)
-    if (faults_->fault_of(link_kind::estimate, j, id_).any()) s.emplace_back(link_name(link_kind::estimate, j, id_), l.filter.stats());
+    if (faults_->covers(link_kind::estimate, j, id_)) s.emplace_back(link_name(link_kind::estimate, j, id_), l.filter.stats());
   return s;
 }
 

@@ -20,7 +20,7 @@ plant_node::plant_node(const follower_setup& s, const Eigen::Vector2d& gravity, 
   if (!plant_ || plant_->dof() != model_.dof())
     throw input_error("follower " + std::to_string(s.id) + ": the plant factory gave no plant of " + std::to_string(model_.dof()) +
                       " joints");
-  if (faults && faults->fault_of(link_kind::torque, s.id, s.id).any()) links_.emplace(s.id, *faults, s.missing_torque, step);
+  if (faults && faults->covers(link_kind::torque, s.id, s.id)) links_.emplace(s.id, *faults, s.missing_torque, step);
   offers_.reserve(1);
 }
 

@@ -59,7 +59,7 @@ catalog::catalog(const scenario& sc) {
   f.realtime = sc.mode == time_mode::realtime;
   f.listens = [&sim](int i, int j) { return listens(sim, i, j); };
   f.reads_leader = [&sim](int i) { return reads_leader(sim, i); };
-  f.torque_faults = [&sim](int i) { return sim.faults.fault_of(link_kind::torque, i, i).any(); };
+  f.torque_faults = [&sim](int i) { return sim.faults.covers(link_kind::torque, i, i); };
   build(f);
 }
 

@@ -35,10 +35,22 @@ struct compare_options {
 /// last 10 s among runs that did not diverge, and how many runs diverged.
 int compare_command(const compare_options& o, std::ostream& out);
 
+/// Which links a sweep's delay x loss grid applies to (`armada sweep --links`).
+enum class sweep_links {
+  neighbour,  ///< every neighbour link (end-effector states), as a scenario's `links: neighbours`
+  plant,      ///< every robot's joint-state and torque links (`links: plant`)
+  observer,   ///< every leader-estimate link (`links: estimates`; needs the leader observer)
+  all,        ///< every link (`links: all`)
+};
+/// "neighbour" | "plant" | "observer" | "all"; throws input_error naming `what` otherwise.
+sweep_links parse_sweep_links(const std::string& text, const std::string& what);
+const char* to_string(sweep_links l);
+
 struct sweep_options {
   std::string scenario_path;
-  std::vector<double> delays;  ///< [s], on every neighbour link
-  std::vector<double> losses;  ///< Bernoulli loss fractions, on every neighbour link
+  std::vector<double> delays;  ///< [s], on every link of `links`
+  std::vector<double> losses;  ///< Bernoulli loss fractions, on every link of `links`
+  sweep_links links = sweep_links::neighbour;
   std::string out_dir;
   int jobs = 1;
   double duration = 0.0;  ///< > 0 overrides time.duration [s]
@@ -48,10 +60,12 @@ struct sweep_options {
   std::function<int(const std::string& scenario_file, const std::string& out_dir)> dds_run;
 };
 
-/// `armada sweep SCENARIO --delay LIST --loss LIST --out DIR [--jobs N]`: one in-process
-/// run per (delay, loss) cell; writes DIR/sweep.csv (delay_s, loss, follower, rms_e_last10,
-/// diverged, neighbour_samples_sent, neighbour_samples_dropped) and DIR/sweep.html
-/// (heatmaps of each follower's tracking RMS and of divergence). Returns the exit code.
+/// `armada sweep SCENARIO --delay LIST --loss LIST --out DIR [--jobs N] [--links L]`: one
+/// in-process run per (delay, loss) cell, the faults on the links `L`; writes DIR/sweep.csv
+/// (delay_s, loss, follower, rms_e_last10, diverged, neighbour_samples_sent,
+/// neighbour_samples_dropped, links, samples_sent, samples_dropped: the last two over the
+/// swept links) and DIR/sweep.html (heatmaps of each follower's tracking RMS and of
+/// divergence). Returns the exit code.
 int sweep_command(const sweep_options& o, std::ostream& out);
 
 struct mjcf_command_options {

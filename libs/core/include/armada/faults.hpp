@@ -111,6 +111,9 @@ struct fault_config {
   [[nodiscard]] bool any() const { return !rules.empty() || !leader_silent.empty(); }
   /// The fault of link (kind, from, to) after every rule (leader silence included).
   [[nodiscard]] link_fault fault_of(link_kind kind, int from, int to) const;
+  /// Whether a rule names link (kind, from, to) (even with no effect, as a sweep's zero
+  /// cell): the joint, torque and estimate links exist (and report) only then.
+  [[nodiscard]] bool covers(link_kind kind, int from, int to) const;
 };
 
 /// Counts of one link.

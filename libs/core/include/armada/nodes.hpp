@@ -46,8 +46,8 @@ struct link_offer {
 class plant_node {
 public:
   /// The plant is built by `make_plant` (empty: make_builtin_plant, engine builtin only).
-  /// With `faults` that give its torque link a fault, its torque comes through that link
-  /// (faults.hpp) under follower_setup::missing_torque. Throws input_error on an arm, initial
+  /// With `faults` that name its torque link (fault_config::covers), its torque comes
+  /// through that link (faults.hpp) under follower_setup::missing_torque. Throws input_error on an arm, initial
   /// state or plant spec that does not fit.
   plant_node(const follower_setup& s, const Eigen::Vector2d& gravity, const plant_factory& make_plant = {},
              const fault_config* faults = nullptr, sim_duration step = sim_duration::from_ns(1'000'000));
