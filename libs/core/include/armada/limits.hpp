@@ -39,7 +39,7 @@ inline constexpr double max_gravity = 1e3;        ///< |gravity| [m/s^2]
 /// The real-time factor of realtime runs (time.realtime_factor, --rtf).
 inline constexpr double min_realtime_factor = 1e-3;
 inline constexpr double max_realtime_factor = 1e3;
-/// Wall-time settings [s] (time.lockstep_timeout, faults.crashes[].restart_after, and the
+/// Wall-time settings [s] (time.lockstep_timeout and the
 /// realtime deadline time.deadline_periods x time.step / realtime_factor): one day.
 inline constexpr double max_wall_seconds = 86'400.0;
 /// Simulated times [s] (time.duration and every other duration): what integer
