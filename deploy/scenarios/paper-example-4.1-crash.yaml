@@ -1,12 +1,14 @@
-# Example 4.1 of the paper, every value as printed, with two services crashing (SIGKILL)
-# and restarting mid-run (faults.crashes; DDS runs only). Run it with --lease 1 to see
-# the others detect each crash within about a second.
+# Example 4.1 of the paper, every value as printed, with two services crashing and
+# restarting mid-run at exact steps (faults.crashes): plant 2 down from step 20000 to 21500,
+# the logger from 40000 to 41500. A lockstep run over DDS writes the rows of armada
+# simulate (the killed logger's and the restarted one's together); run it with --lease 1
+# to see the others also notice each death through DDS within about a second.
 # Four nonidentical 3-link planar arms, directed graph of Fig. 1(b) (H below), leader of
 # eq. (21), sub-task of eq. (22), Gamma_i = 8.5 I (12 x 12, docs/paper-errata.md E4), P = 9.5 I.
 # The initial q, qd and Theta_hat are drawn uniformly in (-pi, pi) from `seed`; the
 # values actually used are written to summary.json ("initial").
 name: paper-example-4.1-crash
-description: Example 4.1 with plant 2 killed at 20 s and the logger at 40 s, each restarted 1.5 s later.
+description: Example 4.1 with plant 2 killed at 20 s and the logger at 40 s, each restarted 1.5 s (of simulated time) later.
 seed: 3
 time:
   step: 0.001       # exchange period [s]
@@ -64,5 +66,5 @@ output:
   sample_period: 0.01
 faults:
   crashes:
-    - {service: plant-2, at: 20.0, restart_after: 1.5}   # restarts from its initial state (a reset)
+    - {service: plant-2, at: 20.0, restart_after: 1.5}   # rejoins at 21.5 s from its initial state (a reset)
     - {service: logger, at: 40.0, restart_after: 1.5}    # the killed logger's files are kept

@@ -56,10 +56,11 @@ if v.returncode not in (0, 1):
 schedule = {}
 for line in v.stdout.splitlines():
     # "  plant-2: dies after step 999, down from step 1000 (t = 1 s), rejoins at step 1500 (t = 1.5 s)"
+    # "  topology: ..., restarted at once: ..." (it has no steps: back when it is up, at any step >= kill)
     if ": dies after step " in line:
         name = line.strip().split(":")[0]
         kill = int(line.split("down from step ")[1].split(" ")[0])
-        back = int(line.split("rejoins at step ")[1].split(" ")[0]) if "rejoins at step" in line else None
+        back = int(line.split("rejoins at step ")[1].split(" ")[0]) if "rejoins at step" in line else kill if "restarted at once" in line else None
         schedule[name] = (kill, back)
 check(len(schedule) >= 1, f"validate prints the crash schedule in steps: {schedule}")
 
@@ -98,7 +99,7 @@ def check_run(out, r, label):
     for name, (kill, back) in schedule.items():
         check(f"fault: killed {name} at step {kill}" in r.stderr, f"{label}: the kill of {name} at step {kill} is reported")
         if back is not None:
-            check(f"fault: restarted {name}: it rejoins at step {back}" in r.stderr, f"{label}: the restart of {name} is reported")
+            check(f"fault: restarted {name}" in r.stderr, f"{label}: the restart of {name} is reported")
     summary = json.load(open(os.path.join(out, "summary.json")))
     facts = run_facts(summary)
     if not realtime:
@@ -110,9 +111,9 @@ def check_run(out, r, label):
         c = crashes.get(name, {})
         check(c.get("killed_at_step") == kill, f"{label}: {name} killed at step {c.get('killed_at_step')} (want {kill})")
         check(c.get("restarted") is (back is not None), f"{label}: {name} restarted: {c.get('restarted')}")
-        if back is not None and not realtime:
+        if back is not None and not realtime and name != "topology":
             check(c.get("rejoined_at_step") == back, f"{label}: {name} rejoined at step {c.get('rejoined_at_step')} (want {back})")
-        if back is not None and realtime:  # at its tick, or at the next one not yet due
+        if back is not None and (realtime or name == "topology"):  # at its tick, or the next not yet due; the topology when up
             check((c.get("rejoined_at_step") or -1) >= back, f"{label}: {name} rejoined at step {c.get('rejoined_at_step')} (>= {back})")
         # Those with step inputs from it know by the schedule at once; the topology and the
         # logger feed no step, and a lease may outlast a fast run: those are not required.

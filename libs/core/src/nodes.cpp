@@ -16,11 +16,14 @@ plant_node::plant_node(const follower_setup& s, const Eigen::Vector2d& gravity, 
       qd0_(s.qd0),
       ws_(model_),
       J_(2, model_.dof()),
-      zero_(Eigen::VectorXd::Zero(model_.dof())) {
+      zero_(Eigen::VectorXd::Zero(model_.dof())),
+      faults_(faults && faults->covers(link_kind::torque, s.id, s.id) ? faults : nullptr),
+      missing_torque_(s.missing_torque),
+      step_(step) {
   if (!plant_ || plant_->dof() != model_.dof())
     throw input_error("follower " + std::to_string(s.id) + ": the plant factory gave no plant of " + std::to_string(model_.dof()) +
                       " joints");
-  if (faults && faults->covers(link_kind::torque, s.id, s.id)) links_.emplace(s.id, *faults, s.missing_torque, step);
+  if (faults_) links_.emplace(s.id, *faults_, missing_torque_, step_);
   offers_.reserve(1);
 }
 
@@ -62,6 +65,8 @@ plant_node::outcome plant_node::step(const Eigen::Ref<const Eigen::VectorXd>& ta
 void plant_node::reset() {
   plant_->reset(q0_, qd0_);
   diverged_ = false;
+  if (faults_) links_.emplace(id_, *faults_, missing_torque_, step_);  // as a new process's
+  offered_ = -1;
 }
 
 follower_node::follower_node(const follower_setup& s, const Eigen::Vector2d& gravity, const fault_config& faults, sim_duration step,

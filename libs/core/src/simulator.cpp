@@ -286,10 +286,15 @@ bool simulator::advance(step_observer* obs) {
 }
 
 std::vector<std::pair<std::string, link_stats>> simulator::link_statistics() const {
+  // A controller or plant that the schedule leaves dead at the end reports nothing (as a
+  // dead service's LinkStats never come).
   std::vector<std::pair<std::string, link_stats>> all;
-  for (const auto& f : f_) {
-    for (auto& s : f->ctrl->link_statistics()) all.push_back(std::move(s));
-    for (auto& s : f->plant.link_statistics()) all.push_back(std::move(s));
+  if (!cfg_.faults.any()) return all;  // (links that only a crash schedule made fault nothing)
+  for (std::size_t i = 0; i < f_.size(); ++i) {
+    if (up_at(cfg_.crashes.follower(i), steps_))
+      for (auto& s : f_[i]->ctrl->link_statistics()) all.push_back(std::move(s));
+    if (up_at(cfg_.crashes.plant(i), steps_))
+      for (auto& s : f_[i]->plant.link_statistics()) all.push_back(std::move(s));
   }
   return all;
 }

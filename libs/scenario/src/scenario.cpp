@@ -691,15 +691,6 @@ std::vector<crash_spec> parse_crashes(const field& f, int n_followers, sim_durat
     out.push_back(cs);
     where.push_back(c);
   }
-  // A restarted follower takes its neighbour lists from the topology service: it cannot
-  // rejoin while the topology is down (the run would wait for it forever).
-  if (const crash_spec* top = crash_of(out, "topology"))
-    for (std::size_t i = 0; i < out.size(); ++i)
-      if (out[i].service.starts_with("follower-") && out[i].restart_step && top->down().contains(*out[i].restart_step))
-        where[i]["restart_after"].fail_value(out[i].service + " rejoins at t = " + num((out[i].at + *out[i].restart_after).seconds()) +
-                                             " s while the topology is down (from " + num(top->at.seconds()) + " s" +
-                                             (top->restart_after ? " to " + num((top->at + *top->restart_after).seconds()) + " s" : "") +
-                                             "): a restarted follower needs the topology's neighbour lists");
   // A restarted logger has only what it receives: a stream that is down when it rejoins
   // would have nothing to record (the value to hold was sent before it came back).
   if (const crash_spec* lg = crash_of(out, "logger"))

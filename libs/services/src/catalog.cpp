@@ -45,6 +45,12 @@ const char* kind_name(topic_kind k) {
 
 }  // namespace
 
+int catalog::written_ahead(const std::string& topic) { return topic.rfind("LeaderEstimate_", 0) == 0 ? 1 : 0; }
+
+int catalog::lag(const std::string& topic, const std::string& reader) {
+  return topic.rfind("TorqueCommand_", 0) == 0 && reader.rfind("plant-", 0) == 0 ? 1 : 0;
+}
+
 void catalog::add_topic(std::string name, std::string type, topic_kind kind, bool stepped, std::vector<std::string> writers,
                         std::vector<std::string> readers) {
   topics_.push_back({std::move(name), std::move(type), std::move(writers), std::move(readers), kind, stepped});

@@ -110,8 +110,12 @@ int run_env::incarnation_at(const std::string& service, std::int64_t k) const {
 std::vector<std::int64_t> run_env::restart_steps(const std::string& except) const {
   std::vector<std::int64_t> out;
   for (const crash_spec& c : sc_.crashes)
-    if (c.service != except && c.restart_step) out.push_back(*c.restart_step);
+    if (c.service != except && c.restart_step) {
+      out.push_back(*c.restart_step - 1);
+      out.push_back(*c.restart_step);
+    }
   std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;
 }
 
@@ -128,13 +132,24 @@ std::optional<std::pair<std::string, int>> parse_tag(const std::string& t) {
 }
 }  // namespace
 
-bool run_context::readers_matched(const dds::writer_base& w, const std::string& topic, std::int64_t k) {
+bool run_context::readers_matched(const dds::writer_base& w, const std::string& topic, std::int64_t k, bool rejoining_only) {
   const topic_entry* t = cat().find_topic(topic);
   if (!t) return true;
-  const std::vector<std::string> tags = w.matched_readers_user_data();
+  const std::int64_t s = k + catalog::written_ahead(topic);  // the step of what it writes now
+  std::vector<std::string> tags;
+  bool have_tags = false;
   for (const std::string& r : t->readers) {
-    if (!env_->up(r, k)) continue;  // down by the schedule at k: not waited for
-    const int want = env_->incarnation_at(r, k);
+    const std::int64_t used = s + catalog::lag(topic, r);  // where the reader uses it
+    if (!env_->up(r, used)) continue;  // down by the schedule then: not waited for
+    if (rejoining_only) {  // only a reader whose new incarnation starts with these samples
+      const std::optional<outage> o = env_->outage_of(r);
+      if (!o || !o->until || s != *o->until) continue;  // (its first sample: the step it rejoins at)
+    }
+    if (!have_tags) {
+      tags = w.matched_readers_user_data();
+      have_tags = true;
+    }
+    const int want = env_->incarnation_at(r, used);
     const bool have = std::any_of(tags.begin(), tags.end(), [&](const std::string& tag) {
       const auto p = parse_tag(tag);
       return p && p->first == r && p->second >= want;

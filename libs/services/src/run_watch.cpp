@@ -131,15 +131,19 @@ public:
       const double back = sim_time::at_step(*p.spec.restart_step, sc_.sim.step).seconds();
       ctx_.event(armada_EVENT_RESTARTED, fmt::format("restarted {}: it rejoins at step {} (t = {:.3f} s)", name, *p.spec.restart_step, back), 0,
                  p.spec.restart_after->seconds(), static_cast<std::uint64_t>(*p.spec.restart_step), name);
-      std::cerr << (tty_ ? "\r" : "") << "fault: restarted " << name << ": it rejoins at step " << *p.spec.restart_step << " (t = "
-                << back << " s)\n";
+      if (name == "topology")  // (no steps: it publishes its lists again as soon as it is up)
+        std::cerr << (tty_ ? "\r" : "") << "fault: restarted topology: it publishes its lists again at once\n";
+      else
+        std::cerr << (tty_ ? "\r" : "") << "fault: restarted " << name << ": it rejoins at step " << *p.spec.restart_step << " (t = "
+                  << back << " s)\n";
     }
   }
 
   /// Whether the run is over, and if a service failed (named on stderr).
   enum class verdict { running, ended, failed };
   verdict check(service_set& set, std::ostream& out) {
-    if (const auto st = set.status("logger"); here("logger") && st && !crashed_on_purpose("logger", st)) return verdict::ended;
+    if (here("logger"))
+      if (const auto st = set.status("logger"); st && !crashed_on_purpose("logger", st)) return verdict::ended;
     if (!here("logger") && logger_stopped_) {
       out << "the logger announced the end of the run: stopping the services of this host\n";
       return verdict::ended;

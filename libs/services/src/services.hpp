@@ -28,7 +28,7 @@ std::unique_ptr<component> make_component(run_context& ctx);
 /// step the context is asked for (its first step, or a step at which a reader rejoins).
 template <class W>
 bool all_readers_matched(run_context& ctx, const W& w, const std::string& topic) {
-  if (ctx.readers_matched(w, topic, ctx.match_step())) return true;
+  if (ctx.readers_matched(w, topic, ctx.match_step(), ctx.match_rejoining())) return true;
   static thread_local steady_clock::time_point last_report{};
   if (steady_clock::now() - last_report > std::chrono::seconds(5)) {
     ctx.log().info("waiting for the readers of {} at step {} ({} listed, {} matched)", topic, ctx.match_step(),

@@ -78,7 +78,7 @@ public:
   std::span<const link_offer> offers() const { return offers_; }
   std::vector<std::pair<std::string, link_stats>> link_statistics() const;
   bool has_links() const { return links_.has_value(); }
-  /// Back to the initial state, not diverged (a restarted plant).
+  /// Back to the initial state, not diverged, its torque link new (a restarted plant).
   void reset();
 
   const Eigen::VectorXd& q() const { return plant_->q(); }
@@ -94,6 +94,9 @@ private:
   arm_workspace ws_;
   Eigen::MatrixXd J_;
   Eigen::VectorXd zero_;
+  const fault_config* faults_ = nullptr;
+  missing_data missing_torque_;
+  sim_duration step_;
   std::optional<plant_links> links_;
   std::int64_t offered_ = -1;
   std::vector<link_offer> offers_;

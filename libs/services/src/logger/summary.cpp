@@ -9,7 +9,7 @@ run_info assemble_run_info(const run_facts& f) {
   const std::int64_t K = f.ctx.steps();
   const std::size_t N = sc.sim.followers.size();
   run_info info;
-  info.steps = std::min<std::int64_t>(f.next_step, K + 1) - f.first_step;
+  info.steps = std::max<std::int64_t>(0, std::min<std::int64_t>(f.next_step, K + 1) - f.first_step);  // (none recorded: 0)
   info.wall_seconds = f.wall_seconds;
   info.mode = std::string("dds-") + to_string(sc.mode);
   // Paced services' loop timing and the deadline misses every service was told of.

@@ -41,7 +41,7 @@ bool driver::dies_before(slot& s, std::int64_t k) {
 
 bool driver::rejoined_readers_matched(slot& s, std::int64_t k) {
   if (k <= s.matched_at || !std::binary_search(s.rejoins.begin(), s.rejoins.end(), k)) return true;
-  s.ctx->set_match_step(k);
+  s.ctx->set_match_step(k, true);  // only the readers that rejoin with what it writes at k
   if (!s.c->prepare()) return false;
   s.matched_at = k;
   return true;

@@ -147,20 +147,25 @@ struct component_host::impl {
   /// process of its own exits at once; beside others its participant is deleted without
   /// the end-of-run protocol.
   void crash(slot& s) {
-    const std::int64_t k = s.crash->from;  // (a service without steps dies somewhere after it)
-    const sim_time at = sim_time::at_step(k, env.sc().sim.step);
-    s.ctx->event(armada_EVENT_CRASH_INJECTED, fmt::format("{} dies by the crash schedule before step {}", s.name, k), 0, at.seconds(),
-                 static_cast<std::uint64_t>(k), s.name);
-    s.c->crash();
-    static_cast<void>(dds_wait_for_acks(s.ctx->pub().get(), DDS_MSECS(500)));
-    s.log->flush();
-    if (hopt.exit_on_crash && slots.size() == 1) _exit(scheduled_crash_exit);
+    // Nothing more runs from here (run_locked skips a dead service); the end itself runs on
+    // the executor thread: never inside a Cyclone listener, whose thread may be the one
+    // that takes the acknowledgements it waits for.
     s.st = slot::state::dead;
-    s.crashed_wall = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-    s.crashed = true;
     boost::asio::post(io, [this, &s] {
       std::lock_guard lock(s.m);
+      const std::int64_t k = s.crash->from;  // (a service without steps dies somewhere after it)
+      const sim_time at = sim_time::at_step(k, env.sc().sim.step);
+      s.ctx->event(armada_EVENT_CRASH_INJECTED, fmt::format("{} dies by the crash schedule before step {}", s.name, k), 0, at.seconds(),
+                   static_cast<std::uint64_t>(k), s.name);
+      s.c->crash();
+      if (dds_wait_for_acks(s.ctx->pub().get(), DDS_SECS(5)) != DDS_RETCODE_OK)
+        s.log->warn("{}: not every reader acknowledged its last samples within 5 s (a dead reader?)", s.name);
+      s.log->flush();
+      if (hopt.exit_on_crash && slots.size() == 1) _exit(scheduled_crash_exit);
       destroy(s);
+      // Only now may armada run restart it (restart() re-creates the slot).
+      s.crashed_wall = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+      s.crashed = true;
     });
   }
 

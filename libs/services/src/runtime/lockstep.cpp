@@ -38,11 +38,12 @@ public:
 
 private:
   /// A restart joins at the steps the logger recorded last (waiting a little for news);
-  /// a scheduled one exactly where the schedule says (a service without steps once the
-  /// run is there).
+  /// a scheduled one exactly where the schedule says. A service without steps (the
+  /// topology) rejoins at once: nothing waits for it, and a restarted follower waits for
+  /// its lists (waiting for the run to reach its step could wait forever).
   join_point where(slot& s) {
     if (auto j = scheduled_join(s)) {
-      if (s.c->last_step() < 0 && (!s.progress || s.progress->recorded() < j->step)) j->step = -1;
+      if (s.c->last_step() < 0) j->step = std::max(s.crash->from, s.progress ? s.progress->recorded() : 0);  // (the run is past its death)
       return *j;
     }
     join_point at;
@@ -75,7 +76,8 @@ private:
   /// killed logger's durable sample died with it), but knows that the logger got there.
   std::int64_t window_base(const slot& s, std::int64_t recorded) const {
     if (!logger_down_ || !logger_down_->until) return recorded;
-    if (s.restart && logger_down_->contains(s.joined_at)) recorded = std::max(recorded, logger_down_->from - protocol::progress_window);
+    if (s.restart && logger_down_->from <= s.joined_at && s.joined_at <= *logger_down_->until)
+      recorded = std::max(recorded, logger_down_->from - protocol::progress_window);
     if (recorded + protocol::progress_window >= logger_down_->from && recorded < *logger_down_->until) return *logger_down_->until;
     return recorded;
   }

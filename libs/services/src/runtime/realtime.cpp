@@ -93,8 +93,7 @@ private:
     const auto t0 = steady_start(), now = steady_clock::now();
     at.step = now <= t0 ? 0 : (now - t0) / period_ + 1;
     if (const auto j = scheduled_join(s)) {
-      if (s.c->last_step() < 0 && now < t0 + period_ * j->step) at.step = -1;  // not yet (no ticks to wait at)
-      else at.step = std::max(at.step, j->step);
+      at.step = s.c->last_step() >= 0 ? std::max(at.step, j->step) : std::max(at.step, s.crash->from);  // (without steps: at once)
       at.scheduled = true;
     }
     return at;

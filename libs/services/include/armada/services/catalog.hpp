@@ -67,6 +67,12 @@ public:
   const service_entry& service(const std::string& name) const;
   /// How many services read `topic` (what a writer of it waits for before its first write).
   std::size_t reader_count(const std::string& topic) const { return this->topic(topic).readers.size(); }
+  /// A writer at its step k writes samples of step k + written_ahead(topic) (1 for a
+  /// follower's leader estimate, which serves its neighbours' next step; else 0).
+  static int written_ahead(const std::string& topic);
+  /// `reader` uses a sample of step s at its step s + lag(topic, reader) (1 for a plant's
+  /// torque, held over the next step; else 0).
+  static int lag(const std::string& topic, const std::string& reader);
   bool reads(const std::string& service, const std::string& topic) const;
 
   /// The catalog as JSON: {"services": [{name, inputs: [{topic, peer, waits}], outputs}],

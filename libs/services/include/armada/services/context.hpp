@@ -113,8 +113,8 @@ public:
   /// The incarnation of `service` that runs at step k: 0 before its scheduled restart, 1
   /// from it (a service crashes at most once).
   int incarnation_at(const std::string& service, std::int64_t k) const;
-  /// The steps at which a service restarts by the schedule, other than `except`'s: a
-  /// writer of that service's inputs waits there until it has joined.
+  /// The steps at which a writer waits for a service that restarts by the schedule (other
+  /// than `except`): its restart step k_r, and k_r - 1 (what is written one step ahead).
   std::vector<std::int64_t> restart_steps(const std::string& except) const;
 
 private:
@@ -173,16 +173,24 @@ public:
   const std::string& reader_tag() const { return tag_; }
   /// The reader QoS `q` with this service's tag (every reader a service makes uses it).
   dds::qos tagged(const dds::qos& q) const { return dds::qos(q).user_data(tag_); }
-  /// Whether writer `w` of `topic` is matched with every reader the catalog lists, in the
-  /// incarnation that runs at step `k` (services down at k by the crash schedule are not
-  /// waited for; an unscheduled restart counts as any later incarnation). A lockstep
-  /// writer checks this before its first write and before each step at which a reader
-  /// service rejoins: a volatile sample written before a reader matched never reaches it.
-  bool readers_matched(const dds::writer_base& w, const std::string& topic, std::int64_t k);
-  /// The step that readers_matched() is asked for by all_readers_matched (services.hpp):
-  /// the service's first step, or a step at which a peer rejoins.
-  void set_match_step(std::int64_t k) { match_step_ = k; }
+  /// Whether writer `w` of `topic` reaches the readers that will use what it writes from
+  /// step `k` of its own on: each reader the catalog lists that is up, by the crash
+  /// schedule, at the step it uses those samples (catalog::written_ahead, catalog::lag),
+  /// in the incarnation that runs then (an unscheduled restart counts as any later one).
+  /// With `rejoining_only`, only readers whose scheduled restart comes with the samples
+  /// of step k (a step at which a peer rejoins; the others were checked before and may
+  /// have died since). A lockstep writer checks this before its first write and before
+  /// each step at which a reader rejoins: a volatile sample written before a reader
+  /// matched never reaches it.
+  bool readers_matched(const dds::writer_base& w, const std::string& topic, std::int64_t k, bool rejoining_only = false);
+  /// What all_readers_matched (services.hpp) asks readers_matched() for: the service's
+  /// first step (every reader), or a step at which a peer rejoins (only those).
+  void set_match_step(std::int64_t k, bool rejoining_only = false) {
+    match_step_ = k;
+    match_rejoining_ = rejoining_only;
+  }
   std::int64_t match_step() const { return match_step_; }
+  bool match_rejoining() const { return match_rejoining_; }
 
   dds::participant& participant() { return pp_; }
   dds::publisher& pub() { return pub_; }
@@ -291,6 +299,7 @@ private:
   int incarnation_ = 0;
   std::string tag_;
   std::int64_t match_step_ = 0;
+  bool match_rejoining_ = false;
   std::atomic<std::uint64_t> deadline_missed_{0};
   std::atomic<bool> streams_ended_{false};
   intake_counts intake_;

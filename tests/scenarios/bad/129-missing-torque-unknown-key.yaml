@@ -1,4 +1,4 @@
-# expect: faults.crashes[1].restart_after: follower-1 rejoins at t = 0.25 s while the topology is down
+# expect: followers[0].missing_torque.limit: unknown key (allowed here: policy, max_age)
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}
@@ -13,6 +13,7 @@ follower_defaults:
   initial: {q: [0.3, 0.2], qd: [0, 0], theta_hat: true_parameters}
 followers:
   - id: 1
+    missing_torque: {policy: hold, limit: 1}
     links:
       - {mass: 1.0, length: 1.5, inertia: uniform_rod}
       - {mass: 0.8, length: 1.5, com: 0.7, inertia: 0.1}
@@ -21,7 +22,3 @@ followers:
       - {mass: 1.2, length: 1.4, inertia: uniform_rod}
       - {mass: 0.7, length: 1.6, inertia: uniform_rod}
 output: {sample_period: 0.01}
-faults:
-  crashes:
-    - {service: topology, at: 0.1, restart_after: 0.3}
-    - {service: follower-1, at: 0.2, restart_after: 0.05}
