@@ -75,6 +75,11 @@ foreach(layout single per-service)
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_follower-3_realtime_${layout} --realtime --processes ${layout})
   set_tests_properties(faults.crash.follower-3_realtime${suffix} PROPERTIES LABELS "e2e;faults" TIMEOUT 300 RUN_SERIAL TRUE)
 endforeach()
+# SIGINT and SIGTERM stop a long run within seconds with 128 + signal, in both layouts.
+add_test(NAME e2e.signals
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/signals.py $<TARGET_FILE_DIR:armada> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/signals)
+set_tests_properties(e2e.signals PROPERTIES LABELS e2e TIMEOUT 600)
 # MuJoCo plants through validate, mjcf, simulate, sweep and compare (short runs, in-process).
 add_test(NAME e2e.mujoco_commands
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/mujoco_commands.py $<TARGET_FILE:armada>

@@ -12,23 +12,21 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
-from harness import check, finish  # noqa: E402
+from harness import check, finish, skip  # noqa: E402
 
 bindir, src, work = sys.argv[1:4]
 armada = os.path.join(bindir, "armada")
 scenario = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
 
 if os.geteuid() != 0:
-    print("skipped: mounting a small tmpfs needs root")
-    sys.exit(77)
+    skip("mounting a small tmpfs needs root")
 
 for layout in ("single", "per-service"):
     disk = os.path.join(os.path.abspath(work), f"disk-{layout}")
     os.makedirs(disk, exist_ok=True)
     m = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", disk], capture_output=True, text=True)
     if m.returncode != 0:  # root without CAP_SYS_ADMIN (some containers)
-        print(f"skipped: cannot mount a tmpfs: {m.stderr.strip()}")
-        sys.exit(77)
+        skip(f"cannot mount a tmpfs: {m.stderr.strip()}")
     try:
         out = os.path.join(disk, "o")
         r = subprocess.run([armada, "run", scenario, "--duration", "20", "--out", out, "--no-progress", "--processes", layout],

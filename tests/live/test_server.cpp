@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <optional>
 #include <limits>
 #include <random>
 #include <thread>
@@ -565,37 +566,59 @@ TEST(LiveSnapshot, JsonFollowsTheSchemaAndDoesNotAllocateOnceGrown) {
 }
 
 TEST(LiveByteRing, RandomReservePopAgreesWithAQueueModel) {
+  // The model: records contiguous in [0, cap), in order; a new one goes after the newest,
+  // or, when it does not fit there and the data has not wrapped yet, at 0 if it fits before
+  // the oldest. Every reserve must succeed exactly when the model says, at the model's
+  // offset (relative to where a reserve on an empty ring lands), with the bytes it holds.
   std::mt19937 rng(12345);
   for (std::size_t cap : {64u, 100u, 1000u}) {
     detail::byte_ring r(cap);
-    std::deque<std::vector<std::byte>> model;
-    std::size_t model_bytes = 0;
+    struct rec {
+      std::size_t off;
+      std::vector<std::byte> bytes;
+    };
+    std::deque<rec> model;
+    std::byte* base = nullptr;  // the ring's offset 0 (where a reserve on an empty ring lands)
     std::uint8_t next = 0;
+    int wraps = 0, refusals = 0;
     for (int step = 0; step < 20000; ++step) {
       if (rng() % 3 != 0) {
         const std::size_t n = 1 + rng() % (cap / 3);
-        std::byte* p = r.reserve(n);
-        if (p != nullptr) {
-          std::vector<std::byte> rec(n);
-          for (auto& b : rec) b = std::byte{next++};
-          std::memcpy(p, rec.data(), n);
-          model.push_back(rec);
-          model_bytes += n;
+        std::optional<std::size_t> at;  // where the model puts it (none: refused)
+        if (model.empty()) {
+          at = 0;
         } else {
-          EXPECT_FALSE(model.empty()) << "an empty ring refused " << n << " of " << cap << " bytes";
+          const std::size_t end = model.back().off + model.back().bytes.size(), first = model.front().off;
+          const bool wrapped = model.back().off < first;
+          if (!wrapped && cap - end >= n) at = end;
+          else if (!wrapped && first >= n) at = 0, ++wraps;
+          else if (wrapped && first - end >= n) at = end;
         }
+        std::byte* p = r.reserve(n);
+        ASSERT_EQ(p != nullptr, at.has_value()) << "step " << step << ": reserve(" << n << ") of " << cap << " bytes "
+                                                << (at ? "refused where it fits" : "granted where it does not fit");
+        if (!p) {
+          ++refusals;
+          continue;
+        }
+        if (model.empty()) base = p;
+        ASSERT_EQ(p, base + *at) << "step " << step << ": reserve(" << n << ") at the wrong place";
+        std::vector<std::byte> bytes(n);
+        for (auto& b : bytes) b = std::byte{next++};
+        std::memcpy(p, bytes.data(), n);
+        model.push_back({*at, std::move(bytes)});
       } else if (!model.empty()) {
-        const auto& rec = model.front();
-        ASSERT_NE(r.front(), nullptr);
-        EXPECT_EQ(std::memcmp(r.front(), rec.data(), rec.size()), 0) << "step " << step;
-        r.pop(rec.size());
-        model_bytes -= rec.size();
+        const rec& front = model.front();
+        ASSERT_EQ(r.front(), base + front.off) << "step " << step;
+        EXPECT_EQ(std::memcmp(r.front(), front.bytes.data(), front.bytes.size()), 0) << "step " << step;
+        r.pop(front.bytes.size());
         model.pop_front();
       }
       EXPECT_LE(r.used(), cap);
-      EXPECT_GE(r.used(), model_bytes);
       EXPECT_EQ(r.empty(), model.empty());
     }
+    EXPECT_GT(wraps, 100) << "the run must wrap the ring (capacity " << cap << ")";
+    EXPECT_GT(refusals, 100) << "and fill it (capacity " << cap << ")";
   }
 }
 

@@ -267,21 +267,21 @@ TEST_P(BadScenario, FailsWithTheAnnouncedError) {
   std::ifstream in(p);
   std::string first;
   std::getline(in, first);
-  const std::string tag = "# expect: ";
-  ASSERT_EQ(first.rfind(tag, 0), 0u) << p << " must start with '" << tag << "'";
-  const std::string expected = first.substr(tag.size());
+  // "# expect: LINE:COL: fragment": the error is FILE:LINE:COL: at exactly the offending
+  // node (a parser that names the enclosing mapping instead fails), then the fragment.
+  std::smatch want;
+  ASSERT_TRUE(std::regex_match(first, want, std::regex("^# expect: ([0-9]+):([0-9]+): (.+)$")))
+      << p << " must start with '# expect: LINE:COL: message'";
+  const std::string at = p.string() + ":" + want[1].str() + ":" + want[2].str() + ": ", expected = want[3].str();
+  EXPECT_GE(std::stoi(want[1]), 2) << "line 1 is the '# expect:' comment, never the offending node";
   try {
     load_scenario(p.string());
     FAIL() << p << " was accepted";
   } catch (const scenario_error& e) {
     const std::string msg = e.what();
-    EXPECT_NE(msg.find(expected), std::string::npos) << "message: " << msg << "\nexpected fragment: " << expected;
-    EXPECT_EQ(msg.rfind(p.string() + ":", 0), 0u) << "message must start with the file name: " << msg;
-    // ... and name the offending node: FILE:LINE:COL, with a line of the file's text.
-    std::smatch m;
-    const std::string rest = msg.substr(std::min(msg.size(), p.string().size()));
-    ASSERT_TRUE(std::regex_search(rest, m, std::regex("^:([0-9]+):([0-9]+): "))) << "no LINE:COL: " << msg;
-    EXPECT_GE(std::stoi(m[1]), 2) << "line 1 is the '# expect:' comment, never the offending node: " << msg;
+    EXPECT_EQ(msg.rfind(at, 0), 0u) << "message: " << msg << "\nexpected it to start: " << at;
+    EXPECT_NE(msg.find(expected, std::min(msg.size(), at.size())), std::string::npos)
+        << "message: " << msg << "\nexpected fragment: " << expected;
   }
 }
 

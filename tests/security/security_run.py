@@ -97,7 +97,11 @@ check(rc == 0, "secured run with rogues present exits 0")
 check(open(os.path.join(secured, "trajectory.csv")).read() == reference,
       "secured run with rogues present equals simulate byte for byte")
 for label, res in rogues.items():
-    check(res.get("torques_written", 0) > 0 or "error" in res, f"rogue {label} tried ({res.get('torques_written', 0)} torques written)")
+    # It must have started and tried: a participant up in the run's domain and partition,
+    # its torques written (to whoever matched: nobody). A rogue that never started (a
+    # missing certificate, a bad configuration) proves nothing about security.
+    check("error" not in res and res.get("torques_written", 0) > 0,
+          f"rogue {label} started and tried: {res.get('torques_written', 0)} torques written ({res.get('error', 'no error')})")
     check(res.get("torque_readers_matched") == 0, f"rogue {label}: no TorqueCommand_1 reader matched its writer")
     check(res.get("joint_writers_matched") == 0, f"rogue {label}: no JointState_1 writer matched its reader")
     check(res.get("joint_states_received") == 0, f"rogue {label}: received no joint state")

@@ -39,7 +39,12 @@ def die(what):
 
 
 def skip(why):
-    """A prerequisite is missing: ctest reports the test as skipped (exit 77)."""
+    """A prerequisite is missing: ctest reports the test as skipped (exit 77). Where the
+    prerequisites must be there (CI runs as root on a machine that has them: .ci/run sets
+    ARMADA_TESTS_MUST_RUN=1), a skip is a failure instead, so that coverage cannot vanish
+    unseen."""
+    if os.environ.get("ARMADA_TESTS_MUST_RUN") == "1":
+        die("would skip, but ARMADA_TESTS_MUST_RUN=1 says it must run here: " + why)
     print("SKIP: " + why, flush=True)
     sys.exit(SKIP)
 

@@ -10,14 +10,15 @@ import json
 import os
 import re
 import subprocess
-import time
 
-from dds_common import armada, bindir, work, check, finish, simulate, Services
+from dds_common import armada, bindir, work, check, finish, simulate, Services, recorded_rows, wait_for
 
 ref = simulate(20, os.path.join(work, "sim"))
 s = Services("bad", 20)
 s.start_all()
-time.sleep(2)
+# Into a run that is going (its first rows recorded, polled): the samples must meet the
+# readers of follower 1 and the logger, which every rejection event below proves.
+check(wait_for(lambda: recorded_rows(s.dir) >= 4, 120, "the first recorded rows"), "the run is going (rows recorded)")
 inj = subprocess.run([os.path.join(bindir, "armada_inject"), "--domain", str(s.domain), "--partition", s.partition,
                       "--run-id", str(s.run_id), "--id", "1", "--dof", "3"], capture_output=True, text=True, timeout=60)
 check(inj.returncode == 0, "the injector published its samples: " + inj.stderr)

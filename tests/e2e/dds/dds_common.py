@@ -9,6 +9,7 @@ import json
 import os
 import random
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -61,11 +62,34 @@ def rows(text):
     return list(csv.DictReader(text.splitlines()))
 
 
+def wait_for(condition, timeout, what, period=0.05):
+    """Polls `condition()` until it is true or `timeout` s passed (no sleep that assumes a
+    run's speed: the test waits for what the run records). Returns whether it came."""
+    import time
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if condition():
+            return True
+        time.sleep(period)
+    print(f"waited {timeout} s for {what}: it did not come", flush=True)
+    return False
+
+
+def recorded_rows(out_dir):
+    """The data rows of OUT_DIR/trajectory.csv written so far (the logger flushes every 250 ms)."""
+    try:
+        with open(os.path.join(out_dir, "trajectory.csv")) as f:
+            return max(0, sum(1 for _ in f) - 1)
+    except FileNotFoundError:
+        return 0
+
+
 class Services:
     """Starts the services by hand, as a user on several terminals would."""
 
     def __init__(self, name, duration, extra=()):
         self.dir = os.path.join(work, name)
+        shutil.rmtree(self.dir, ignore_errors=True)  # an earlier run's outputs would fool the polls
         os.makedirs(os.path.join(self.dir, "logs"), exist_ok=True)
         self.run_id = random.SystemRandom().randrange(1, 2**62)
         self.domain = 1 + self.run_id % 99

@@ -5,15 +5,17 @@ late follower gets its neighbour list from the durable topic, and the run equals
 usage: late_follower.py BIN_DIR SOURCE_DIR WORK_DIR [--processes single|per-service]
 """
 import os
-import time
 
-from dds_common import work, check, finish, simulate, Services
+from dds_common import work, check, finish, simulate, Services, recorded_rows, wait_for
 
 ref = simulate(2, os.path.join(work, "sim"))
 s = Services("late", 2)
 s.start_all(skip=("follower-3",))
-time.sleep(3)
-check(s.procs["logger"].poll() is None, "the run waits for the missing follower")
+# What shows that the run waits: plant 3 says it waits for its follower's reader before its
+# first write, and nothing is recorded (no step can run without follower 3's torque).
+check(wait_for(lambda: "waiting for the readers of JointState_3" in s.log("plant-3"), 60, "plant 3 waiting for its readers"),
+      "plant 3 waits for the readers of its joint state (follower 3 is missing)")
+check(s.procs["logger"].poll() is None and recorded_rows(s.dir) == 0, f"the run waits: nothing recorded ({recorded_rows(s.dir)} rows)")
 s.start("follower-3", "--id", "3")
 rc = s.wait_logger(120)
 s.stop()

@@ -17,11 +17,12 @@ proc, ws, page, lines, pump = armada_live_run(out, duration=20, rate=50)
 try:
     r = node("check_live_page.mjs", page, "--followers", 4, "--screenshot", os.path.join(work, "live-page.png"), timeout=150)
 finally:
+    ended_before = proc.poll() is not None  # the run may have reached its end while the page was checked
     proc.send_signal(signal.SIGINT)
     rc = proc.wait(timeout=60)
     pump.join(10)
 check(r.returncode == 0, "check_live_page.mjs on a real run: the page connects, updates while the run goes, no "
                          "console errors, no request to any other address")
-check(rc in (0, 130), f"armada run stops on SIGINT ({rc})")
+check(rc == (0 if ended_before else 130), f"armada run {'had ended: exit 0' if ended_before else 'stops on SIGINT: exit 130'} ({rc})")
 
 finish("run_page")

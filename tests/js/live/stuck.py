@@ -7,7 +7,8 @@ usage: stuck.py BIN_DIR SOURCE_DIR WORK_DIR JS_DIR
 import json
 import os
 
-from live_common import armada_live_run, check, finish, quoted, stuck_client, work
+from live_common import armada_live_run, bindir, check, finish, quoted, src, stuck_client, work
+import harness  # (on the path live_common sets)
 
 # A lockstep run with a client that subscribes to everything and never reads, no rate limit:
 # its queue fills, its drops are counted, and the run stays exact.
@@ -22,6 +23,10 @@ print(quoted("".join(lines)[-2000:]))
 check(rc == 0, f"the lockstep run completes, exact, with a stuck live client (exit {rc})")
 summary = json.load(open(os.path.join(out, "summary.json")))
 check(summary["run"].get("exact") is True, "summary.json run.exact is true")
+# Not only what the product says of itself: the trajectory is simulate's, byte for byte.
+ref = harness.simulate(os.path.join(bindir, "armada"), os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml"),
+                       os.path.join(work, "sim"), "60")
+check(open(os.path.join(out, "trajectory.csv")).read() == ref, "trajectory.csv with a stuck live client equals simulate byte for byte")
 cs = summary.get("live", {}).get("clients", [])
 if check(len(cs) == 1, f"summary.json live.clients has the stuck client ({len(cs)})"):
     check(cs[0]["dropped"]["queue_full"] > 0, f"its drops are counted (queue_full {cs[0]['dropped']['queue_full']})")

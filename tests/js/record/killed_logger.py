@@ -42,14 +42,19 @@ try:
     killed_at = time.time()
     if pids:
         print(f"SIGKILL to armada-logger {pids[0]}; run.mcap is {os.path.getsize(mcap)} bytes", flush=True)
-    # The orchestrator notices its logger is gone and stops the run; else SIGINT it.
+    # The orchestrator notices its logger is gone and stops the run by itself, FAILED (exit
+    # 1: a service failed); if it does not within 20 s, that is the failure (it is then
+    # stopped only to clean up).
+    noticed = True
     try:
-        run.wait(timeout=10)
+        run.wait(timeout=20)
     except subprocess.TimeoutExpired:
+        noticed = False
         run.send_signal(signal.SIGINT)
         run.wait(timeout=60)
     print(f"armada run exited {run.returncode}, {time.time() - killed_at:.1f} s after the SIGKILL", flush=True)
-    check(run.returncode != 0, "armada run reports the failed run (non-zero exit)")
+    check(noticed, "armada run notices its dead logger and ends by itself within 20 s")
+    check(noticed and run.returncode == 1, f"armada run reports the failed run: exit 1 (FAILED), got {run.returncode}")
 finally:
     if run.poll() is None:
         run.kill()

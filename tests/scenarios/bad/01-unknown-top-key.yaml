@@ -1,4 +1,4 @@
-# expect: colour: unknown key (allowed here:
+# expect: 3:1: colour: unknown key (allowed here:
 name: minimal
 colour: red
 seed: 7

@@ -1,4 +1,4 @@
-# expect: (top level): missing required key 'name'
+# expect: 2:1: (top level): missing required key 'name'
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}
 gravity: [0, 9.8]

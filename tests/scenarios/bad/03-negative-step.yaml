@@ -1,4 +1,4 @@
-# expect: time.step: must be > 0 (got '-0.001')
+# expect: 4:14: time.step: must be > 0 (got '-0.001')
 name: minimal
 seed: 7
 time: {step: -0.001, substep: 0.0005, duration: 0.5}

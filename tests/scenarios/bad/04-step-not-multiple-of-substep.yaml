@@ -1,4 +1,4 @@
-# expect: time: time.step must be a whole multiple of time.substep
+# expect: 4:7: time: time.step must be a whole multiple of time.substep
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0003, duration: 0.5}

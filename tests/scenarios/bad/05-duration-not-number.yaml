@@ -1,4 +1,4 @@
-# expect: time.duration: must be a number (got 'long')
+# expect: 4:48: time.duration: must be a number (got 'long')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: long}

@@ -1,4 +1,4 @@
-# expect: time.mode: must be one of: lockstep, realtime (got 'fast')
+# expect: 4:59: time.mode: must be one of: lockstep, realtime (got 'fast')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5, mode: fast}

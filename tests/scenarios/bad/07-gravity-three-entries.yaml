@@ -1,4 +1,4 @@
-# expect: gravity: must have 2 entries, has 3
+# expect: 5:10: gravity: must have 2 entries, has 3
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

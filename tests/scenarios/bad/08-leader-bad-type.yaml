@@ -1,4 +1,4 @@
-# expect: leader.type: must be one of: paper_eq21, constant, sinusoids (got 'circle')
+# expect: 6:16: leader.type: must be one of: paper_eq21, constant, sinusoids (got 'circle')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

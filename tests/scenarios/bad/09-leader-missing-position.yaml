@@ -1,4 +1,4 @@
-# expect: leader: missing required key 'position'
+# expect: 6:9: leader: missing required key 'position'
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

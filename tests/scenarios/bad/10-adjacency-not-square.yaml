@@ -1,4 +1,4 @@
-# expect: graph.adjacency[1]: has 3 entries but row 0 has 2
+# expect: 8:23: graph.adjacency[1]: has 3 entries but row 0 has 2
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: YAML syntax error: nested deeper than
+# expect: 24:1214: YAML syntax error: nested deeper than
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

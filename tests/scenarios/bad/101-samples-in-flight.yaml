@@ -1,4 +1,4 @@
-# expect: faults.links: the delays would hold up to
+# expect: 26:5: faults.links: the delays would hold up to
 name: minimal
 seed: 7
 time: {step: 0.0001, substep: 0.0001, duration: 600}

@@ -1,4 +1,4 @@
-# expect: time.realtime_factor: must be in [0.001, 1000] (simulated seconds per wall second) (got '1e-9')
+# expect: 4:70: time.realtime_factor: must be in [0.001, 1000] (simulated seconds per wall second) (got '1e-9')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5, realtime_factor: 1e-9}

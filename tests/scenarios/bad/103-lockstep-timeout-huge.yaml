@@ -1,4 +1,4 @@
-# expect: time.lockstep_timeout: must be in [0.001, 86400] (wall seconds, at most a day) (got '1e300')
+# expect: 4:71: time.lockstep_timeout: must be in [0.001, 86400] (wall seconds, at most a day) (got '1e300')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5, lockstep_timeout: 1e300}

@@ -1,4 +1,4 @@
-# expect: faults.crashes[0].restart_after: must be at most
+# expect: 26:50: faults.crashes[0].restart_after: must be at most
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

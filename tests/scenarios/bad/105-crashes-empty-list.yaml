@@ -1,4 +1,4 @@
-# expect: faults.crashes: must be a non-empty list of {service, at, restart_after} (remove the key for none) (got '[]')
+# expect: 25:12: faults.crashes: must be a non-empty list of {service, at, restart_after} (remove the key for none) (got '[]')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

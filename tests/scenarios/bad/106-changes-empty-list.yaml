@@ -1,4 +1,4 @@
-# expect: graph.changes: must be a non-empty list
+# expect: 10:12: graph.changes: must be a non-empty list
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

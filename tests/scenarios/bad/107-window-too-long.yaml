@@ -1,4 +1,4 @@
-# expect: faults.links[0].down[0][1]: must be at most 9.2e+09 s (what integer nanoseconds hold) (got '1e300')
+# expect: 26:40: faults.links[0].down[0][1]: must be at most 9.2e+09 s (what integer nanoseconds hold) (got '1e300')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

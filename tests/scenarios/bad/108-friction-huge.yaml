@@ -1,4 +1,4 @@
-# expect: followers[0].friction[1]: must be in [0, 1e+09] (viscous friction, N m s/rad) (got '1e300')
+# expect: 16:21: followers[0].friction[1]: must be in [0, 1e+09] (viscous friction, N m s/rad) (got '1e300')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

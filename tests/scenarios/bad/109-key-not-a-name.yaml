@@ -1,4 +1,4 @@
-# expect: a key must be a plain name
+# expect: 4:3: a key must be a plain name
 name: minimal
 seed: 7
 ? [a, b]

@@ -1,4 +1,4 @@
-# expect: graph: graph: adjacency a_2,1 must be finite and >= 0, got -1
+# expect: 8:3: graph: graph: adjacency a_2,1 must be finite and >= 0, got -1
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: time.deadline_periods: gives a deadline of 1e+09 s of wall time
+# expect: 4:71: time.deadline_periods: gives a deadline of 1e+09 s of wall time
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5, deadline_periods: 1e12}

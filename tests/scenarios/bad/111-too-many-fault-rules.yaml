@@ -1,4 +1,4 @@
-# expect: faults.links: has 257 rules, at most 256 are allowed
+# expect: 26:5: faults.links: has 257 rules, at most 256 are allowed
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

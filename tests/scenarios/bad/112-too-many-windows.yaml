@@ -1,4 +1,4 @@
-# expect: faults.leader_silent: has 1025 windows, at most 1024 are allowed
+# expect: 25:18: faults.leader_silent: has 1025 windows, at most 1024 are allowed
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

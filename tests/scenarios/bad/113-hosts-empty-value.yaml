@@ -1,4 +1,4 @@
-# expect: hosts: has no value
+# expect: 25:1: hosts: has no value
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

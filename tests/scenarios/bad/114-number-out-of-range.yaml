@@ -1,4 +1,4 @@
-# expect: followers[0].links[0].mass: must be finite (got '1e999')
+# expect: 17:16: followers[0].links[0].mass: must be finite (got '1e999')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

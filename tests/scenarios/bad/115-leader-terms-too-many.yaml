@@ -1,4 +1,4 @@
-# expect: leader.terms: has 65 terms, at most 64 are allowed
+# expect: 10:5: leader.terms: has 65 terms, at most 64 are allowed
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: faults.links[0].jitter.amount: is below the time resolution of 1 ns (it would round to 0) (got '1e-10')
+# expect: 26:59: faults.links[0].jitter.amount: is below the time resolution of 1 ns (it would round to 0) (got '1e-10')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: adjacency a_1,1 is on the diagonal and must be 0
+# expect: 8:3: adjacency a_1,1 is on the diagonal and must be 0
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

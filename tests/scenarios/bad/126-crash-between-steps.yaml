@@ -1,4 +1,4 @@
-# expect: faults.crashes[0].at: must be a whole multiple of time.step
+# expect: 26:30: faults.crashes[0].at: must be a whole multiple of time.step
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

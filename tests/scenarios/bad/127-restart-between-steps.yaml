@@ -1,4 +1,4 @@
-# expect: faults.crashes[0].restart_after: must be a whole multiple of time.step
+# expect: 26:49: faults.crashes[0].restart_after: must be a whole multiple of time.step
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: faults.crashes[0].restart_after: the restart at t = 0.6 s comes after the end of the run
+# expect: 26:53: faults.crashes[0].restart_after: the restart at t = 0.6 s comes after the end of the run
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].missing_torque.limit: unknown key (allowed here: policy, max_age)
+# expect: 16:36: followers[0].missing_torque.limit: unknown key (allowed here: policy, max_age)
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

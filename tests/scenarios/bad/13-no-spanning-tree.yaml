@@ -1,4 +1,4 @@
-# expect: follower 2 cannot be reached from the leader
+# expect: 8:3: follower 2 cannot be reached from the leader
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

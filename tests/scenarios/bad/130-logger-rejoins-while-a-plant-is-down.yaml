@@ -1,4 +1,4 @@
-# expect: faults.crashes[0].restart_after: the logger rejoins at t = 0.3 s while plant-2 is down
+# expect: 26:49: faults.crashes[0].restart_after: the logger rejoins at t = 0.3 s while plant-2 is down
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: faults.links[0].links: no leader estimates travel without the leader observer
+# expect: 26:15: faults.links[0].links: no leader estimates travel without the leader observer
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

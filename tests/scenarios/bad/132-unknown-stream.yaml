@@ -1,4 +1,4 @@
-# expect: faults.links[0].stream: must be one of: end_effector, estimate, joint, torque
+# expect: 26:32: faults.links[0].stream: must be one of: end_effector, estimate, joint, torque
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

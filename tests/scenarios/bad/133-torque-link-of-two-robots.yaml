@@ -1,4 +1,4 @@
-# expect: faults.links[0].from: a torque link joins robot 2's plant and controller
+# expect: 26:14: faults.links[0].from: a torque link joins robot 2's plant and controller
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: faults.links[0].to: must be a follower id 1..2
+# expect: 26:12: faults.links[0].to: must be a follower id 1..2
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].missing_torque.policy: must be one of: hold, age_limit, drop
+# expect: 16:30: followers[0].missing_torque.policy: must be one of: hold, age_limit, drop
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].missing_torque.max_age: only with policy: age_limit
+# expect: 16:45: followers[0].missing_torque.max_age: only with policy: age_limit
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

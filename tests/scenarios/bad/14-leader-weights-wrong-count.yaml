@@ -1,4 +1,4 @@
-# expect: but there are 3 leader weights
+# expect: 8:3: but there are 3 leader weights
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: graph.H: give either H or adjacency + leader_weights, not both
+# expect: 10:6: graph.H: give either H or adjacency + leader_weights, not both
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

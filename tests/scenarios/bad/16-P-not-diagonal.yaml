@@ -1,4 +1,4 @@
-# expect: graph.P: must be diagonal
+# expect: 10:6: graph.P: must be diagonal
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

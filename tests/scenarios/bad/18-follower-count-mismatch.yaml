@@ -1,4 +1,4 @@
-# expect: followers: the graph has 2 followers but 1 are listed
+# expect: 15:3: followers: the graph has 2 followers but 1 are listed
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[1].id: followers must be listed in order with ids 1..N; expected 2 (got '5')
+# expect: 19:9: followers[1].id: followers must be listed in order with ids 1..N; expected 2 (got '5')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[1].links: must be a list of at least 2 links
+# expect: 21:7: followers[1].links: must be a list of at least 2 links
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[1].links[0].mass: must be > 0 (got '0')
+# expect: 21:16: followers[1].links[0].mass: must be > 0 (got '0')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].links[0].colour: unknown key
+# expect: 17:56: followers[0].links[0].colour: unknown key
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].links[1].inertia: must be a number (got 'heavy')
+# expect: 18:53: followers[0].links[1].inertia: must be a number (got 'heavy')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].friction: must have 2 entries, has 1
+# expect: 11:13: followers[0].friction: must have 2 entries, has 1
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

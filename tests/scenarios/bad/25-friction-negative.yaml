@@ -1,4 +1,4 @@
-# expect: followers[0].friction: entries must be >= 0
+# expect: 11:13: followers[0].friction: entries must be >= 0
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

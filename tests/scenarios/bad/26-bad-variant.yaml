@@ -1,4 +1,4 @@
-# expect: followers[0].controller.variant: must be one of: paper, local, none (got 'global')
+# expect: 12:25: followers[0].controller.variant: must be one of: paper, local, none (got 'global')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].controller.gamma: must have 7 entries, has 3
+# expect: 12:39: followers[0].controller.gamma: must have 7 entries, has 3
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].controller.subtask: subtask: paper_eq22 is defined for 3 joints, this arm has 2
+# expect: 12:52: followers[0].controller.subtask: subtask: paper_eq22 is defined for 3 joints, this arm has 2
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].initial.q.uniform: must be [low, high] with low < high
+# expect: 13:26: followers[0].initial.q.uniform: must be [low, high] with low < high
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

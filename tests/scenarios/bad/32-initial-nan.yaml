@@ -1,4 +1,4 @@
-# expect: followers[0].initial.qd[1]: must be finite (got '.nan')
+# expect: 13:36: followers[0].initial.qd[1]: must be finite (got '.nan')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].initial.theta_hat: must be a list of numbers or {uniform: [low, high]} (got 'guess')
+# expect: 13:51: followers[0].initial.theta_hat: must be a list of numbers or {uniform: [low, high]} (got 'guess')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

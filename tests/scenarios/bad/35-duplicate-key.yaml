@@ -1,4 +1,4 @@
-# expect: seed: duplicate key
+# expect: 4:1: seed: duplicate key
 name: minimal
 seed: 7
 seed: 8

@@ -1,4 +1,4 @@
-# expect: seed: must be >= 0 (got '-7')
+# expect: 3:7: seed: must be >= 0 (got '-7')
 name: minimal
 seed: -7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: YAML syntax error
+# expect: 9:3: YAML syntax error
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

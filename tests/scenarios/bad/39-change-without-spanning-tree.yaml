@@ -1,4 +1,4 @@
-# expect: graph.changes[0]: graph: no directed spanning tree rooted at the leader; follower 2 cannot be reached from the leader
+# expect: 11:7: graph.changes[0]: graph: no directed spanning tree rooted at the leader; follower 2 cannot be reached from the leader
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

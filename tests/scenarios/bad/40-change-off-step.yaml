@@ -1,4 +1,4 @@
-# expect: graph.changes[0].at: must be a whole multiple of time.step (got '0.0015')
+# expect: 11:12: graph.changes[0].at: must be a whole multiple of time.step (got '0.0015')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

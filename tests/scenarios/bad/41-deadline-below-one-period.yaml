@@ -1,4 +1,4 @@
-# expect: time.deadline_periods: must be >= 1 (a deadline shorter than one exchange period always misses) (got '0.5')
+# expect: 4:87: time.deadline_periods: must be >= 1 (a deadline shorter than one exchange period always misses) (got '0.5')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5, mode: realtime, deadline_periods: 0.5}

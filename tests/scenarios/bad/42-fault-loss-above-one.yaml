@@ -1,4 +1,4 @@
-# expect: faults.links[0].loss: must be a probability in [0, 1] (got '1.5')
+# expect: 26:33: faults.links[0].loss: must be a probability in [0, 1] (got '1.5')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: faults.links[0].links: must be one of
+# expect: 26:15: faults.links[0].links: must be one of
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

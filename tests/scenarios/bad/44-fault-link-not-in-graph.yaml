@@ -1,4 +1,4 @@
-# expect: faults.links[0]: follower 1 does not receive follower 2 in the initial graph
+# expect: 26:7: faults.links[0]: follower 1 does not receive follower 2 in the initial graph
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

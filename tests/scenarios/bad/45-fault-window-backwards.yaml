@@ -1,4 +1,4 @@
-# expect: faults.leader_silent[0]: must be [from, to] with 0 <= from < to (got '[0.3, 0.2]')
+# expect: 25:19: faults.leader_silent[0]: must be [from, to] with 0 <= from < to (got '[0.3, 0.2]')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

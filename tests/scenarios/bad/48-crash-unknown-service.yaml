@@ -1,4 +1,4 @@
-# expect: faults.crashes[0].service: must be leader, topology, logger, plant-<i> or follower-<i>
+# expect: 26:17: faults.crashes[0].service: must be leader, topology, logger, plant-<i> or follower-<i>
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

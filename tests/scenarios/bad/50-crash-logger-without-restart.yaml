@@ -1,4 +1,4 @@
-# expect: faults.crashes[0]: the logger must restart
+# expect: 26:7: faults.crashes[0]: the logger must restart
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: faults.crashes[0].at: must be before the end of the run
+# expect: 26:29: faults.crashes[0].at: must be before the end of the run
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

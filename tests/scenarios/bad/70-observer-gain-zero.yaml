@@ -1,4 +1,4 @@
-# expect: followers[0].controller.leader_observer.gain: must be > 0 (got '0')
+# expect: 12:67: followers[0].controller.leader_observer.gain: must be > 0 (got '0')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

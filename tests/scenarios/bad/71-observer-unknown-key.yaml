@@ -1,4 +1,4 @@
-# expect: followers[0].controller.leader_observer.mu: unknown key (allowed here: gain, initial)
+# expect: 12:61: followers[0].controller.leader_observer.mu: unknown key (allowed here: gain, initial)
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

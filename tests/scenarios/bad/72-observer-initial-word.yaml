@@ -1,4 +1,4 @@
-# expect: followers[0].controller.leader_observer.initial: must be zeros, own_position or a list of numbers (got 'leader')
+# expect: 12:80: followers[0].controller.leader_observer.initial: must be zeros, own_position or a list of numbers (got 'leader')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].controller.leader_observer: the initial estimate has 3 entries, the leader's exosystem has 1 state
+# expect: 12:60: followers[0].controller.leader_observer: the initial estimate has 3 entries, the leader's exosystem has 1 state
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

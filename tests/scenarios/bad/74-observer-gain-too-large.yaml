@@ -1,4 +1,4 @@
-# expect: followers[0].controller.leader_observer: with time.step 0.001 s the gains are too large for the graph: the spectral radius of I - step diag(gain) H is
+# expect: 12:60: followers[0].controller.leader_observer: with time.step 0.001 s the gains are too large for the graph: the spectral radius of I - step diag(gain) H is
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[1]: leader_observer must be given to every follower or to none (follower 1 has it, 2 not)
+# expect: 20:5: followers[1]: leader_observer must be given to every follower or to none (follower 1 has it, 2 not)
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: output.sample_period: must be a whole number of nanoseconds (the time resolution) (got '0.0100000005')
+# expect: 23:25: output.sample_period: must be a whole number of nanoseconds (the time resolution) (got '0.0100000005')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].links: follower 1 has 17 links; at most 16 (max_joints) are supported
+# expect: 18:7: followers[0].links: follower 1 has 17 links; at most 16 (max_joints) are supported
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: graph.adjacency: has 257 rows, at most 256 are allowed
+# expect: 8:14: graph.adjacency: has 257 rows, at most 256 are allowed
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: graph.adjacency: follower 66 receives 65 followers; at most 64 (max_neighbours, the wire's neighbour list) are supported
+# expect: 8:14: graph.adjacency: follower 66 receives 65 followers; at most 64 (max_neighbours, the wire's neighbour list) are supported
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: graph.P: must be a number, a list of 2 diagonal entries or a 2x2 matrix (got '{x: 9.5}')
+# expect: 10:6: graph.P: must be a number, a list of 2 diagonal entries or a 2x2 matrix (got '{x: 9.5}')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: :4:48: time.duration: must be at most 9.2e+09 s (what integer nanoseconds hold) (got '1e10')
+# expect: 4:48: time.duration: must be at most 9.2e+09 s (what integer nanoseconds hold) (got '1e10')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 1e10}

@@ -1,4 +1,4 @@
-# expect: :18:9: followers[0].links[1]: missing required key 'inertia'
+# expect: 18:9: followers[0].links[1]: missing required key 'inertia'
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

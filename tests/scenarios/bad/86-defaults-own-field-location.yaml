@@ -1,4 +1,4 @@
-# expect: :20:15: followers[1].friction: entries must be >= 0 (got '[1.0, -2]')
+# expect: 20:15: followers[1].friction: entries must be >= 0 (got '[1.0, -2]')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

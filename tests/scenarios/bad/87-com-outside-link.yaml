@@ -1,4 +1,4 @@
-# expect: followers[0].links[0].com: must be in [0, 1.5] (the centre of mass lies on the link: 0 <= com <= length) (got '1e300')
+# expect: 17:39: followers[0].links[0].com: must be in [0, 1.5] (the centre of mass lies on the link: 0 <= com <= length) (got '1e300')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

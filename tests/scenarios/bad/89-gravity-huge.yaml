@@ -1,4 +1,4 @@
-# expect: gravity: must have a magnitude of at most 1000 m/s^2 (got '[0, 1e300]')
+# expect: 5:10: gravity: must have a magnitude of at most 1000 m/s^2 (got '[0, 1e300]')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

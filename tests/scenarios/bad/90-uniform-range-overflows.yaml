@@ -1,4 +1,4 @@
-# expect: followers[0].initial.q.uniform: is too wide: high - low overflows (got '[-1e308, 1e308]')
+# expect: 16:28: followers[0].initial.q.uniform: is too wide: high - low overflows (got '[-1e308, 1e308]')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].controller.gamma: must be a normal number in
+# expect: 12:39: followers[0].controller.gamma: must be a normal number in
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

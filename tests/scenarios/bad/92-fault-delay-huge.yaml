@@ -1,4 +1,4 @@
-# expect: faults.links[0].delay: the delay plus the worst jitter (1e+09 s) must be shorter than time.duration (0.5 s)
+# expect: 26:34: faults.links[0].delay: the delay plus the worst jitter (1e+09 s) must be shorter than time.duration (0.5 s)
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

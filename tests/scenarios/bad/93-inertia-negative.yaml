@@ -1,4 +1,4 @@
-# expect: followers[0].links[1].inertia: must be in [0, 1e+12] (kg m^2 about the centre of mass) (got '-0.1')
+# expect: 18:53: followers[0].links[1].inertia: must be in [0, 1e+12] (kg m^2 about the centre of mass) (got '-0.1')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

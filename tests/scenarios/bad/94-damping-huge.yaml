@@ -1,4 +1,4 @@
-# expect: followers[0].controller.damping: must be in [0, 3] (at most the arm's reach, the sum of its link lengths) (got '1e300')
+# expect: 12:52: followers[0].controller.damping: must be in [0, 3] (at most the arm's reach, the sum of its link lengths) (got '1e300')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

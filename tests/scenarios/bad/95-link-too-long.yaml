@@ -1,4 +1,4 @@
-# expect: followers[0].links[0].length: must be at most 1000 m (got '1e10')
+# expect: 17:29: followers[0].links[0].length: must be at most 1000 m (got '1e10')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: faults.links: has no value (remove the key to get its default, if it has one)
+# expect: 26:1: faults.links: has no value (remove the key to get its default, if it has one)
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: faults.links: must be a non-empty list of link rules (remove the key for none) (got '[]')
+# expect: 25:10: faults.links: must be a non-empty list of link rules (remove the key for none) (got '[]')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: output: has no value
+# expect: 24:1: output: has no value
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: hosts[1].services[0]: already runs on host 'a' (every service runs on exactly one host) (got 'plant-1')
+# expect: 26:45: hosts[1].services[0]: already runs on host 'a' (every service runs on exactly one host) (got 'plant-1')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: hosts[1].services[2]: is not a service of this run (leader, topology, logger, plant-1..plant-2, follower-1..follower-2) (got 'plant-3')
+# expect: 26:66: hosts[1].services[2]: is not a service of this run (leader, topology, logger, plant-1..plant-2, follower-1..follower-2) (got 'plant-3')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

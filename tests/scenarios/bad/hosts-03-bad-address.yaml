@@ -1,4 +1,4 @@
-# expect: hosts[1].address: must be an IPv4 address (a.b.c.d) (got '10.0.0.300')
+# expect: 26:24: hosts[1].address: must be an IPv4 address (a.b.c.d) (got '10.0.0.300')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: hosts: every service must run on one host; on none: follower-2
+# expect: 25:3: hosts: every service must run on one host; on none: follower-2
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: hosts[1].name: is already the name of another host (got 'a')
+# expect: 26:12: hosts[1].name: is already the name of another host (got 'a')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

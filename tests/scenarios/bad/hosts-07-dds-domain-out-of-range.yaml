@@ -1,4 +1,4 @@
-# expect: dds.domain: must be a DDS domain id 0..232 (got '233')
+# expect: 24:33: dds.domain: must be a DDS domain id 0..232 (got '233')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: hosts[0].services: must be a non-empty list of services
+# expect: 25:44: hosts[0].services: must be a non-empty list of services
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: mujoco-no-such-file.xml: MuJoCo cannot load the model: XML parse error 3: Error=XML_ERROR_FILE_NOT_FOUND
+# expect: 19:36: mujoco-no-such-file.xml: MuJoCo cannot load the model: XML parse error 3: Error=XML_ERROR_FILE_NOT_FOUND
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

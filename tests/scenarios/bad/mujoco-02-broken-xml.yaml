@@ -1,4 +1,4 @@
-# expect: mujoco-broken.xml: MuJoCo cannot load the model: XML parse error 14: Error=XML_ERROR_MISMATCHED_ELEMENT
+# expect: 19:36: mujoco-broken.xml: MuJoCo cannot load the model: XML parse error 14: Error=XML_ERROR_MISMATCHED_ELEMENT
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

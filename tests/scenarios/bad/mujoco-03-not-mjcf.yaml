@@ -1,4 +1,4 @@
-# expect: mujoco-not-mjcf.xml: MuJoCo cannot load the model: XML Error: Schema violation: unrecognized element Element 'robot'
+# expect: 19:36: mujoco-not-mjcf.xml: MuJoCo cannot load the model: XML Error: Schema violation: unrecognized element Element 'robot'
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: mujoco-three-links.xml: the model's hinge chain has 3 joints, the follower has 2 links
+# expect: 19:36: mujoco-three-links.xml: the model's hinge chain has 3 joints, the follower has 2 links
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: mujoco-long-link.xml: joint 'elbow': link 2 is 1.6 m long in the model (to site 'end_effector' at q = 0) but 1.5 m in the scenario's links
+# expect: 19:36: mujoco-long-link.xml: joint 'elbow': link 2 is 1.6 m long in the model (to site 'end_effector' at q = 0) but 1.5 m in the scenario's links
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: mujoco-free-body.xml: body 'upper' is a free body (free joint 'float')
+# expect: 19:36: mujoco-free-body.xml: body 'upper' is a free body (free joint 'float')
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: mujoco-slide.xml: joint 'elbow' is a slide joint: only hinge joints are allowed
+# expect: 19:36: mujoco-slide.xml: joint 'elbow' is a slide joint: only hinge joints are allowed
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: mujoco-branched.xml: joint 'elbow' (in body 'lower') does not continue the chain after body 'side'
+# expect: 19:36: mujoco-branched.xml: joint 'elbow' (in body 'lower') does not continue the chain after body 'side'
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

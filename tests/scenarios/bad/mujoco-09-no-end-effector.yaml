@@ -1,4 +1,4 @@
-# expect: mujoco-no-tip.xml: no site named 'end_effector'
+# expect: 19:36: mujoco-no-tip.xml: no site named 'end_effector'
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: mujoco-axis-x.xml: joint 'elbow' turns about (1, 0, 0), not +z (0, 0, 1)
+# expect: 19:36: mujoco-axis-x.xml: joint 'elbow' turns about (1, 0, 0), not +z (0, 0, 1)
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: mujoco-bent.xml: joint 'shoulder': at q = 0 link 1 points along (1.5, 0, 0), not +y
+# expect: 19:36: mujoco-bent.xml: joint 'shoulder': at q = 0 link 1 points along (1.5, 0, 0), not +y
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

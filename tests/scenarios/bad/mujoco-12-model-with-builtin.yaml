@@ -1,4 +1,4 @@
-# expect: followers[0].plant.model: a model file needs engine: mujoco
+# expect: 19:37: followers[0].plant.model: a model file needs engine: mujoco
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

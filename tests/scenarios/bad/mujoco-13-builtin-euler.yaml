@@ -1,4 +1,4 @@
-# expect: followers[0].plant.integrator: the builtin engine integrates with RK4 only (Euler and implicit need engine: mujoco) (got 'Euler')
+# expect: 19:25: followers[0].plant.integrator: the builtin engine integrates with RK4 only (Euler and implicit need engine: mujoco) (got 'Euler')
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].plant.engine: must be one of: builtin, mujoco (got 'bullet')
+# expect: 19:21: followers[0].plant.engine: must be one of: builtin, mujoco (got 'bullet')
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].plant: link 2: MuJoCo needs an inertia about the centre of mass > 0 kg m^2, got 0
+# expect: 19:12: followers[0].plant: link 2: MuJoCo needs an inertia about the centre of mass > 0 kg m^2, got 0
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: followers[0].plant.timestep: unknown key (allowed here: engine, model, integrator)
+# expect: 19:29: followers[0].plant.timestep: unknown key (allowed here: engine, model, integrator)
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -1,4 +1,4 @@
-# expect: mujoco-two-joints.xml: body 'lower' has 2 joints: each link of the chain has one hinge
+# expect: 19:36: mujoco-two-joints.xml: body 'lower' has 2 joints: each link of the chain has one hinge
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

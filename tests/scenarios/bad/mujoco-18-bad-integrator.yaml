@@ -1,4 +1,4 @@
-# expect: followers[0].plant.integrator: must be one of: RK4, Euler, implicit (got 'rk4')
+# expect: 19:41: followers[0].plant.integrator: must be one of: RK4, Euler, implicit (got 'rk4')
 name: mujoco-bad
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}
