@@ -39,7 +39,7 @@ endforeach()
 # The live server (libs/live) with Foxglove's own client and on the page, against
 # armada_live_demo (tests/live; no DDS, port 0): drivers in live/ (live/live_common.py).
 # With the product (`armada run --live`): e2e.live.run, e2e.live.stuck, browser.live.run_page.
-foreach(spec "e2e.live.foxglove|foxglove|e2e" "browser.live.page|page|browser" "e2e.live.run|run|e2e"
+foreach(spec "e2e.live.foxglove|foxglove|e2e" "e2e.live.self_test|self_test|e2e" "browser.live.page|page|browser" "e2e.live.run|run|e2e"
              "e2e.live.stuck|stuck|e2e;faults" "browser.live.run_page|run_page|browser")
   string(REPLACE "|" ";" spec "${spec}")
   list(GET spec 0 name)

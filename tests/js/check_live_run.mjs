@@ -14,8 +14,10 @@
 //     - stepped topics (one sample per step): the log times received are exactly those a rate
 //       limit of HZ in log time forwards from the recorded ones, from the first received on
 //       (nothing lost, nothing extra), and there are at least two;
-//     - armada/live snapshots: leader and follower positions equal the decoded LeaderState and
-//       EndEffectorState_i recorded at the same log time;
+//     - every stepped topic of run.mcap and the armada/live snapshot are advertised;
+//     - armada/live snapshots: one entry per follower (EndEffectorState_i of run.mcap), leader
+//       and follower positions equal the decoded LeaderState and EndEffectorState_i recorded at
+//       the same log time;
 //     - status messages came (the run's events), Time frames never go backwards.
 //   Prints one JSON summary line to stdout; each failure on stderr. Exit 0 ok, 1 failed, 2 usage.
 import fsp from "node:fs/promises";
@@ -168,9 +170,19 @@ function decodedAt(topic, logTime) {
   return b && r ? r.readMessage(b[0]) : undefined;
 }
 
+// What the server must advertise: every stepped topic of the recording, and the snapshot;
+// each snapshot lists every follower (one per EndEffectorState_i recorded).
+const steppedRecorded = [...recorded.keys()].filter((t) => STEPPED.test(t)).sort();
+const followersRecorded = [...recorded.keys()].filter((t) => /^EndEffectorState_\d+$/.test(t)).length;
+if (steppedRecorded.length === 0) fail("run.mcap holds no stepped topic");
+if (followersRecorded === 0) fail("run.mcap holds no EndEffectorState_i");
 const summary = { clients: opts.clients, topics: {} };
 clients.forEach((c, ci) => {
   const who = `client ${ci + 1}`;
+  const advertised = new Set([...c.channels.values()].map((ch) => ch.topic));
+  const missing = steppedRecorded.filter((t) => !advertised.has(t));
+  if (missing.length) fail(`${who}: recorded but never advertised: ${missing.join(", ")}`);
+  if (!advertised.has("armada/live")) fail(`${who}: the armada/live snapshot channel was never advertised`);
   if (!c.serverInfo?.capabilities?.includes("time")) fail(`${who}: serverInfo lacks capability "time"`);
   if (c.statuses.length === 0) fail(`${who}: no status message (the run's events)`);
   for (let i = 1; i < c.times.length; ++i) if (c.times[i] < c.times[i - 1]) fail(`${who}: Time frames went backwards`);
@@ -205,22 +217,27 @@ clients.forEach((c, ci) => {
         }
       }
     } else if (ch.topic === "armada/live") {
-      let checked = 0;
+      let checked = 0, followersChecked = 0;
       for (const m of got) {
         const snap = JSON.parse(new TextDecoder().decode(m.bytes));
+        if (!Array.isArray(snap.followers) || snap.followers.length !== followersRecorded)
+          fail(`${who} armada/live @${m.logTime}: ${snap.followers?.length} followers, run.mcap has ${followersRecorded}`);
         const leader = decodedAt("LeaderState", m.logTime);
         if (!leader) continue;
         ++checked;
         const xd = Array.from(leader.x_d);
         if (snap.leader[0] !== xd[0] || snap.leader[1] !== xd[1]) fail(`${who} armada/live @${m.logTime}: leader ${snap.leader} != ${xd}`);
-        for (const f of snap.followers) {
+        for (const f of snap.followers ?? []) {
           const ee = decodedAt(`EndEffectorState_${f.id}`, m.logTime);
           if (!ee) continue;
+          ++followersChecked;
           const x = Array.from(ee.x);
           if (f.x[0] !== x[0] || f.x[1] !== x[1]) fail(`${who} armada/live @${m.logTime}: follower ${f.id} ${f.x} != ${x}`);
         }
       }
       if (checked < 2) fail(`${who} armada/live: ${checked} snapshots compared with the recording`);
+      if (followersChecked < 2 * followersRecorded)
+        fail(`${who} armada/live: ${followersChecked} follower positions compared with the recording (want >= ${2 * followersRecorded})`);
     }
   }
 });

@@ -97,6 +97,10 @@ int main(int argc, char** argv) {
   app.add_flag("--wait-subscribed", wait_subscribed, "start publishing once every channel has a subscriber (30 s at most)");
   app.add_option("--record", record_file, "write every published CDR message (JSON lines)");
   app.add_option("--stats", stats_file, "write the server's stats (JSON) at the end");
+  // For the checkers' self-test (e2e.live.self_test): what a broken server would do.
+  std::int64_t corrupt = -1, drop = -1;
+  app.add_option("--corrupt-message", corrupt, "flip one byte of the N-th CDR message published (recorded as it should be)");
+  app.add_option("--drop-message", drop, "record but never publish the N-th CDR message");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_default_logger(spdlog::stderr_color_mt("demo"));
   std::signal(SIGINT, on_signal);
@@ -162,9 +166,12 @@ int main(int argc, char** argv) {
       fs[i].tau.resize(3);
     }
     std::vector<double> xd(2), xd_dot(2), xd_ddot(2), v;
+    std::int64_t nth = 0;  // CDR messages published so far
     auto publish = [&](const std::string& topic, std::uint64_t t_ns, const auto& sample, const json& value) {
       encode(sample, buf);
-      srv.publish(ch.at(topic), t_ns, buf);
+      const std::int64_t n = nth++;
+      if (n == corrupt) buf[buf.size() - 5] ^= std::byte{0x5a};  // inside the last double: decodes, but wrong
+      if (n != drop) srv.publish(ch.at(topic), t_ns, buf);
       ++published[topic];
       if (record) record << json{{"topic", topic}, {"log_time", t_ns}, {"value", value}}.dump() << '\n';
     };
