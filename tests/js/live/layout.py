@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """e2e.live.layout: deploy/foxglove/armada-layout.json: every panel of the tree is configured, and every
-message path names a topic the server advertises for a 4-follower run and a member that
-the topic's type has (IDL) or the armada/live JSON schema defines.
+message path names a topic that `armada run --live` of Example 4.1 (4 followers) really
+advertises and a member that the topic's type has (IDL) or the armada/live JSON schema defines.
 
 usage: layout.py BIN_DIR SOURCE_DIR WORK_DIR JS_DIR
 """
@@ -9,13 +9,7 @@ import json
 import os
 import re
 
-from live_common import src, demo, idl, check, die, finish, demo_run
-
-# deploy/foxglove/armada-layout.json: every panel of the tree is configured, and every
-# message path names a topic the server advertises for a 4-follower run and a member
-# that the topic's type has (IDL) or the armada/live JSON schema defines.
-if not os.access(demo, os.X_OK):
-    die(f"{demo} is missing: build the project first")
+from live_common import armada_live_run, check, finish, idl, quoted, src, stuck_client, work
 layout = json.load(open(os.path.join(src, "deploy/foxglove/armada-layout.json")))
 cfg = layout["configById"]
 
@@ -28,9 +22,17 @@ used = panels(layout["layout"])
 for tab in (c for k, c in cfg.items() if k.startswith("Tab!")):
     used += [t["layout"] for t in tab["tabs"]]
 check(set(used) == set(cfg), f"panels in the tree = configured panels ({sorted(set(used) ^ set(cfg))} differ)")
-d = demo_run("--duration", 0.01, "--realtime-factor", 0, "--followers", 4)
-d.wait(30)
-topics = set(d.hello["channels"])
+# What the product advertises: a client on a real run reads the advertise messages until
+# the last robot's torque topic is there (the server advertises every topic at its start).
+proc, ws, page, lines, pump = armada_live_run(os.path.join(work, "out"), mode="lockstep", duration=2, rate=50)
+client = stuck_client(ws)
+client.subscribe_all("TorqueCommand_4", timeout=60)
+topics = set(client.channels.values())
+client.sock.close()
+rc = proc.wait(timeout=120)
+pump.join(10)
+check(rc == 0, f"armada run --live exits 0 ({rc})" + ("" if rc == 0 else quoted("".join(lines)[-1500:])))
+check({"LeaderState", "armada/live", "TorqueCommand_4"} <= topics, f"the run advertised its topics: {sorted(topics)}")
 idl_text = open(idl).read()
 members = {}
 for m in re.finditer(r"struct\s+(\w+)\s*\{(.*?)\};", idl_text, re.S):
