@@ -3,7 +3,7 @@
 // Chromium (puppeteer-core; no browser is downloaded) while a run is going, and checks that it
 // updates and stays self-contained.
 //
-// usage: node check_live_page.mjs PAGE_URL [--followers N] [--screenshot FILE]
+// usage: node check_live_page.mjs PAGE_URL [--followers N] [--screenshot FILE] [--record RECORD.jsonl]
 //
 //   Chromium: $CHROMIUM, else /usr/bin/chromium; a fresh temporary user-data dir, removed
 //   afterwards. Fails when
@@ -12,7 +12,10 @@
 //       WebSockets are seen through the DevTools protocol and must go to the same host:port);
 //     - the page does not connect, or shows fewer than N followers;
 //     - the simulated time, the snapshot count and some follower's |e| do not change between
-//       two readings 1.5 s apart; the two plots stay blank; the event log stays empty.
+//       two readings 1.5 s apart; the two plots stay blank; the event log stays empty;
+//     - with --record (what armada_live_demo published, JSON lines {topic, log_time, value}):
+//       what each reading shows is not the published state of its time t: the leader's x_d,
+//       and per follower x and |e| = |x - x_d| (to the page's display rounding).
 //   Prints one summary line to stdout; each failure on stderr. Exit 0 ok, 1 failed, 2 usage.
 import fs from "node:fs";
 import os from "node:os";
@@ -28,12 +31,14 @@ function usage(msg) {
 let url;
 let followers = 1;
 let screenshot;
+let record;
 {
   const argv = process.argv.slice(2);
   for (let i = 0; i < argv.length; ++i) {
     const a = argv[i];
     if (a === "--followers") followers = Number(argv[++i]);
     else if (a === "--screenshot") screenshot = argv[++i];
+    else if (a === "--record") record = argv[++i];
     else if (a.startsWith("-")) usage(`unknown option ${a}`);
     else if (url === undefined) url = a;
     else usage(`unexpected argument ${a}`);
@@ -47,6 +52,48 @@ const executablePath = process.env.CHROMIUM || "/usr/bin/chromium";
 if (!fs.existsSync(executablePath)) {
   console.error(`check_live_page: no Chromium at ${executablePath} (set CHROMIUM, or run deploy/install-test-deps.sh)`);
   process.exit(1);
+}
+
+// What a reading shows against what was published at its t (the page's rounding: fmt()).
+function checkValues(readings) {
+  const at = new Map(); // "topic@log_time" -> value
+  for (const line of fs.readFileSync(record, "utf8").split("\n")) {
+    if (!line) continue;
+    const m = JSON.parse(line);
+    at.set(`${m.topic}@${m.log_time}`, m.value);
+  }
+  // fmt(v) of the page: 4 decimals, or 2-digit exponential below 1e-3 / from 1e5.
+  const close = (shown, v) => {
+    const a = Math.abs(v);
+    const tol = a !== 0 && (a < 1e-3 || a >= 1e5) ? a * 0.006 : 0.5e-4 + 1e-12;
+    return Math.abs(Number(shown) - v) <= tol;
+  };
+  for (const r of readings) {
+    const logTime = Math.round(Number(r.t) * 1000) * 1_000_000; // t shown to the ms; the demo steps in ms
+    const leader = at.get(`LeaderState@${logTime}`);
+    if (!leader) {
+      fail(`reading at t = ${r.t}: no LeaderState published at ${logTime} ns`);
+      continue;
+    }
+    const xd = leader.x_d;
+    const shownLeader = (r.leader.match(/\(([^,]+), ([^)]+)\)/) || []).slice(1);
+    if (shownLeader.length !== 2 || !close(shownLeader[0], xd[0]) || !close(shownLeader[1], xd[1]))
+      fail(`t = ${r.t}: the page shows the leader at ${r.leader}, published (${xd})`);
+    let compared = 0;
+    for (const row of r.rows) {
+      const id = Number(row.id.slice(9));
+      const ee = at.get(`EndEffectorState_${id}@${logTime}`);
+      if (!ee) {
+        fail(`t = ${r.t}: follower ${id} (row ${row.id}): nothing published at ${logTime} ns`);
+        continue;
+      }
+      ++compared;
+      const e = Math.hypot(ee.x[0] - xd[0], ee.x[1] - xd[1]);
+      if (!close(row.x1, ee.x[0]) || !close(row.x2, ee.x[1]) || !close(row.e, e))
+        fail(`t = ${r.t}: follower ${id} shows x (${row.x1}, ${row.x2}), |e| ${row.e}; published x (${ee.x}), |e| ${e}`);
+    }
+    if (compared < followers) fail(`t = ${r.t}: ${compared} followers compared with what was published (want ${followers})`);
+  }
 }
 
 const failures = [];
@@ -125,7 +172,12 @@ try {
   const read = () =>
     page.evaluate(() => {
       const text = (id) => document.getElementById(id).textContent;
-      const rows = [...document.querySelectorAll("#followers tbody tr")].map((r) => ({ id: r.id, e: r.querySelector(".e").textContent }));
+      const rows = [...document.querySelectorAll("#followers tbody tr")].map((r) => ({
+        id: r.id,
+        e: r.querySelector(".e").textContent,
+        x1: r.querySelector(".x1").textContent,
+        x2: r.querySelector(".x2").textContent,
+      }));
       const inked = (id) => {
         // Read back through a copy made for reading (reading the page's own canvas makes
         // Chromium warn that it was not created with willReadFrequently).
@@ -167,6 +219,7 @@ try {
   if (second.inkE < 500) fail(`the |e| plot is blank (${second.inkE} inked pixels)`);
   if (second.inkXY < 500) fail(`the path plot is blank (${second.inkXY} inked pixels)`);
   if (second.events.length === 0) fail("the event log is empty");
+  if (record) checkValues([first, second]);
 } catch (e) {
   fail(`Chromium/puppeteer: ${e?.message ?? String(e)}`);
 } finally {

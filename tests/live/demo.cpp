@@ -250,6 +250,7 @@ int main(int argc, char** argv) {
                   {reinterpret_cast<const std::byte*>(snap_json.data()), snap_json.size()});
       ++published[std::string(armada::live::snapshot_topic)];
       srv.set_time(log_time);
+      if (record) record.flush();  // a reader of the page compares with it while the demo goes on
       if (k > 0 && k % per_second == 0) srv.status(armada::live::status_level::info, fmt::format("t = {:.0f} s", t));
       if (k == per_second)
         srv.status(armada::live::status_level::warning, "follower-2: synthetic deadline miss at t = 1 s");

@@ -285,7 +285,9 @@ struct last_above final : step_observer {
   double bound;
   std::vector<double> t;
   std::vector<bool> diverged;
+  std::int64_t steps = 0;  // steps observed
   void on_step(std::int64_t, sim_time now, const leader_sample& L, std::span<const follower_view> f) override {
+    ++steps;
     t.resize(f.size(), 0.0);
     diverged.resize(f.size(), false);
     for (std::size_t i = 0; i < f.size(); ++i) {
@@ -308,7 +310,11 @@ TEST(MuJoCo, KnownParametersScenarioTracksWithin15Seconds) {
   simulator sim(sc.sim);
   last_above obs(1e-3);
   sim.run(&obs);
+  // Every step of every follower was seen: else the bound below holds for nothing.
+  ASSERT_EQ(obs.steps, sim.steps() + 1);
+  ASSERT_EQ(obs.t.size(), sc.sim.followers.size());
   for (std::size_t i = 0; i < obs.t.size(); ++i) {
+    EXPECT_GT(obs.t[i], 0.0) << "follower " << i + 1 << " must start away from the leader";
     EXPECT_FALSE(obs.diverged[i]) << "follower " << i + 1;
     EXPECT_LE(obs.t[i], 15.0) << "follower " << i + 1;
     std::printf("  follower %zu: |e| < 1e-3 m from t = %.3f s\n", i + 1, obs.t[i]);
