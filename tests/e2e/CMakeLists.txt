@@ -75,6 +75,12 @@ foreach(layout single per-service)
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/crash_follower-3_realtime_${layout} --realtime --processes ${layout})
   set_tests_properties(faults.crash.follower-3_realtime${suffix} PROPERTIES LABELS "e2e;faults" TIMEOUT 300 RUN_SERIAL TRUE)
 endforeach()
+# A 60 s realtime run in both layouts keeps its memory (bench/soak.py, the soak benchmark's
+# short version): fails on growth above 5 MB per minute of every process together.
+add_test(NAME e2e.soak_60s
+  COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/soak.py 60 --bin $<TARGET_FILE_DIR:armada> --every 2
+          --max-growth-mb-per-min 5 --work ${CMAKE_CURRENT_BINARY_DIR}/soak)
+set_tests_properties(e2e.soak_60s PROPERTIES LABELS e2e TIMEOUT 600 RUN_SERIAL TRUE)
 # SIGINT and SIGTERM stop a long run within seconds with 128 + signal, in both layouts.
 add_test(NAME e2e.signals
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/signals.py $<TARGET_FILE_DIR:armada> ${PROJECT_SOURCE_DIR}

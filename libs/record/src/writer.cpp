@@ -9,6 +9,8 @@
 
 #include "armada/record/mcap.hpp"
 
+#include <cstdio>
+
 namespace armada::record {
 namespace detail {
 
@@ -30,14 +32,6 @@ using namespace detail;
 using clock_type = std::chrono::steady_clock;
 
 namespace {
-
-struct chunk_index_entry {
-  std::uint64_t start_time, end_time, offset, length;
-  std::vector<std::pair<std::uint16_t, std::uint64_t>> message_index_offsets;
-  std::uint64_t message_index_length;
-  compression algorithm;
-  std::uint64_t compressed_size, uncompressed_size;
-};
 
 struct attachment_index_entry {
   std::uint64_t offset, length, log_time, create_time, data_size;
@@ -77,11 +71,21 @@ struct mcap_writer::impl {
   std::uint64_t chunk_start_time = 0, chunk_end_time = 0;
   clock_type::time_point chunk_opened{};
 
-  // Summary material.
-  std::vector<chunk_index_entry> chunk_indexes;
+  // Summary material. The ChunkIndex records (one per chunk: a long run makes thousands an
+  // hour) wait in an anonymous temporary file, not in memory, until the summary streams them.
+  std::FILE* chunk_index_spool = nullptr;
+  std::uint32_t chunk_index_count = 0;
+  std::vector<std::byte> record_scratch;
   std::vector<attachment_index_entry> attachment_indexes;
   std::vector<metadata_index_entry> metadata_indexes;
   std::uint64_t message_count = 0, start_time = 0, end_time = 0;
+
+  impl() = default;
+  impl(const impl&) = delete;
+  impl& operator=(const impl&) = delete;
+  ~impl() {
+    if (chunk_index_spool) std::fclose(chunk_index_spool);
+  }
 
   [[nodiscard]] std::uint64_t offset() const { return written + out.size(); }
 
@@ -137,16 +141,23 @@ struct mcap_writer::impl {
     write_all(records);
     const std::uint64_t chunk_length = offset() - chunk_offset;
 
-    // One MessageIndex per channel in the chunk, in channel order, entries in log-time order.
+    // One MessageIndex per channel in the chunk, in channel order, entries in log-time order;
+    // the chunk's ChunkIndex record is built alongside (its offsets to them) and spooled.
     std::sort(chunk_channels.begin(), chunk_channels.end());
-    chunk_index_entry ci{chunk_start_time, chunk_end_time, chunk_offset, chunk_length, {}, 0,
-                         opt.chunk_compression, records.size(), chunk.size()};
-    ci.message_index_offsets.reserve(chunk_channels.size());
+    std::vector<std::byte>& ci = record_scratch;
+    ci.clear();
+    const std::size_t ci_at = begin_record(ci, opcode::chunk_index);
+    put_u64(ci, chunk_start_time);
+    put_u64(ci, chunk_end_time);
+    put_u64(ci, chunk_offset);
+    put_u64(ci, chunk_length);
+    put_u32(ci, static_cast<std::uint32_t>(chunk_channels.size() * 10));
     const std::uint64_t index_start = offset();
     for (const std::uint16_t id : chunk_channels) {
       auto& entries = channels[id - 1u].index;
       std::sort(entries.begin(), entries.end());
-      ci.message_index_offsets.emplace_back(id, offset());
+      put_u16(ci, id);
+      put_u64(ci, offset());
       const std::size_t at = begin_record(out, opcode::message_index);
       put_u16(out, id);
       put_u32(out, static_cast<std::uint32_t>(entries.size() * 16));
@@ -157,12 +168,36 @@ struct mcap_writer::impl {
       end_record(out, at);
       entries.clear();
     }
-    ci.message_index_length = offset() - index_start;
+    put_u64(ci, offset() - index_start);
+    put_string(ci, compression_name(opt.chunk_compression));
+    put_u64(ci, records.size());
+    put_u64(ci, chunk.size());
+    end_record(ci, ci_at);
     drain();
-    chunk_indexes.push_back(std::move(ci));
+    spool(ci);
 
     chunk.clear();
     chunk_channels.clear();
+  }
+
+  /// Appends a ChunkIndex record to the spool (made on first use).
+  void spool(std::span<const std::byte> record) {
+    if (!chunk_index_spool && !(chunk_index_spool = std::tmpfile())) os_error("cannot make a temporary file for the chunk index");
+    if (std::fwrite(record.data(), 1, record.size(), chunk_index_spool) != record.size()) os_error("cannot spool the chunk index");
+    ++chunk_index_count;
+  }
+  /// Writes the spooled ChunkIndex records to the file, in blocks; returns their CRC chained on `crc`.
+  std::uint32_t write_spooled_chunk_indexes(std::uint32_t crc) {
+    if (!chunk_index_spool) return crc;
+    if (std::fflush(chunk_index_spool) != 0 || std::fseek(chunk_index_spool, 0, SEEK_SET) != 0) os_error("cannot read the chunk index back");
+    std::vector<std::byte> block(1 << 16);
+    while (const std::size_t n = std::fread(block.data(), 1, block.size(), chunk_index_spool)) {
+      const std::span<const std::byte> b(block.data(), n);
+      crc = crc32_update(crc, b);
+      write_all(b);
+    }
+    if (std::ferror(chunk_index_spool)) os_error("cannot read the chunk index back");
+    return crc;
   }
 
   void write_summary_and_footer() {
@@ -200,7 +235,7 @@ struct mcap_writer::impl {
       put_u32(out, static_cast<std::uint32_t>(channels.size()));
       put_u32(out, static_cast<std::uint32_t>(attachment_indexes.size()));
       put_u32(out, static_cast<std::uint32_t>(metadata_indexes.size()));
-      put_u32(out, static_cast<std::uint32_t>(chunk_indexes.size()));
+      put_u32(out, chunk_index_count);
       put_u64(out, start_time);
       put_u64(out, end_time);
       std::uint32_t with_messages = 0;
@@ -215,25 +250,11 @@ struct mcap_writer::impl {
       }
       end_record(out, a);
     });
-    group_of(opcode::chunk_index, [&] {
-      for (const auto& ci : chunk_indexes) {
-        const std::size_t a = begin_record(out, opcode::chunk_index);
-        put_u64(out, ci.start_time);
-        put_u64(out, ci.end_time);
-        put_u64(out, ci.offset);
-        put_u64(out, ci.length);
-        put_u32(out, static_cast<std::uint32_t>(ci.message_index_offsets.size() * 10));
-        for (const auto& [id, off] : ci.message_index_offsets) {
-          put_u16(out, id);
-          put_u64(out, off);
-        }
-        put_u64(out, ci.message_index_length);
-        put_string(out, compression_name(ci.algorithm));
-        put_u64(out, ci.compressed_size);
-        put_u64(out, ci.uncompressed_size);
-        end_record(out, a);
-      }
-    });
+    // The summary's CRC runs over what goes out: what `out` holds so far, then the spooled
+    // chunk indexes as they stream to the file, then the rest in `out`.
+    std::uint32_t crc = crc32(out);
+    drain();
+    group_of(opcode::chunk_index, [&] { crc = write_spooled_chunk_indexes(crc); });
     group_of(opcode::attachment_index, [&] {
       for (const auto& ai : attachment_indexes) {
         const std::size_t a = begin_record(out, opcode::attachment_index);
@@ -271,7 +292,7 @@ struct mcap_writer::impl {
     put_u64(out, 8 + 8 + 4);
     put_u64(out, summary_start);
     put_u64(out, summary_offset_start);
-    put_u32(out, crc32(out));
+    put_u32(out, crc32_update(crc, out));
     put_bytes(out, std::as_bytes(std::span<const char>(magic.data(), magic.size())));
     drain();
   }

@@ -4,6 +4,7 @@ were given, simulate as the reference, services started by hand, and the catalog
 A driver is run as `CASE.py BIN_DIR SOURCE_DIR WORK_DIR [--processes single|per-service]`
 (the layout of `armada run`; the default: every service in one process).
 """
+import atexit
 import csv
 import json
 import os
@@ -97,6 +98,13 @@ class Services:
         self.common = ["--scenario", paper, "--run-id", str(self.run_id), "--domain", str(self.domain), "--partition",
                        self.partition, "--duration", str(duration), *extra]
         self.procs = {}
+        atexit.register(self.kill_left)  # a driver that dies half-way leaves no service running
+
+    def kill_left(self):
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
 
     def start(self, name, *args):
         exe = os.path.join(bindir, "armada-" + name.split("-")[0])

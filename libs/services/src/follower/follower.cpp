@@ -226,6 +226,13 @@ void follower::step(std::int64_t k) {
   }
   faults_.note(node_.offers(), k);
   if (k % protocol::fault_log_period_steps == protocol::fault_log_period_steps - 1) faults_.flush(k);
+  // A neighbour the topology does not list now (only before, or only later) is read but not
+  // used: keep its newest sample only, so that nothing grows with the run's length.
+  for (auto& [j, nb] : nbs_)
+    if (!lists_.lists(static_cast<std::uint64_t>(k), j)) {
+      static_cast<void>(nb->ee.queue().at_or_before(static_cast<std::uint64_t>(k)));
+      if (nb->est) static_cast<void>(nb->est->queue().at_or_before(static_cast<std::uint64_t>(k)));
+    }
 }
 
 void follower::publish(std::int64_t k, const controller_output& out) {

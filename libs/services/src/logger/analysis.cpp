@@ -7,23 +7,38 @@
 
 namespace armada::svc {
 
+void add_incident(std::vector<link_incidents>& out, const logged_event& e) {
+  if (e.peer.empty() || e.service.empty() || e.kind == armada_EVENT_CRASH_INJECTED || e.kind == armada_EVENT_RESTARTED) return;
+  auto it = std::find_if(out.begin(), out.end(), [&](const link_incidents& i) { return i.service == e.service && i.peer == e.peer; });
+  if (it == out.end()) it = out.insert(out.end(), link_incidents{e.service, e.peer});
+  switch (e.kind) {
+    case armada_EVENT_DEADLINE_MISSED: it->deadline_missed += static_cast<std::uint64_t>(e.value); break;
+    case armada_EVENT_LIVELINESS_CHANGED: ++it->liveliness_lost; break;
+    case armada_EVENT_INPUT_LOST: ++it->inputs_lost; break;
+    case armada_EVENT_INPUT_RESUMED: ++it->inputs_resumed; break;
+    default: break;
+  }
+}
+
 std::vector<link_incidents> incidents_of(std::span<const logged_event> events) {
   std::vector<link_incidents> out;
-  for (const logged_event& e : events) {
-    if (e.peer.empty() || e.service.empty() || e.kind == armada_EVENT_CRASH_INJECTED || e.kind == armada_EVENT_RESTARTED) continue;
-    auto it = std::find_if(out.begin(), out.end(), [&](const link_incidents& i) { return i.service == e.service && i.peer == e.peer; });
-    if (it == out.end()) it = out.insert(out.end(), link_incidents{e.service, e.peer});
-    switch (e.kind) {
-      case armada_EVENT_DEADLINE_MISSED: it->deadline_missed += static_cast<std::uint64_t>(e.value); break;
-      case armada_EVENT_LIVELINESS_CHANGED: ++it->liveliness_lost; break;
-      case armada_EVENT_INPUT_LOST: ++it->inputs_lost; break;
-      case armada_EVENT_INPUT_RESUMED: ++it->inputs_resumed; break;
-      default: break;
-    }
-  }
+  for (const logged_event& e : events) add_incident(out, e);
   std::sort(out.begin(), out.end(),
             [](const link_incidents& a, const link_incidents& b) { return std::tie(a.service, a.peer) < std::tie(b.service, b.peer); });
   return out;
+}
+
+bool crash_relevant(armada_ServiceEventKind kind) {
+  switch (kind) {
+    case armada_EVENT_CRASH_INJECTED:
+    case armada_EVENT_RESTARTED:
+    case armada_EVENT_RESET:
+    case armada_EVENT_STARTED:
+    case armada_EVENT_LIVELINESS_CHANGED:
+    case armada_EVENT_INPUT_LOST:
+    case armada_EVENT_INPUT_RESUMED: return true;
+    default: return false;
+  }
 }
 
 std::vector<crash_report> crashes_of(std::span<const logged_event> events, double limit_s, double step_s) {

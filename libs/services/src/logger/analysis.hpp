@@ -22,6 +22,12 @@ struct logged_event {
 /// Per (service, peer), in that order: deadline misses, liveliness losses, inputs lost and
 /// resumed, from every service's events.
 std::vector<link_incidents> incidents_of(std::span<const logged_event> events);
+/// Counts one event into `into` (unsorted), as incidents_of does: a run's incidents can be
+/// kept as the events come, whatever their number.
+void add_incident(std::vector<link_incidents>& into, const logged_event& e);
+/// Whether the crash analysis (crashes_of) reads events of this kind: the logger keeps only
+/// those (a long run has unboundedly many others, counted as incidents as they come).
+bool crash_relevant(armada_ServiceEventKind kind);
 
 /// Per scheduled crash (EVENT_CRASH_INJECTED, from the orchestrator once the service died):
 /// the steps it was down (from the kill to its own restart event), who noticed (a

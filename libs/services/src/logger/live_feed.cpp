@@ -102,12 +102,7 @@ void live_feed::step(sim_time t, const Eigen::Vector2d& leader, std::span<const 
                    std::span<const std::byte>(reinterpret_cast<const std::byte*>(json_.data()), json_.size()));
 }
 
-void live_feed::events(std::span<const logged_event> all) {
-  for (; events_sent_ < all.size(); ++events_sent_) {
-    const logged_event& e = all[events_sent_];
-    server_->status(level_of(e.kind), e.service + ": " + e.text);
-  }
-}
+void live_feed::event(const logged_event& e) { server_->status(level_of(e.kind), e.service + ": " + e.text); }
 
 std::string live_feed::stats_json() const { return live::to_json(server_->stats()).dump(); }
 

@@ -47,7 +47,7 @@ public:
   /// Step k is recorded: the time and (decimated to the live rate) the page's snapshot.
   void step(sim_time t, const Eigen::Vector2d& leader, std::span<const step_record> followers);
   /// Forwards the events not forwarded yet (`all` only grows).
-  void events(std::span<const logged_event> all);
+  void event(const logged_event& e);
   /// The server's counters (summary.json "live"), as JSON text.
   std::string stats_json() const;
   /// "ADDR:PORT" actually bound.
@@ -58,7 +58,6 @@ private:
   std::unique_ptr<live::server> server_;
   std::uint32_t snapshot_channel_ = 0;
   std::int64_t min_gap_ns_ = 0, last_snapshot_ns_ = -1;
-  std::size_t events_sent_ = 0;
   std::string json_;
   std::vector<double> xs_;
   std::vector<live::follower_snapshot> fs_;

@@ -52,8 +52,9 @@ public:
     if (!rec_ || written_) return;  // nothing is taken before the recording is open or after it closed
     leaders_.drain(queue_leader(lq_.queue()));
     for (auto& r : robots_) r->drain();
-    reports_.drain(ctx_.log());
-    if (live_) live_->events(reports_.log);
+    reports_.drain(ctx_.log(), [this](const logged_event& e) {
+      if (live_) live_->event(e);
+    });
   }
 
   bool ready(std::int64_t k) override {

@@ -46,12 +46,18 @@ struct end_reports {
   inbox<armada_LinkFaultLog> fault_logs;
   inbox<armada_ServiceReport> reports;
   inbox<armada_NeighbourList> lists;
-  std::vector<logged_event> log;                      // every event, in arrival order
+  /// The events the crash analysis reads (crash_relevant), in arrival order, at most
+  /// protocol::max_kept_events (a long run's flood of deadline misses never grows it);
+  /// every event is counted into `incidents` as it comes.
+  std::vector<logged_event> log;
+  std::vector<link_incidents> incidents;
+  std::uint64_t events_not_kept = 0;
   std::map<std::string, loop_timing> timing;          // by service
   std::map<std::string, link_stats> link_by_name;
   std::set<std::string> link_reporters;               // services whose link stats came
   std::map<std::string, service_account> accounts;    // by service
-  void drain(spdlog::logger& log_to);
+  /// Takes what arrived; `on_event` sees every event (the live view forwards them).
+  void drain(spdlog::logger& log_to, const std::function<void(const logged_event&)>& on_event = {});
 };
 
 /// What the logger knows at the end, for summary.json's run section.

@@ -56,7 +56,7 @@ end_reports::end_reports(run_context& ctx)
   lists.watch("neighbour lists", "topology", false);
 }
 
-void end_reports::drain(spdlog::logger& log_to) {
+void end_reports::drain(spdlog::logger& log_to, const std::function<void(const logged_event&)>& on_event) {
   lists.drain([](const armada_NeighbourList&) -> std::optional<reject> { return std::nullopt; });
   fault_logs.drain([](const armada_LinkFaultLog&) -> std::optional<reject> { return std::nullopt; });
   timings.drain([&](const armada_LoopTiming& t) -> std::optional<reject> {
@@ -93,7 +93,16 @@ void end_reports::drain(spdlog::logger& log_to) {
   });
   events.drain([&](const armada_ServiceEvent& s) -> std::optional<reject> {
     if (s.header.sender_id != logger_sender) log_to.info("event from {}: {}", s.service, s.text);
-    log.push_back({s.kind, s.service, s.peer, s.text, s.wall_time, s.value, s.header.step});
+    logged_event e{s.kind, s.service, s.peer, s.text, s.wall_time, s.value, s.header.step};
+    add_incident(incidents, e);
+    if (on_event) on_event(e);
+    if (!crash_relevant(e.kind)) return std::nullopt;
+    if (log.size() < protocol::max_kept_events) {
+      log.push_back(std::move(e));
+    } else if (events_not_kept++ == 0) {
+      log_to.warn("more than {} liveliness, input and restart events: later ones are counted as incidents, not kept for "
+                  "the crash analysis", protocol::max_kept_events);
+    }
     return std::nullopt;
   });
 }

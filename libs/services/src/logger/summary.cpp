@@ -21,7 +21,9 @@ run_info assemble_run_info(const run_facts& f) {
     }
     info.deadline_missed = missed;
   }
-  info.incidents = incidents_of(r.log);
+  info.incidents = r.incidents;  // counted as the events came (every one)
+  std::sort(info.incidents.begin(), info.incidents.end(),
+            [](const link_incidents& a, const link_incidents& b) { return std::tie(a.service, a.peer) < std::tie(b.service, b.peer); });
   info.crashes = crashes_of(r.log, 2 * f.ctx.options().lease, sc.sim.step.seconds());
   // Links in the order simulate lists them: per robot i, the leader link, the neighbour
   // links by neighbour, its joint link, its neighbours' estimate links, its torque link.

@@ -13,6 +13,7 @@
 #include <optional>
 #include <vector>
 
+#include "armada/histogram.hpp"
 #include "runtime/component.hpp"
 #include "runtime/progress.hpp"
 
@@ -50,7 +51,9 @@ struct slot {
   std::unique_ptr<boost::asio::steady_timer> timer;
   std::unique_ptr<boost::asio::steady_timer> batch_timer;  // batched polls (see host.cpp)
   bool batched = false;
-  std::vector<double> lateness_us;
+  duration_histogram lateness;             // [ns], fixed memory whatever the run's length
+  duration_histogram window_lateness;      // ... of the current timing window (protocol::timing_window)
+  std::uint64_t window_late_base = 0, window_missed_base = 0;
   std::uint64_t missed = 0;
   int exit_code = 0;
 };

@@ -137,7 +137,9 @@ struct component_host::impl {
     s.next = 0;
     s.steps_run = 0;
     s.missed = 0;
-    s.lateness_us.clear();
+    s.lateness = {};
+    s.window_lateness = {};
+    s.window_late_base = s.window_missed_base = 0;
     s.since = s.progressed = steady_clock::now();
     s.st = slot::state::preparing;
   }

@@ -3,6 +3,7 @@
 /// how often the logger reports progress, how long a restart waits to learn where the run
 /// is, the depth of durable topics. Every service and driver uses these names.
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 
 namespace armada::svc::protocol {
@@ -37,6 +38,12 @@ inline constexpr auto stall_report_after = 2s;
 inline constexpr auto output_flush_interval = 250ms;
 /// The driver checks stalled inputs, timers and late peers this often when idle.
 inline constexpr auto idle_period = 20ms;
+/// The logger keeps at most this many events for the crash analysis (liveliness, inputs,
+/// restarts; about 200 bytes each): a long realtime run's incidents are counted, not kept.
+inline constexpr std::size_t max_kept_events = 20'000;
+/// Realtime: every paced service reports its loop timing of each window of this much
+/// simulated time as it goes (an EVENT_INFO), so that hours-long runs show how it evolves.
+inline constexpr auto timing_window = std::chrono::minutes(10);
 /// A follower publishes its fault log (LinkFaultLog) every this many steps.
 inline constexpr std::int64_t fault_log_period_steps = 100;
 

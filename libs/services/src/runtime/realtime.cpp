@@ -7,6 +7,7 @@
 #include <sys/prctl.h>
 
 #include <algorithm>
+#include <deque>
 
 #include "runtime/driver.hpp"
 #include "runtime/protocol.hpp"
@@ -99,22 +100,61 @@ private:
     return at;
   }
 
-  steady_clock::time_point tick_time(const slot& s, std::int64_t k) {
-    return steady_start() + std::chrono::duration_cast<steady_clock::duration>(period_ * (static_cast<double>(k) + *s.c->phase()));
+  steady_clock::time_point tick_time(double phase, std::int64_t k) {
+    return steady_start() + std::chrono::duration_cast<steady_clock::duration>(period_ * (static_cast<double>(k) + phase));
   }
 
+  /// One timer per phase for every paced service of this host: at each tick that phase's
+  /// services run one after another, in a fixed order, each measured against the phase's
+  /// due time, instead of a timer each firing one after another on the one executor thread
+  /// (which made the last of a period wait for the others' wake-ups too).
+  struct phase_group {
+    double phase = 0;
+    std::unique_ptr<boost::asio::steady_timer> timer;
+    std::vector<slot*> members;          // by name: the same order in every run
+    std::optional<std::int64_t> armed;   // the tick the timer waits for
+  };
+
   void schedule(slot& s) {
-    if (!s.timer) s.timer = std::make_unique<boost::asio::steady_timer>(h_.io);
-    const auto at = tick_time(s, s.next);
-    s.timer->expires_at(at);
-    s.timer->async_wait([this, &s, at](const boost::system::error_code& ec) {
-      if (!ec) h_.guarded(s, [this, &s, at] { tick(s, at); });
+    const double phase = *s.c->phase();
+    auto g = std::find_if(groups_.begin(), groups_.end(), [&](const phase_group& x) { return x.phase == phase; });
+    if (g == groups_.end()) {
+      g = groups_.emplace(groups_.end());
+      g->phase = phase;
+      g->timer = std::make_unique<boost::asio::steady_timer>(h_.io);
+    }
+    if (std::find(g->members.begin(), g->members.end(), &s) == g->members.end()) {
+      g->members.push_back(&s);
+      std::sort(g->members.begin(), g->members.end(), [](const slot* a, const slot* b) { return a->name < b->name; });
+    }
+    arm(*g);
+  }
+
+  /// Waits for the earliest tick a running member of the group is at.
+  void arm(phase_group& g) {
+    std::optional<std::int64_t> next;
+    for (const slot* m : g.members)
+      if (m->st == slot::state::running && (!next || m->next < *next)) next = m->next;
+    if (!next || g.armed == next) return;
+    g.armed = next;
+    const auto due = tick_time(g.phase, *next);
+    g.timer->expires_at(due);
+    g.timer->async_wait([this, &g, k = *next, due](const boost::system::error_code& ec) {
+      if (ec) return;  // re-armed for another tick, or the host stops
+      g.armed.reset();
+      for (slot* m : g.members)
+        h_.guarded(*m, [this, m, k, due] {
+          if (m->st == slot::state::running && m->next == k) tick(*m, due);
+        });
+      arm(g);
     });
   }
 
   void tick(slot& s, steady_clock::time_point due) {
     if (s.st != slot::state::running) return;
-    s.lateness_us.push_back(std::chrono::duration<double, std::micro>(steady_clock::now() - due).count());
+    const double late_ns = std::chrono::duration<double, std::nano>(steady_clock::now() - due).count();
+    s.lateness.add(late_ns);
+    s.window_lateness.add(late_ns);
     s.c->drain();
     const std::int64_t k = s.next;
     if (dies_before(s, k)) return;
@@ -125,30 +165,49 @@ private:
     } else {
       ++s.missed;
     }
-    ++s.next;
+    ++s.next;  // (its group's timer comes back for the next tick)
+    if (s.next % window_steps_ == 0) report_window(s);
     if (s.next > s.c->last_step()) return begin_finish(s);
-    schedule(s);
+  }
+
+  /// The loop timing of the window that ends at step s.next (protocol::timing_window).
+  void report_window(slot& s) {
+    const duration_histogram& w = s.window_lateness;
+    const std::uint64_t late = s.missed + s.c->late_steps(), missed = s.ctx->deadline_missed();
+    const double to = sim_time::at_step(s.next, h_.env.sc().sim.step).seconds();
+    s.ctx->event(armada_EVENT_INFO,
+                 fmt::format("{} timing window {:.0f}-{:.0f} s: wake-up lateness p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us over {} "
+                             "ticks; {} late inputs, {} deadline misses",
+                             s.name, to - std::chrono::duration<double>(protocol::timing_window).count(), to, w.percentile(0.5) / 1e3,
+                             w.percentile(0.99) / 1e3, w.max() / 1e3, w.count(), late - s.window_late_base,
+                             missed - s.window_missed_base),
+                 0, w.percentile(0.99) / 1e3, static_cast<std::uint64_t>(s.next));
+    s.window_lateness = {};
+    s.window_late_base = late;
+    s.window_missed_base = missed;
   }
 
   void begin_finish(slot& s) override {
     if (s.c->phase()) {
-      std::vector<double> l = s.lateness_us;
-      std::sort(l.begin(), l.end());
-      auto pct = [&](double p) { return l.empty() ? 0.0 : l[static_cast<std::size_t>(p * static_cast<double>(l.size() - 1))]; };
+      const duration_histogram& l = s.lateness;  // (0.8 % resolution: armada/histogram.hpp)
+      auto pct = [&](double p) { return l.percentile(p) / 1e3; };
       const std::uint64_t late = s.missed + s.c->late_steps();
       s.ctx->event(armada_EVENT_INFO,
                    fmt::format("{} wake-up lateness p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us over {} ticks; {} steps on late or "
                                "missing inputs",
-                               s.name, pct(0.5), pct(0.99), l.empty() ? 0.0 : l.back(), l.size(), late),
+                               s.name, pct(0.5), pct(0.99), l.max() / 1e3, l.count(), late),
                    0, static_cast<double>(late));
       s.ctx->streams_ended();
-      if (!l.empty()) s.ctx->publish_timing(l.size(), pct(0.5), pct(0.99), l.back(), late);
+      if (l.count() > 0) s.ctx->publish_timing(l.count(), pct(0.5), pct(0.99), l.max() / 1e3, late);
     }
     driver::begin_finish(s);
   }
 
   steady_clock::duration period_, patience_;
+  std::int64_t window_steps_ = std::max<std::int64_t>(
+      1, sim_duration::from_seconds(std::chrono::duration<double>(protocol::timing_window).count()) / h_.env.sc().sim.step);
   std::optional<steady_clock::time_point> t0_;
+  std::deque<phase_group> groups_;  // stable addresses: the timers' handlers hold them
 };
 
 }  // namespace

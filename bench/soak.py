@@ -1,0 +1,157 @@
+#!/usr/bin/env python3
+"""Soak: hours-long realtime runs keep their memory and their pacing. A realtime run of the
+recommended preset at RTF 1, in one process and with a process per service, samples the
+resident memory of every armada process of the run every few seconds, and prints:
+  - the growth per hour of each process and of all together (least-squares slope of RSS
+    over time, after a warm-up: the first minute, or the first sixth of shorter runs);
+  - each paced service's wake-up lateness (p50, p99, max) and the deadline misses per
+    timing window (10 minutes of simulated time; the services report them as they go);
+  - the final summary.json accounting (loop timing, deadline misses, steps);
+  - the load average before and after (a figure taken while other work runs is an upper bound).
+Not a test unless --max-growth-mb-per-min is given: then it exits 1 when the growth of all
+processes together exceeds it (the CI's 60 s version, e2e.soak_60s).
+
+usage: bench/soak.py DURATION_S [--bin BUILD_BIN] [--layouts single,per-service] [--every S]
+                     [--max-growth-mb-per-min MB] [--work DIR]
+"""
+import argparse
+import csv
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+ap = argparse.ArgumentParser()
+ap.add_argument("duration", type=float)
+ap.add_argument("--bin", default="build/bin")
+ap.add_argument("--layouts", default="single,per-service")
+ap.add_argument("--every", type=float, default=5.0, help="sampling period of the resident memory [s]")
+ap.add_argument("--max-growth-mb-per-min", type=float)
+ap.add_argument("--work")
+args = ap.parse_args()
+src = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+scenario = os.path.join(src, "deploy/scenarios/paper-example-4.1-recommended.yaml")
+armada = os.path.join(args.bin, "armada")
+work = args.work or tempfile.mkdtemp(prefix="armada-soak-")
+os.makedirs(work, exist_ok=True)
+
+
+def load():
+    return open("/proc/loadavg").read().split()[:3]
+
+
+def rss_kb(pid):
+    try:
+        for line in open(f"/proc/{pid}/status"):
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
+def children_of_run(run_id):
+    """pid -> name of the armada-* processes whose command line carries --run-id RUN_ID."""
+    out = {}
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            cmd = open(f"/proc/{pid}/cmdline", "rb").read().split(b"\0")
+        except OSError:
+            continue
+        exe = os.path.basename(cmd[0].decode(errors="replace")) if cmd and cmd[0] else ""
+        if exe.startswith("armada-") and b"--run-id" in cmd and cmd[cmd.index(b"--run-id") + 1] == str(run_id).encode():
+            name = exe[len("armada-"):]
+            if b"--id" in cmd:
+                name += "-" + cmd[cmd.index(b"--id") + 1].decode()
+            out[int(pid)] = name
+    return out
+
+
+def slope_per_hour(samples, warmup):
+    """Least-squares slope [kB/h] of (t [s], kB) after `warmup` s; None with fewer than 3 points."""
+    pts = [(t, v) for t, v in samples if t >= warmup]
+    if len(pts) < 3:
+        return None
+    n = len(pts)
+    mt = sum(t for t, _ in pts) / n
+    mv = sum(v for _, v in pts) / n
+    den = sum((t - mt) ** 2 for t, _ in pts)
+    return 3600.0 * sum((t - mt) * (v - mv) for t, v in pts) / den if den > 0 else None
+
+
+worst_total = 0.0  # MB per minute, all processes of a run together
+for layout in args.layouts.split(","):
+    out = os.path.join(work, layout)
+    shutil.rmtree(out, ignore_errors=True)
+    before = load()
+    cmd = [armada, "run", scenario, "--mode", "realtime", "--rtf", "1", "--duration", f"{args.duration:g}", "--out", out,
+           "--no-progress", "--no-report", "--processes", layout, "--force"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    first = p.stdout.readline()
+    m = re.match(r"run (\d+):", first)
+    run_id = m.group(1) if m else None
+    t0 = time.time()
+    series = {}  # name -> [(t, kB)]
+    while p.poll() is None:
+        pids = {p.pid: "armada run"} if layout == "single" else children_of_run(run_id)
+        if layout != "single":
+            pids[p.pid] = "armada run"
+        t = time.time() - t0
+        total = 0
+        for pid, name in pids.items():
+            kb = rss_kb(pid)
+            if kb is not None:
+                series.setdefault(name, []).append((t, kb))
+                total += kb
+        series.setdefault("all", []).append((t, total))
+        time.sleep(args.every)
+    rest = p.stdout.read()
+    wall = time.time() - t0
+    warmup = min(60.0, args.duration / 6)
+    print(f"{layout}: realtime {args.duration:g} s at RTF 1 (recommended preset), exit {p.returncode}, {wall:.0f} s wall; "
+          f"load average {' '.join(before)} before, {' '.join(load())} after")
+    for name in sorted(series, key=lambda n: (n == "all", n)):
+        s = series[name]
+        k = slope_per_hour(s, warmup)
+        print(f"  {name:<14} RSS {s[0][1] / 1024:7.1f} -> {s[-1][1] / 1024:7.1f} MB; growth after {warmup:.0f} s: "
+              + ("n/a (too few samples)" if k is None else f"{k / 1024:+8.2f} MB/h"))
+        if name == "all" and k is not None:
+            worst_total = max(worst_total, k / 1024 / 60)
+    # The services' timing windows, from their events in run.mcap.
+    csvdir = os.path.join(out, "csv")
+    e = subprocess.run([armada, "export", os.path.join(out, "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
+    windows = []
+    if e.returncode == 0 and os.path.exists(os.path.join(csvdir, "ServiceEvent.csv")):
+        for row in csv.DictReader(open(os.path.join(csvdir, "ServiceEvent.csv"))):
+            if " timing window " in row["text"]:
+                windows.append(row["text"])
+    if windows:
+        print("  timing windows:")
+        for w in windows:
+            print("    " + w)
+    try:
+        summary = json.load(open(os.path.join(out, "summary.json")))
+        run = summary["run"]
+        print(f"  summary.json: {run['steps']} steps, deadline misses {run.get('deadline_missed')}")
+        for t in run.get("timing", []):
+            print(f"    {t['service']:<12} p50 {t['lateness_p50_us']:6.0f} us  p99 {t['lateness_p99_us']:6.0f} us  max "
+                  f"{t['lateness_max_us']:7.0f} us  late inputs {t['late_inputs']}  deadline misses {t['deadline_missed']}")
+    except (OSError, ValueError, KeyError) as x:
+        print(f"  no summary.json: {x}; the run said: {rest[-800:]}")
+        if args.max_growth_mb_per_min is not None:
+            sys.exit(1)
+    if p.returncode != 0 and args.max_growth_mb_per_min is not None:
+        print(f"FAIL: the run exited {p.returncode}")
+        sys.exit(1)
+
+if args.max_growth_mb_per_min is not None:
+    ok = worst_total <= args.max_growth_mb_per_min
+    print(("ok  " if ok else "FAIL ") + f"growth of every process together: {worst_total:.2f} MB per minute "
+          f"(at most {args.max_growth_mb_per_min:g})")
+    sys.exit(0 if ok else 1)
