@@ -51,6 +51,7 @@ struct slot {
   std::unique_ptr<boost::asio::steady_timer> timer;
   std::unique_ptr<boost::asio::steady_timer> batch_timer;  // batched polls (see host.cpp)
   bool batched = false;
+  bool own_thread = false;                 // batched beside paced services: on a thread of its own
   duration_histogram lateness;             // [ns], fixed memory whatever the run's length
   duration_histogram window_lateness;      // ... of the current timing window (protocol::timing_window)
   std::uint64_t window_late_base = 0, window_missed_base = 0;

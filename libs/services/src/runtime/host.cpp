@@ -77,8 +77,8 @@ struct component_host::impl {
   /// the progress window, over a hundred steps ahead.
   void post_batched_poll(slot& s) {
     if (s.queued.exchange(true)) return;
-    boost::asio::post(io, [this, &s] {
-      if (!s.batch_timer) s.batch_timer = std::make_unique<boost::asio::steady_timer>(io);
+    boost::asio::post(io_of(s), [this, &s] {
+      if (!s.batch_timer) s.batch_timer = std::make_unique<boost::asio::steady_timer>(io_of(s));
       s.batch_timer->expires_after(batch_period);
       s.batch_timer->async_wait([this, &s](const boost::system::error_code& ec) {
         s.queued = false;
@@ -130,6 +130,9 @@ struct component_host::impl {
     s.c = make_component(*s.ctx);
     s.c->inputs().set_policy(drv->policy());
     s.batched = !s.c->phase();
+    // Beside paced services, one that runs on its data (the logger: chunk compression, file
+    // writes) gets a thread of its own, so that its work never delays a tick.
+    s.own_thread = s.batched && slots.size() > 1;
     if (env.lockstep() && s.name != "logger") s.progress = std::make_unique<run_progress>(*s.ctx);
     // Realtime: where the leader's announced start comes from (when it is not in this host).
     if (!env.lockstep())
@@ -150,10 +153,10 @@ struct component_host::impl {
   /// the end-of-run protocol.
   void crash(slot& s) {
     // Nothing more runs from here (run_locked skips a dead service); the end itself runs on
-    // the executor thread: never inside a Cyclone listener, whose thread may be the one
+    // its executor thread: never inside a Cyclone listener, whose thread may be the one
     // that takes the acknowledgements it waits for.
     s.st = slot::state::dead;
-    boost::asio::post(io, [this, &s] {
+    boost::asio::post(io_of(s), [this, &s] {
       std::lock_guard lock(s.m);
       const std::int64_t k = s.crash->from;  // (a service without steps dies somewhere after it)
       const sim_time at = sim_time::at_step(k, env.sc().sim.step);
@@ -209,13 +212,16 @@ struct component_host::impl {
       } catch (const std::exception&) {
       }
       failed = true;
-      boost::asio::post(io, [this] { check_end(); });
+      boost::asio::post(io, [this] { check_end(); });  // (the main executor: it ends the host)
     }
     current_slot = nullptr;
   }
 
   void idle() {
-    for (slot& s : slots) guarded(s, [this, &s] { drv->idle(s); });
+    for (slot& s : slots) {
+      if (s.own_thread) boost::asio::post(io_batched, [this, &s] { guarded(s, [this, &s] { drv->idle(s); }); });
+      else guarded(s, [this, &s] { drv->idle(s); });
+    }
     check_end();
     if (io.stopped()) return;
     idle_timer->expires_after(protocol::idle_period);
@@ -232,8 +238,13 @@ struct component_host::impl {
     if (end) {
       work.reset();
       io.stop();
+      work_batched.reset();
+      io_batched.stop();
     }
   }
+
+  /// The executor of service `s`: the host's, or the thread of its own (own_thread).
+  boost::asio::io_context& io_of(const slot& s) { return s.own_thread ? io_batched : io; }
 
   void stop(int sig) {
     stop_signal = sig;
@@ -253,6 +264,9 @@ struct component_host::impl {
   run_env& env;
   boost::asio::io_context io{1};  // one thread runs it: posts from that thread need no lock
   boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work;
+  // The thread of a service that runs on its data beside paced ones (slot::own_thread).
+  boost::asio::io_context io_batched{1};
+  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work_batched{io_batched.get_executor()};
   boost::asio::signal_set signals;
   std::unique_ptr<boost::asio::steady_timer> idle_timer;
   std::optional<double> start_epoch;
@@ -261,7 +275,7 @@ struct component_host::impl {
   std::atomic<int> stop_signal{0};
   std::thread::id executor_thread;
   bool stop_requested = false;
-  bool failed = false;
+  std::atomic<bool> failed{false};
 };
 
 component_host::component_host(const service_options& o, host_options h) {
@@ -287,9 +301,16 @@ int component_host::run() {
   }
   p_->executor_thread = std::this_thread::get_id();
   p_->idle_timer = std::make_unique<boost::asio::steady_timer>(p_->io);
-  for (slot& s : p_->slots) boost::asio::post(p_->io, [this, &s] { p_->guarded(s, [this, &s] { p_->drv->poll(s); }); });
+  for (slot& s : p_->slots)
+    boost::asio::post(p_->io_of(s), [this, &s] { p_->guarded(s, [this, &s] { p_->drv->poll(s); }); });
   boost::asio::post(p_->io, [this] { p_->idle(); });
+  std::thread batched;
+  if (std::any_of(p_->slots.begin(), p_->slots.end(), [](const slot& s) { return s.own_thread; }))
+    batched = std::thread([this] { p_->io_batched.run(); });
   p_->io.run();
+  p_->work_batched.reset();
+  p_->io_batched.stop();
+  if (batched.joinable()) batched.join();
   p_->signals.cancel();
   if (p_->failed) return 4;
   for (const slot& s : p_->slots)
@@ -302,8 +323,8 @@ void component_host::request_stop(int signal) {
 }
 
 void component_host::kill(const std::string& service) {
-  boost::asio::post(p_->io, [this, service] {
-    slot& s = p_->find(service);
+  slot& s = p_->find(service);  // (the slots never change: safe from any thread)
+  boost::asio::post(p_->io_of(s), [this, &s] {
     std::lock_guard lock(s.m);
     s.st = slot::state::dead;
     p_->destroy(s);
@@ -311,13 +332,13 @@ void component_host::kill(const std::string& service) {
 }
 
 void component_host::restart(const std::string& service) {
-  boost::asio::post(p_->io, [this, service] {
-    slot& s = p_->find(service);
+  slot& s = p_->find(service);
+  boost::asio::post(p_->io_of(s), [this, &s] {  // on its own executor: its timers live there
     std::lock_guard lock(s.m);
     ++s.restarts;
     p_->destroy(s);  // (a crash has deleted it already)
     p_->create(s, true);
-    boost::asio::post(p_->io, [this, &s] { p_->guarded(s, [this, &s] { p_->drv->poll(s); }); });
+    boost::asio::post(p_->io_of(s), [this, &s] { p_->guarded(s, [this, &s] { p_->drv->poll(s); }); });
   });
 }
 

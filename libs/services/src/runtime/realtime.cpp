@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <deque>
+#include <mutex>
 
 #include "runtime/driver.hpp"
 #include "runtime/protocol.hpp"
@@ -59,6 +60,7 @@ private:
   /// The start: the restart's --start-epoch, else the leader announces it (a fresh run
   /// where the leader runs here), else it comes on the events topic.
   std::optional<double> start(slot& s) {
+    std::lock_guard lock(start_m_);  // (the logger may ask from a thread of its own)
     if (h_.start_epoch) return h_.start_epoch;
     if (s.name == "leader" && !s.restart) {
       h_.start_epoch = epoch_of(sys_clock::now() + protocol::realtime_start_delay);
@@ -73,6 +75,7 @@ private:
 
   /// The start on the steady clock (converted once: every tick is scheduled from it).
   steady_clock::time_point steady_start() {
+    std::lock_guard lock(start_m_);
     if (!t0_) {
       const auto at =
           sys_clock::time_point(std::chrono::duration_cast<sys_clock::duration>(std::chrono::duration<double>(*h_.start_epoch)));
@@ -207,6 +210,7 @@ private:
   std::int64_t window_steps_ = std::max<std::int64_t>(
       1, sim_duration::from_seconds(std::chrono::duration<double>(protocol::timing_window).count()) / h_.env.sc().sim.step);
   std::optional<steady_clock::time_point> t0_;
+  std::recursive_mutex start_m_;  // start() and steady_start(): the start is shared by the host's threads
   std::deque<phase_group> groups_;  // stable addresses: the timers' handlers hold them
 };
 
