@@ -8,8 +8,9 @@ resident memory of every armada process of the run every few seconds, and prints
     timing window (10 minutes of simulated time; the services report them as they go);
   - the final summary.json accounting (loop timing, deadline misses, steps);
   - the load average before and after (a figure taken while other work runs is an upper bound).
-Not a test unless --max-growth-mb-per-min is given: then it exits 1 when the growth of all
-processes together exceeds it (the CI's 60 s version, e2e.soak_60s).
+Not a test unless --max-growth-mb-per-min is given: then it exits 1 when the growth of any
+process of the run exceeds it (the CI's 60 s version, e2e.soak_60s: after the first half of
+the run, past the start-up's first touches of its memory).
 
 usage: bench/soak.py DURATION_S [--bin BUILD_BIN] [--layouts single,per-service] [--every S]
                      [--max-growth-mb-per-min MB] [--work DIR]
@@ -85,7 +86,7 @@ def slope_per_hour(samples, warmup):
     return 3600.0 * sum((t - mt) * (v - mv) for t, v in pts) / den if den > 0 else None
 
 
-worst_total = 0.0  # MB per minute, all processes of a run together
+worst_process = (0.0, "")  # MB per minute, the process of any run that grew most
 for layout in args.layouts.split(","):
     out = os.path.join(work, layout)
     shutil.rmtree(out, ignore_errors=True)
@@ -113,7 +114,7 @@ for layout in args.layouts.split(","):
         time.sleep(args.every)
     rest = p.stdout.read()
     wall = time.time() - t0
-    warmup = min(60.0, args.duration / 6)
+    warmup = min(60.0, args.duration / 2)
     print(f"{layout}: realtime {args.duration:g} s at RTF 1 (recommended preset), exit {p.returncode}, {wall:.0f} s wall; "
           f"load average {' '.join(before)} before, {' '.join(load())} after")
     for name in sorted(series, key=lambda n: (n == "all", n)):
@@ -121,8 +122,8 @@ for layout in args.layouts.split(","):
         k = slope_per_hour(s, warmup)
         print(f"  {name:<14} RSS {s[0][1] / 1024:7.1f} -> {s[-1][1] / 1024:7.1f} MB; growth after {warmup:.0f} s: "
               + ("n/a (too few samples)" if k is None else f"{k / 1024:+8.2f} MB/h"))
-        if name == "all" and k is not None:
-            worst_total = max(worst_total, k / 1024 / 60)
+        if name != "all" and k is not None and k / 1024 / 60 > worst_process[0]:
+            worst_process = (k / 1024 / 60, f"{layout} {name}")
     # The services' timing windows, from their events in run.mcap.
     csvdir = os.path.join(out, "csv")
     e = subprocess.run([armada, "export", os.path.join(out, "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
@@ -151,7 +152,7 @@ for layout in args.layouts.split(","):
         sys.exit(1)
 
 if args.max_growth_mb_per_min is not None:
-    ok = worst_total <= args.max_growth_mb_per_min
-    print(("ok  " if ok else "FAIL ") + f"growth of every process together: {worst_total:.2f} MB per minute "
-          f"(at most {args.max_growth_mb_per_min:g})")
+    ok = worst_process[0] <= args.max_growth_mb_per_min
+    print(("ok  " if ok else "FAIL ") + f"the process that grew most ({worst_process[1] or 'none'}): {worst_process[0]:.2f} MB per "
+          f"minute (at most {args.max_growth_mb_per_min:g})")
     sys.exit(0 if ok else 1)

@@ -76,10 +76,11 @@ foreach(layout single per-service)
   set_tests_properties(faults.crash.follower-3_realtime${suffix} PROPERTIES LABELS "e2e;faults" TIMEOUT 300 RUN_SERIAL TRUE)
 endforeach()
 # A 60 s realtime run in both layouts keeps its memory (bench/soak.py, the soak benchmark's
-# short version): fails on growth above 5 MB per minute of every process together.
+# short version): fails when any process grows faster than 2 MB per minute over the second
+# half (the lateness kept per tick grew 4.3 MB per minute in one process before 2026-12-23).
 add_test(NAME e2e.soak_60s
   COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/soak.py 60 --bin $<TARGET_FILE_DIR:armada> --every 2
-          --max-growth-mb-per-min 5 --work ${CMAKE_CURRENT_BINARY_DIR}/soak)
+          --max-growth-mb-per-min 2 --work ${CMAKE_CURRENT_BINARY_DIR}/soak)
 set_tests_properties(e2e.soak_60s PROPERTIES LABELS e2e TIMEOUT 600 RUN_SERIAL TRUE)
 # SIGINT and SIGTERM stop a long run within seconds with 128 + signal, in both layouts.
 add_test(NAME e2e.signals
