@@ -17,6 +17,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"armada: co-simulation of networked adaptive manipulators"};
   app.require_subcommand(1);
+  app.footer(armada::exit_status_help);
 
   std::string validate_path;
   auto* validate = app.add_subcommand("validate", "Check a scenario: graph, H, eigenvalues of PH + H^T P, spanning tree");
@@ -142,7 +143,7 @@ int main(int argc, char** argv) {
   reportc->add_option("recording", report_mcap, "The run's MCAP file")->required()->check(CLI::ExistingFile);
   reportc->add_option("-o,--out", report_html, "The HTML file to write")->required();
 
-  CLI11_PARSE(app, argc, argv);
+  if (const auto rc = armada::svc::parse_command_line(app, argc, argv)) return *rc;
   try {
     if (*validate) return armada::validate_command(validate_path, std::cout);
     if (*simulate) {
@@ -232,7 +233,7 @@ int main(int argc, char** argv) {
     }
   } catch (const std::exception& e) {
     std::cerr << "armada: error: " << e.what() << "\n";
-    return 2;
+    return armada::svc::exit_status_of(e);
   }
-  return 1;
+  return armada::code(armada::exit_status::failed);
 }

@@ -98,3 +98,8 @@ add_test(NAME faults.full_disk
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/full_disk.py $<TARGET_FILE_DIR:armada> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/full_disk)
 set_tests_properties(faults.full_disk PROPERTIES LABELS "e2e;faults" TIMEOUT 600 SKIP_RETURN_CODE 77)
+# The exit status table for every executable (the run codes are checked by the tests of runs).
+add_test(NAME e2e.exit_codes
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/exit_codes.py $<TARGET_FILE_DIR:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/exit_codes)
+set_tests_properties(e2e.exit_codes PROPERTIES LABELS e2e TIMEOUT 300)

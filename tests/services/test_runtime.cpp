@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -129,6 +130,30 @@ TEST(Host, AllServicesInOneProcessEqualTheSimulator) {
   const std::string text((std::istreambuf_iterator<char>(summary)), {});
   EXPECT_NE(text.find("\"exact\": true"), std::string::npos);
   std::filesystem::remove_all(dir);
+}
+
+// The exit status table (armada/exit_status.hpp) as component_host::run() returns it: a run
+// stopped before its end says so, 128 + N after signal N, and 4 (incomplete) without one.
+// The stop is requested before run(): it is the first thing run() does, whatever the speed
+// (a stop before the logger began used to crash it).
+TEST(Host, AStoppedRunReturnsTheSignalOrIncomplete) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("armada-host-stop-" + std::to_string(getpid()));
+  for (const int sig : {SIGTERM, SIGINT, 0}) {
+    std::filesystem::remove_all(dir);
+    service_options o = isolated("tests/scenarios/good-minimal.yaml");
+    o.out_dir = (dir / "run").string();
+    o.record = false;
+    component_host host(o, {{"all"}, (dir / "run" / "logs").string(), false});
+    host.request_stop(sig);
+    EXPECT_EQ(host.run(), sig != 0 ? signalled(sig) : code(exit_status::incomplete)) << "signal " << sig;
+    EXPECT_FALSE(host.finished("logger"));
+    // Stopped before it began (the stop is the first handler run() runs), the logger has
+    // nothing to write and claims nothing.
+    EXPECT_FALSE(std::filesystem::exists(dir / "run" / "summary.json"));
+  }
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(signalled(SIGINT), 130);
+  EXPECT_EQ(signalled(SIGTERM), 143);
 }
 
 TEST(Host, RefusesUnknownAndRepeatedServices) {

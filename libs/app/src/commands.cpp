@@ -9,6 +9,7 @@
 #include <ostream>
 
 #include "armada/error.hpp"
+#include "armada/exit_status.hpp"
 #include "armada/graph.hpp"
 #include "armada/recorder.hpp"
 #include "armada/scenario.hpp"
@@ -135,7 +136,7 @@ int validate_command(const std::string& path, std::ostream& out) {
       if (g.leader_weights()[i] > 0) out << ' ' << i + 1;
     out << " only\n";
   }
-  return ev.minCoeff() > 0 && unreachable.empty() ? 0 : 1;
+  return ev.minCoeff() > 0 && unreachable.empty() ? code(exit_status::ok) : code(exit_status::failed);
 }
 
 int simulate_command(const simulate_options& o, std::ostream& out) {

@@ -196,7 +196,7 @@ private:
   bool tty_;
 };
 
-/// After the run: the exit code from every service's status (the logger's 5: complete,
+/// After the run: the exit status from every service's (the logger's not_exact: complete,
 /// but not exact).
 /// The last error a service logged ("[...] [error] TEXT"), for a service that failed before
 /// its error event reached the orchestrator (a process that exits at once may not deliver it).
@@ -212,16 +212,16 @@ int final_code(service_set& set, const service_plan& plan, const run_watch& w, b
   int rc = 0;
   for (const std::string& name : plan.services) {
     const int st = set.status(name).value_or(0);
-    if (name == "logger" && st == 5) {
+    if (name == "logger" && st == code(exit_status::not_exact)) {
       inexact = true;
-    } else if (st != 0 && st != 128 + SIGTERM && !w.crashed_on_purpose(name, st)) {
+    } else if (st != 0 && st != signalled(SIGTERM) && !w.crashed_on_purpose(name, st)) {
       const std::string why = w.error_told(name) ? std::string() : last_error_in(set.log_of(name));
       std::cerr << "service " << name << " exited with status " << st << (why.empty() ? "" : ": " + why) << " (see "
                 << set.log_of(name).string() << ")\n";
-      rc = 1;
+      rc = code(exit_status::failed);
     }
   }
-  return rc == 0 && inexact ? 3 : rc;
+  return rc == 0 && inexact ? code(exit_status::not_exact) : rc;
 }
 
 }  // namespace
@@ -258,13 +258,13 @@ int run_services(const run_command_options& o, const scenario& sc, const service
     if (const int sig = g_signal.load()) {  // SIGINT/SIGTERM to this process (nothing else in it handles them)
       std::cerr << (watch.tty() ? "\n" : "") << "interrupted (" << strsignal(sig) << "): stopping every service\n";
       set->stop_all(grace);
-      rc = 128 + sig;
+      rc = signalled(sig);
       break;
     }
     const auto v = watch.check(*set, out);
     if (v != run_watch::verdict::running) {
       set->stop_all(grace);
-      rc = v == run_watch::verdict::failed ? 1 : 0;
+      rc = code(v == run_watch::verdict::failed ? exit_status::failed : exit_status::ok);
       break;
     }
     watch.print_progress(t0);
@@ -277,7 +277,7 @@ int run_services(const run_command_options& o, const scenario& sc, const service
   if (o.progress && watch.tty()) std::cerr << "\n";
   if (rc == 0 && sc.mode != time_mode::lockstep && watch.here("logger")) print_timing(out, dir / "summary.json");
   if (inexact) print_inexact(std::cerr, dir / "summary.json");
-  out << (rc == 0 ? "completed" : rc == 3 ? "completed, NOT EXACT" : "FAILED") << " in " << std::fixed << std::setprecision(2) << wall
+  out << (rc == 0 ? "completed" : rc == code(exit_status::not_exact) ? "completed, NOT EXACT" : "FAILED") << " in " << std::fixed << std::setprecision(2) << wall
       << " s wall; outputs in " << dir.string() << "\n";
   return rc;
 }

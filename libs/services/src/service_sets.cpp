@@ -111,7 +111,7 @@ public:
     ::kill(c.pid, SIGKILL);
     int st = 0;
     waitpid(c.pid, &st, 0);
-    c.status = 128 + SIGKILL;
+    c.status = signalled(SIGKILL);
   }
   void restart(const std::string& name, std::optional<double> start_epoch) override {
     child& c = find(name);
@@ -138,7 +138,7 @@ public:
         ::kill(c.pid, SIGKILL);
         int st = 0;
         waitpid(c.pid, &st, 0);
-        c.status = 128 + SIGKILL;
+        c.status = signalled(SIGKILL);
       }
   }
   fs::path log_of(const std::string& name) const override { return dir_ / "logs" / (name + ".log"); }
@@ -157,7 +157,7 @@ private:
       if (c.status || c.pid <= 0) continue;
       int st = 0;
       if (waitpid(c.pid, &st, WNOHANG) == c.pid) {
-        c.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+        c.status = WIFEXITED(st) ? WEXITSTATUS(st) : signalled(WTERMSIG(st));
         c.ended = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
       }
     }
@@ -184,9 +184,10 @@ public:
   ~in_process_set() override { stop_all(5000ms); }
 
   std::optional<int> status(const std::string& name) override {
-    if (killed_.count(name)) return 128 + SIGKILL;
+    if (killed_.count(name)) return signalled(SIGKILL);
     if (host_->crashed(name)) return scheduled_crash_exit;
-    if (ended_) return host_->failed(name) ? 4 : name == "logger" && rc_ != 4 ? rc_.load() : 0;
+    if (ended_)
+      return host_->failed(name) ? code(exit_status::failed) : name == "logger" && rc_ != code(exit_status::failed) ? rc_.load() : 0;
     return std::nullopt;
   }
   std::optional<double> ended_at(const std::string& name) override { return host_->crashed_at(name); }

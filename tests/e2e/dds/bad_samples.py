@@ -25,8 +25,9 @@ check(inj.returncode == 0, "the injector published its samples: " + inj.stderr)
 rc = s.wait_logger(300)
 s.stop()
 # A sample of a step that came before (step_backwards) means a second writer on the
-# stream: the run completes but cannot claim to be exact (logger exit 5, run.exact false).
-check(rc == 5, f"the run completes and says it is not exact (logger exit {rc})")
+# stream: the run completes but cannot claim to be exact (logger exit 3, not exact;
+# run.exact false).
+check(rc == 3, f"the run completes and says it is not exact (logger exit {rc})")
 summary = json.load(open(os.path.join(s.dir, "summary.json")))
 reasons = summary["run"].get("exactness", {}).get("reasons", [])
 check(summary["run"].get("exact") is False and any("came again or out of order" in r for r in reasons),

@@ -30,8 +30,9 @@ alive = [n for n, p in s.procs.items() if n != "plant-2" and p.poll() is not Non
 check(not alive, f"every other service keeps running (exited: {alive})")
 s.stop()
 codes = {n: p.returncode for n, p in s.procs.items()}
-# plant 2 was killed (-9); the logger says the run is incomplete (3); the rest exit 0.
-check(all(c == (-9 if n == "plant-2" else 3 if n == "logger" else 0) for n, c in codes.items()),
+# plant 2 was killed (-9); every other service, the logger included, was stopped by the
+# SIGTERM and says so: 128 + 15 (what it recorded is kept).
+check(all(c == (-9 if n == "plant-2" else 143) for n, c in codes.items()),
       f"services exit cleanly on SIGTERM: {codes}")
 
 finish()

@@ -5,6 +5,8 @@
 #include "logger/logger.hpp"
 #include "logger/live_feed.hpp"
 
+#include "armada/exit_status.hpp"
+
 namespace armada::svc {
 
 namespace {
@@ -70,6 +72,10 @@ public:
   bool finish(steady_clock::duration waited) override;
   void stop() override {
     if (written_) return;
+    if (!rec_) {  // stopped before it opened the recording: there is nothing to write
+      ctx_.log().warn("stopped before the recording began: no outputs written");
+      return;
+    }
     ctx_.log().warn("stopped at step {} of {}: outputs cover the steps recorded so far", next_, K_);
     write_outputs();
   }
@@ -266,10 +272,10 @@ void logger::write_outputs() {
   write_summary((dir_ / "summary.json").string(), ctx_.sc(), rec_->statistics(), info);
   ctx_.event(armada_EVENT_STOPPED, fmt::format("logger wrote {} steps in {:.3f} s", next_, wall), 0, wall,
              static_cast<std::uint64_t>(next_));
-  // 0: complete (and exact, in lockstep: scheduled crashes included); 3: stopped early;
-  // 5: complete but a lockstep run that is not exact.
-  if (next_ <= K_) exit_code_ = 3;
-  else if (info.exact && !info.exact->exact) exit_code_ = 5;
+  // (armada/exit_status.hpp) complete, and exact in lockstep (scheduled crashes included);
+  // stopped before its end; or complete but a lockstep run that is not exact.
+  if (next_ <= K_) exit_code_ = code(exit_status::incomplete);
+  else if (info.exact && !info.exact->exact) exit_code_ = code(exit_status::not_exact);
   if (info.exact && !info.exact->exact)
     for (const std::string& r : info.exact->reasons) ctx_.log().warn("not exact: {}", r);
 }

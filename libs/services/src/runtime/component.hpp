@@ -84,7 +84,8 @@ public:
   virtual std::optional<std::int64_t> resync(std::int64_t) { return std::nullopt; }
   /// What a stalled step k waits for (for the stall report).
   virtual std::string waiting_for(std::int64_t) const { return "its inputs"; }
-  /// The component's exit code once finished (the logger: 3 if it stopped early).
+  /// The component's exit status once finished (armada/exit_status.hpp; the logger's says
+  /// whether the run is complete and exact).
   virtual int exit_code() const { return 0; }
 
 protected:

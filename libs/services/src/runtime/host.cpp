@@ -312,10 +312,14 @@ int component_host::run() {
   p_->io_batched.stop();
   if (batched.joinable()) batched.join();
   p_->signals.cancel();
-  if (p_->failed) return 4;
+  if (p_->failed) return code(exit_status::failed);
+  // A logger that wrote its outputs decides (a stop that came after it changes nothing).
   for (const slot& s : p_->slots)
-    if (s.name == "logger") return s.st == slot::state::done ? s.exit_code : 3;
-  return 0;
+    if (s.name == "logger" && s.st == slot::state::done) return s.exit_code;
+  if (const int sig = p_->stop_signal.load()) return signalled(sig);
+  for (const slot& s : p_->slots)
+    if (s.name == "logger") return code(exit_status::incomplete);
+  return code(exit_status::ok);
 }
 
 void component_host::request_stop(int signal) {

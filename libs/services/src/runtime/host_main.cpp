@@ -11,6 +11,7 @@ namespace armada::svc {
 int host_main(int argc, char** argv, const std::string& program) {
   CLI::App app{program == "host" ? "armada-host: a set of a run's services in one process"
                                  : "armada service: " + program};
+  app.footer(exit_status_help);
   service_options o;
   host_options h;
   std::string list;
@@ -26,7 +27,7 @@ int host_main(int argc, char** argv, const std::string& program) {
                                 : program == "logger"                       ? needs::out
                                                                              : needs::nothing);
   }
-  CLI11_PARSE(app, argc, argv);
+  if (const auto rc = parse_command_line(app, argc, argv)) return *rc;
   if (program == "host") {
     std::stringstream ss(list);
     for (std::string item; std::getline(ss, item, ',');)
@@ -39,15 +40,9 @@ int host_main(int argc, char** argv, const std::string& program) {
   try {
     component_host host(o, h);
     return host.run();
-  } catch (const input_error& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const scenario_error& e) {
-    spdlog::error("{}", e.what());
-    return 2;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
-    return 4;
+    return exit_status_of(e);
   }
 }
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "armada/exit_status.hpp"
 #include "armada/services/context.hpp"
 
 namespace armada::svc {
@@ -19,7 +20,7 @@ namespace armada::svc {
 /// The exit status of a service process that died by its crash schedule
 /// (faults.crashes): what tells `armada run` that the death was the scenario's, not a
 /// real crash (a SIGKILL from outside is 128 + 9, and a failure).
-inline constexpr int scheduled_crash_exit = 86;
+inline constexpr int scheduled_crash_exit = scheduled_crash_status;
 
 struct host_options {
   std::vector<std::string> services;  ///< as in armada::service_names(); each at most once
@@ -49,9 +50,9 @@ public:
 
   /// Runs the services on the calling thread until the logger, if it runs here, has
   /// written its outputs, or until stopped (request_stop, a signal), or until a service
-  /// fails. Returns the exit code: the logger's (0: the run is complete; 3: it stopped
-  /// early), 0 for a host without the logger, 4 if a service failed (it is named in the
-  /// log), 128 + signal when a signal stopped a run in progress.
+  /// fails. Returns the exit status (armada/exit_status.hpp): 1 if a service failed (it is
+  /// named in the log); 128 + N if signal N stopped it; else the logger's (0 complete and,
+  /// in lockstep, exact; 3 not exact; 4 stopped before its end), 0 for a host without it.
   int run();
   /// Thread-safe: stops the run (the logger writes what it has recorded); run() returns.
   void request_stop(int signal = 0);

@@ -8,9 +8,14 @@
 #include <cstdint>
 #include <exception>
 #include <functional>
+#include <optional>
+#include <stdexcept>
 #include <string>
 
+#include "armada/error.hpp"
+#include "armada/exit_status.hpp"
 #include "armada/limits.hpp"
+#include "armada/scenario.hpp"
 #include "armada/services/context.hpp"
 
 namespace armada::svc {
@@ -93,6 +98,27 @@ inline void add_service_options(CLI::App& app, service_options& o, needs what) {
     app.add_flag("!--no-mcap", o.record, "Do not record run.mcap (for benchmarks)");
     add_live_options(app, o);
   }
+}
+
+/// Parses the command line; the exit status to return at once when that ends the program:
+/// 0 after --help, 2 (usage) for every CLI11 error (CLI11 prints the message), whatever
+/// CLI11's own code for it (109 for an unknown flag).
+inline std::optional<int> parse_command_line(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? code(exit_status::ok) : code(exit_status::usage);
+  }
+  return std::nullopt;
+}
+
+/// The exit status of an exception that ends an executable: bad input (a refused scenario,
+/// a bad value) is usage; anything else (a full disk, an unreadable recording) is failed.
+inline int exit_status_of(const std::exception& e) noexcept {
+  if (dynamic_cast<const input_error*>(&e) || dynamic_cast<const scenario_error*>(&e) ||
+      dynamic_cast<const std::invalid_argument*>(&e))
+    return code(exit_status::usage);
+  return code(exit_status::failed);
 }
 
 }  // namespace armada::svc
