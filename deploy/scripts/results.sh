@@ -23,6 +23,11 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -x "$bin" ] || { echo "results.sh: no armada binary at $bin (build first, or pass --bin)" >&2; exit 2; }
+# The binary as docs/results.md records it: relative to the repository when it lies inside
+# (the file must not name one machine's folders), else as given.
+bin_abs=$(realpath "$bin")
+shown_bin=$(realpath --relative-base="$root" "$bin_abs")
+[ "$shown_bin" = "$bin_abs" ] || shown_bin="./$shown_bin"
 
 s="$root/deploy/scenarios"
 # One table per group, as in the README before the results were generated.
@@ -50,7 +55,7 @@ trap 'rm -f "$tmp"' EXIT
   echo "| machine | \`$(uname -a)\` |"
   echo "| cores (\`nproc\`) | $(nproc) |"
   echo "| load average at start | $(cut -d' ' -f1-3 /proc/loadavg) |"
-  echo "| binary | \`$bin\` |"
+  echo "| binary | \`$shown_bin\` |"
   echo "| seeds | $seeds |"
   [ -n "$note" ] && echo "| note | $note |"
   echo
@@ -64,7 +69,7 @@ for g in "${groups[@]}"; do
   title=${g%%|*}
   names=${g#*|}
   files=()
-  cmd="./build/bin/armada compare"
+  cmd="$shown_bin compare"
   for n in $names; do
     files+=("$s/$n.yaml")
     cmd+=" deploy/scenarios/$n.yaml"
