@@ -301,8 +301,13 @@ int component_host::run() {
   }
   p_->executor_thread = std::this_thread::get_id();
   p_->idle_timer = std::make_unique<boost::asio::steady_timer>(p_->io);
+  // Every first poll goes through the host's executor, even that of a service with a thread
+  // of its own: a stop requested before run() is then handled before any service begins,
+  // whichever thread is faster.
   for (slot& s : p_->slots)
-    boost::asio::post(p_->io_of(s), [this, &s] { p_->guarded(s, [this, &s] { p_->drv->poll(s); }); });
+    boost::asio::post(p_->io, [this, &s] {
+      boost::asio::post(p_->io_of(s), [this, &s] { p_->guarded(s, [this, &s] { p_->drv->poll(s); }); });
+    });
   boost::asio::post(p_->io, [this] { p_->idle(); });
   std::thread batched;
   if (std::any_of(p_->slots.begin(), p_->slots.end(), [](const slot& s) { return s.own_thread; }))
