@@ -207,7 +207,8 @@ int main(int argc, char** argv) {
           ro.force = true;  // the sweep owns its cells' folders
           std::ostringstream log;
           const int rc = armada::svc::run_command(ro, log);
-          if (rc != 0) std::cerr << log.str();
+          if (rc != armada::code(armada::exit_status::ok) && rc != armada::code(armada::exit_status::diverged))
+            std::cerr << log.str();
           return rc;
         };
       sw.links = armada::parse_sweep_links(sweep_link_set, "--links");

@@ -3,8 +3,8 @@
 docs/architecture.md) holds for every executable: 2 for every command-line error (CLI11's
 own codes, e.g. 109 for an unknown flag, never leak), 2 for bad input, 1 for a command that
 could not do its work, 0 after --help, whose epilogue lists the table. The codes of runs
-(3 not exact, 4 incomplete, 128 + N) are checked where such runs happen: e2e.dds.forged,
-e2e.dds.bad_samples (3), unit Host.AStoppedRunReturnsTheSignalOrIncomplete (4, 128 + N),
+(3 not exact, 4 incomplete, 5 diverged, 128 + N) are checked where such runs happen:
+e2e.simulate_outputs (5), e2e.dds.diverged (5 over DDS, both layouts), e2e.dds.forged, e2e.dds.bad_samples (3), unit Host.AStoppedRunReturnsTheSignalOrIncomplete (4, 128 + N),
 e2e.signals and e2e.dds.killed_service (128 + N), faults.full_disk and
 e2e.record.killed_logger (1).
 

@@ -131,11 +131,11 @@ for name in sorted(os.listdir(bad_dir)):
     check(same, f"{name}: validate and simulate refuse it alike (exit {rv.returncode}/{rs.returncode}): {rv.stderr.strip()[:120]}")
     check(not os.path.exists(outd) or not os.listdir(outd), f"{name}: a refused simulate leaves no output")
 
-# A diverged run: exit 0 (divergence is a result), said on the terminal and in summary.json
-# (run.diverged), and no number that was not measured.
+# A diverged run: exit 5 (divergence is a result, but the rows after it are not a solution),
+# said on the terminal and in summary.json (run.diverged), and no number that was not measured.
 out5 = os.path.join(work, "diverged")
 r5 = run("simulate", paper, "--out", out5, "--seed", "1", "--duration", "4")
-check(r5.returncode == 0, "a diverging run exits 0")
+check(r5.returncode == 5, f"a diverging run exits 5 (got {r5.returncode})")
 check("DIVERGED: follower 2 at t = 0.312 s" in r5.stdout, "the terminal names the diverged followers and times: " + r5.stdout[-300:])
 s5 = json.load(open(os.path.join(out5, "summary.json")))
 div = {d["id"]: d["at"] for d in s5["run"]["diverged"]}
@@ -158,7 +158,7 @@ first_step = os.path.join(work, "diverge-at-0.yaml")
 open(first_step, "w").write(text0)
 out6 = os.path.join(work, "diverged0")
 r6 = run("simulate", first_step, "--out", out6)
-check(r6.returncode == 0 and "DIVERGED: follower 1 at t = 0 s" in r6.stdout, "diverged at t = 0 is reported: " + r6.stdout.strip()[-200:])
+check(r6.returncode == 5 and "DIVERGED: follower 1 at t = 0 s" in r6.stdout, "diverged at t = 0 is reported: " + r6.stdout.strip()[-200:])
 s6 = json.load(open(os.path.join(out6, "summary.json")))
 for f in s6["followers"]:
     check(f["diverged"] == 0 and f["measured_steps"] == 0, f"follower {f['id']} diverged at its first step")

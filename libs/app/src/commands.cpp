@@ -174,8 +174,8 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
       out << "    leader estimate: max |x_d_hat - x_d| " << std::setprecision(4) << tee.max(i) << " m, RMS last 10 s " << tee.rms_tail(i)
           << " m\n";
   }
-  // Divergence is a result (the paper's gains diverge for many seeds), so the exit code
-  // stays 0; it is said loudly here and in summary.json (run.diverged).
+  // Divergence is a result (the paper's gains diverge for many seeds), but the run is not a
+  // solution from then on: it is said here, in summary.json (run.diverged) and by exit 5.
   std::vector<std::string> diverged;
   for (std::size_t i = 0; i < rec.statistics().size(); ++i)
     if (const auto d = rec.statistics()[i].diverged()) {
@@ -190,7 +190,7 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
            "  it in run.diverged and gives null for what was not measured)\n";
   }
   out << "wrote " << (dir / "summary.json").string() << " and " << (dir / "trajectory.csv").string() << "\n";
-  return 0;
+  return code(diverged.empty() ? exit_status::ok : exit_status::diverged);
 }
 
 int compare_command(const compare_options& o, std::ostream& out) {

@@ -11,6 +11,7 @@
 
 #include "armada/commands.hpp"
 #include "armada/error.hpp"
+#include "armada/exit_status.hpp"
 #include "armada/recorder.hpp"
 #include "armada/report/report.hpp"
 #include "armada/scenario.hpp"
@@ -170,7 +171,9 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
       if (!f) throw std::runtime_error(file.string() + ": cannot write");
     }
     const int rc = o.dds_run(file.string(), cell_dir.string());
-    if (rc != 0) throw std::runtime_error("sweep --dds: the run of " + file.string() + " failed (exit " + std::to_string(rc) + ")");
+    // A cell whose follower diverged is a result of the sweep (its diverged column), not a failure.
+    if (rc != code(exit_status::ok) && rc != code(exit_status::diverged))
+      throw std::runtime_error("sweep --dds: the run of " + file.string() + " failed (exit " + std::to_string(rc) + ")");
     std::ifstream in(cell_dir / "summary.json");
     const auto doc = nlohmann::json::parse(in);
     for (const auto& f : doc.at("followers")) {

@@ -67,6 +67,24 @@ void print_inexact(std::ostream& err, const fs::path& summary) {
   }
 }
 
+/// A run whose follower diverged says so as `armada simulate` does, from summary.json.
+void print_diverged(std::ostream& out, const fs::path& summary) {
+  out << "DIVERGED: follower";
+  try {
+    std::ifstream in(summary);
+    const auto doc = nlohmann::json::parse(in);
+    bool first = true;
+    for (const auto& d : doc.at("run").at("diverged")) {
+      out << (first ? " " : ", follower ") << d.at("id").get<int>() << " at t = " << d.at("at").get<double>() << " s";
+      first = false;
+    }
+    out << "\n  (a non-finite torque or state: from then on its rows in trajectory.csv are not a solution; summary.json lists\n"
+           "  it in run.diverged)\n";
+  } catch (const std::exception& e) {
+    out << "s: see run.diverged (" << summary.string() << ": " << e.what() << ")\n";
+  }
+}
+
 /// The orchestrator's view of a run: its events and progress, the crashes to inject.
 class run_watch {
 public:
@@ -196,8 +214,6 @@ private:
   bool tty_;
 };
 
-/// After the run: the exit status from every service's (the logger's not_exact: complete,
-/// but not exact).
 /// The last error a service logged ("[...] [error] TEXT"), for a service that failed before
 /// its error event reached the orchestrator (a process that exits at once may not deliver it).
 std::string last_error_in(const fs::path& log) {
@@ -208,12 +224,17 @@ std::string last_error_in(const fs::path& log) {
   return last;
 }
 
+/// After the run: the exit status from every service's (the logger's not_exact: complete,
+/// but not exact; diverged: complete, a follower diverged).
 int final_code(service_set& set, const service_plan& plan, const run_watch& w, bool& inexact) {
   int rc = 0;
+  bool diverged = false;
   for (const std::string& name : plan.services) {
     const int st = set.status(name).value_or(0);
     if (name == "logger" && st == code(exit_status::not_exact)) {
       inexact = true;
+    } else if (name == "logger" && st == code(exit_status::diverged)) {
+      diverged = true;
     } else if (st != 0 && st != signalled(SIGTERM) && !w.crashed_on_purpose(name, st)) {
       const std::string why = w.error_told(name) ? std::string() : last_error_in(set.log_of(name));
       std::cerr << "service " << name << " exited with status " << st << (why.empty() ? "" : ": " + why) << " (see "
@@ -221,7 +242,8 @@ int final_code(service_set& set, const service_plan& plan, const run_watch& w, b
       rc = code(exit_status::failed);
     }
   }
-  return rc == 0 && inexact ? code(exit_status::not_exact) : rc;
+  if (rc != 0) return rc;
+  return code(inexact ? exit_status::not_exact : diverged ? exit_status::diverged : exit_status::ok);
 }
 
 }  // namespace
@@ -277,7 +299,12 @@ int run_services(const run_command_options& o, const scenario& sc, const service
   if (o.progress && watch.tty()) std::cerr << "\n";
   if (rc == 0 && sc.mode != time_mode::lockstep && watch.here("logger")) print_timing(out, dir / "summary.json");
   if (inexact) print_inexact(std::cerr, dir / "summary.json");
-  out << (rc == 0 ? "completed" : rc == code(exit_status::not_exact) ? "completed, NOT EXACT" : "FAILED") << " in " << std::fixed << std::setprecision(2) << wall
+  if (rc == code(exit_status::diverged)) print_diverged(out, dir / "summary.json");
+  out << (rc == 0                                 ? "completed"
+          : rc == code(exit_status::not_exact)      ? "completed, NOT EXACT"
+          : rc == code(exit_status::diverged)       ? "completed, a follower DIVERGED"
+                                                    : "FAILED")
+      << " in " << std::fixed << std::setprecision(2) << wall
       << " s wall; outputs in " << dir.string() << "\n";
   return rc;
 }

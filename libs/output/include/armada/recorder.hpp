@@ -174,6 +174,12 @@ public:
     if (csv_) csv_->flush();
   }
   const std::vector<tracking_statistics>& statistics() const { return stats_; }
+  /// Whether any follower diverged (summary.json run.diverged is not empty).
+  bool any_diverged() const {
+    for (const tracking_statistics& s : stats_)
+      if (s.diverged()) return true;
+    return false;
+  }
 
 private:
   std::int64_t sample_every_;

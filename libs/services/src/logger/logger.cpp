@@ -273,9 +273,11 @@ void logger::write_outputs() {
   ctx_.event(armada_EVENT_STOPPED, fmt::format("logger wrote {} steps in {:.3f} s", next_, wall), 0, wall,
              static_cast<std::uint64_t>(next_));
   // (armada/exit_status.hpp) complete, and exact in lockstep (scheduled crashes included);
-  // stopped before its end; or complete but a lockstep run that is not exact.
+  // stopped before its end; complete but a lockstep run that is not exact; or complete
+  // (and exact) with a follower diverged.
   if (next_ <= K_) exit_code_ = code(exit_status::incomplete);
   else if (info.exact && !info.exact->exact) exit_code_ = code(exit_status::not_exact);
+  else if (rec_->any_diverged()) exit_code_ = code(exit_status::diverged);
   if (info.exact && !info.exact->exact)
     for (const std::string& r : info.exact->reasons) ctx_.log().warn("not exact: {}", r);
 }
