@@ -12,6 +12,9 @@ configure_file(src/page.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/live_page.cpp @ONLY)
 
 add_library(armada_live STATIC
   src/config.cpp
+  src/client.cpp
+  src/foxglove.cpp
+  src/http_session.cpp
   src/server.cpp
   src/snapshot.cpp
   src/stats_json.cpp
