@@ -1,0 +1,203 @@
+// The scenario's followers: each arm, its controller, its plant engine, its initial state.
+#include <yaml-cpp/yaml.h>
+
+#include "armada/plants.hpp"
+#include "armada/rng.hpp"
+#include "sections.hpp"
+
+namespace armada::scenario_parse {
+
+/// Reads a value that is given explicitly or drawn: a list, {uniform: [lo, hi]}.
+Eigen::VectorXd parse_initial_vector(const field& f, Eigen::Index n, std::uint64_t seed) {
+  if (f.is_seq()) return f.as_vector(n);
+  if (f.is_map()) {
+    f.allow_keys({"uniform"});
+    const Eigen::VectorXd r = f["uniform"].as_vector(2);
+    if (!(r[0] < r[1])) f["uniform"].fail_value("must be [low, high] with low < high");
+    if (!std::isfinite(r[1] - r[0])) f["uniform"].fail_value("is too wide: high - low overflows");
+    rng g(seed);
+    Eigen::VectorXd v(n);
+    for (Eigen::Index k = 0; k < n; ++k) v[k] = g.uniform(r[0], r[1]);
+    return v;
+  }
+  f.fail_value("must be a list of numbers or {uniform: [low, high]}");
+}
+
+subtask_config parse_subtask(const field& f, Eigen::Index n) {
+  f.allow_keys({"type", "K", "offset", "gain", "center"});
+  subtask_config s;
+  s.type = static_cast<subtask_config::kind>(f["type"].as_choice({"none", "paper_eq22", "linear", "joint_centering"}));
+  auto forbid = [&](std::initializer_list<const char*> keys) {
+    for (const char* k : keys)
+      if (f.has(k)) f[k].fail(std::string("not used by subtask type ") + f["type"].as_string());
+  };
+  switch (s.type) {
+    case subtask_config::kind::none:
+    case subtask_config::kind::paper_eq22: forbid({"K", "offset", "gain", "center"}); break;
+    case subtask_config::kind::linear:
+      forbid({"gain", "center"});
+      s.K = f["K"].as_matrix(static_cast<std::size_t>(limits::max_joints));
+      if (auto o = f.optional("offset")) s.offset = o->as_vector(n);
+      break;
+    case subtask_config::kind::joint_centering:
+      forbid({"K", "offset"});
+      s.gain = f["gain"].as_nonnegative();
+      if (auto c = f.optional("center")) s.center = c->as_vector(n);
+      break;
+  }
+  return s;
+}
+
+/// 1/gamma, refused unless both are finite normal numbers (a subnormal gamma's inverse
+/// overflows).
+double inverse_gain(const field& f, double gamma) {
+  const double inv = 1.0 / gamma;
+  if (!(gamma >= std::numeric_limits<double>::min()) || !std::isfinite(inv) || !(inv >= std::numeric_limits<double>::min()))
+    f.fail_value("must be a normal number in [" + num(std::numeric_limits<double>::min()) + ", " +
+                 num(1.0 / std::numeric_limits<double>::min()) + "] (the law uses 1/gamma)");
+  return inv;
+}
+
+/// `reach`: the arm's sum of link lengths [m], which bounds sigma(J) and so the damping.
+controller_config parse_controller(const field& f, Eigen::Index n, int np, double kp, double reach) {
+  f.allow_keys({"variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask", "leader_observer"});
+  controller_config c;
+  c.kp = kp;
+  c.term = static_cast<torque_term>(f["variant"].as_choice({"paper", "local", "none"}));
+  if (auto g = f.optional("gamma")) {
+    if (g->is_seq()) {
+      const Eigen::VectorXd v = g->as_vector(np);
+      if ((v.array() <= 0.0).any()) g->fail_value("entries must be > 0");
+      c.adaptation_gain.resize(np);
+      for (int k = 0; k < np; ++k) c.adaptation_gain[k] = inverse_gain(g->at(static_cast<std::size_t>(k)), v[k]);
+    } else {
+      c.adaptation_gain = Eigen::VectorXd::Constant(np, inverse_gain(*g, g->as_positive()));
+    }
+  }
+  if (auto a = f.optional("adapt")) c.adapt = a->as_bool();
+  if (auto v = f.optional("ks")) c.ks = v->as_nonnegative();
+  // Both are lengths compared with sigma(J) <= the arm's reach: beyond it the law would
+  // only see lambda (J^+ ~ J^T / lambda^2 -> 0).
+  const std::string reach_text = "at most the arm's reach, the sum of its link lengths";
+  if (auto v = f.optional("damping")) c.damping = v->as_in_range(0.0, reach, reach_text);
+  if (auto v = f.optional("singular_threshold")) c.singular_threshold = v->as_in_range(0.0, reach, reach_text);
+  if (auto v = f.optional("torque_limit")) c.torque_limit = v->as_positive();
+  if (auto s = f.optional("subtask")) {
+    c.subtask = parse_subtask(*s, n);
+    with_field(*s, [&] { return make_subtask(c.subtask, static_cast<int>(n)); });
+  }
+  return c;
+}
+
+/// controller.leader_observer: {gain: MU, initial: zeros | own_position | [v_1 .. v_q]}. The checks that
+/// need the whole scenario (every follower or none, the leader's exosystem, no faults, the
+/// gain condition) are in validate_leader_observer, run once every follower is read.
+observer_gains parse_leader_observer(const field& f) {
+  f.allow_keys({"gain", "initial"});
+  observer_gains g;
+  g.mu = f["gain"].as_positive();
+  if (auto in = f.optional("initial")) {
+    if (in->is_scalar() && in->node().Scalar() == "zeros") return g;
+    if (in->is_scalar() && in->node().Scalar() == "own_position") {
+      g.start_at_own_position = true;
+      return g;
+    }
+    if (in->is_scalar()) in->fail_value("must be zeros, own_position or a list of numbers");
+    const Eigen::VectorXd v = in->as_vector();
+    if (v.size() > max_exo_states) in->fail_value("has more entries than an exosystem state (" + std::to_string(max_exo_states) + ")");
+    g.initial = v;
+  }
+  return g;
+}
+
+/// plant: {engine: builtin | mujoco, model: FILE.xml, integrator: RK4 | Euler | implicit}.
+/// A relative model path is resolved against the scenario file's folder. The model itself
+/// is checked against the follower's arm by check_plant (libs/plants) once it is read.
+plant_spec parse_plant(const field& f) {
+  f.allow_keys({"engine", "model", "integrator"});
+  plant_spec p;
+  if (auto e = f.optional("engine")) p.engine = static_cast<plant_engine_kind>(e->as_choice({"builtin", "mujoco"}));
+  if (auto i = f.optional("integrator")) {
+    p.integrator = static_cast<plant_integrator>(i->as_choice({"RK4", "Euler", "implicit"}));
+    if (p.engine == plant_engine_kind::builtin && p.integrator != plant_integrator::rk4)
+      i->fail_value("the builtin engine integrates with RK4 only (Euler and implicit need engine: mujoco)");
+  }
+  if (auto m = f.optional("model")) {
+    if (p.engine != plant_engine_kind::mujoco) m->fail("a model file needs engine: mujoco");
+    const std::filesystem::path given(m->as_string());
+    if (given.empty()) m->fail_value("must be an MJCF file name");
+    p.model = (given.is_absolute() ? given : (std::filesystem::path(f.file()).parent_path() / given).lexically_normal()).string();
+  }
+  return p;
+}
+
+follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::Vector2d& gravity, double kp, int expected_id) {
+  f.allow_keys({"id", "links", "friction", "controller", "initial", "missing_data", "missing_torque", "plant"});
+  follower_setup s;
+  const field idf = f["id"];
+  const std::int64_t id = idf.as_int();
+  if (id != expected_id)
+    idf.fail_value("followers must be listed in order with ids 1..N; expected " + std::to_string(expected_id));
+  s.id = static_cast<int>(id);
+  const field links = f["links"];
+  if (!links.is_seq() || links.size() < 2) links.fail_value("must be a list of at least 2 links");
+  if (links.size() > static_cast<std::size_t>(limits::max_joints))
+    links.fail("follower " + std::to_string(id) + " has " + std::to_string(links.size()) + " links; at most " +
+               std::to_string(limits::max_joints) + " (max_joints) are supported");
+  double reach = 0.0;
+  for (std::size_t a = 0; a < links.size(); ++a) {
+    const field L = links.at(a);
+    L.allow_keys({"mass", "length", "com", "inertia"});
+    link_params p;
+    p.mass = L["mass"].as_positive();
+    if (p.mass > limits::max_link_mass) L["mass"].fail_value("must be at most " + num(limits::max_link_mass) + " kg");
+    p.length = L["length"].as_positive();
+    if (p.length > limits::max_link_length) L["length"].fail_value("must be at most " + num(limits::max_link_length) + " m");
+    p.com = L.has("com") ? L["com"].as_in_range(0.0, p.length, "the centre of mass lies on the link: 0 <= com <= length")
+                         : 0.5 * p.length;
+    const field in = L["inertia"];
+    if (in.is_scalar() && in.node().Scalar() == "uniform_rod") p.inertia = p.mass * p.length * p.length / 12.0;
+    else p.inertia = in.as_in_range(0.0, limits::max_link_inertia, "kg m^2 about the centre of mass");
+    s.arm.links.push_back(p);
+    reach += p.length;
+  }
+  const auto n = static_cast<Eigen::Index>(s.arm.links.size());
+  const field frf = f["friction"];
+  const Eigen::VectorXd fr = frf.as_vector(n);
+  if ((fr.array() < 0.0).any()) frf.fail_value("entries must be >= 0");
+  for (Eigen::Index k = 0; k < n; ++k)
+    frf.at(static_cast<std::size_t>(k)).as_in_range(0.0, limits::max_friction, "viscous friction, N m s/rad");
+  s.arm.friction.assign(fr.data(), fr.data() + fr.size());
+
+  const planar_arm model(link_lengths(s.arm), gravity);
+  const Eigen::VectorXd theta = with_field(links, [&] { return model.theta(s.arm); });
+  if (!theta.allFinite()) links.fail("the arm's dynamic parameters overflow (mass, length, inertia or gravity too large)");
+  if (auto pl = f.optional("plant")) {
+    s.plant = parse_plant(*pl);
+    with_field(pl->has("model") ? (*pl)["model"] : *pl, [&] { check_plant(s, model); });
+  }
+  s.controller = parse_controller(f["controller"], n, model.num_params(), kp, reach);
+  if (auto o = f["controller"].optional("leader_observer")) s.observer = parse_leader_observer(*o);
+
+  const field init = f["initial"];
+  init.allow_keys({"q", "qd", "theta_hat"});
+  const auto uid = static_cast<std::uint64_t>(id);
+  s.q0 = parse_initial_vector(init["q"], n, stream_seed(seed, uid, 1));
+  s.qd0 = parse_initial_vector(init["qd"], n, stream_seed(seed, uid, 2));
+  const field th = init["theta_hat"];
+  if (th.is_scalar() && th.node().Scalar() == "true_parameters") s.theta_hat0 = theta;
+  else s.theta_hat0 = parse_initial_vector(th, model.num_params(), stream_seed(seed, uid, 3));
+  auto missing = [](const field& m) {
+    m.allow_keys({"policy", "max_age"});
+    missing_data d;
+    d.policy = static_cast<missing_policy>(m["policy"].as_choice({"hold", "age_limit", "drop"}));
+    if (d.policy == missing_policy::age_limit) d.max_age = m["max_age"].as_duration();
+    else if (m.has("max_age")) m["max_age"].fail("only with policy: age_limit");
+    return d;
+  };
+  if (auto m = f.optional("missing_data")) s.missing = missing(*m);
+  if (auto m = f.optional("missing_torque")) s.missing_torque = missing(*m);
+  return s;
+}
+
+}  // namespace armada::scenario_parse
