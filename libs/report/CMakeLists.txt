@@ -2,7 +2,10 @@
 # hover script) from plain data. Standard library only.
 add_library(armada_report STATIC
   src/axis.cpp
-  src/plot.cpp
+  src/svg.cpp
+  src/time_plot.cpp
+  src/path_plot.cpp
+  src/event_timeline.cpp
   src/html.cpp
   src/synthetic.cpp)
 target_include_directories(armada_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
