@@ -89,6 +89,165 @@ std::string num(double v) {
   return o.str();
 }
 
+/// The swept scenario, after checking the grid against it: bad input fails here, before any run.
+scenario sweep_base(const sweep_options& o) {
+  if (o.delays.empty() || o.losses.empty()) throw input_error("--delay and --loss need at least one value each");
+  for (double d : o.delays)
+    if (!(d >= 0) || !std::isfinite(d) || d > 9.2e9) throw input_error("--delay: delays are seconds >= 0, got " + num(d));
+  for (double l : o.losses)
+    if (!(l >= 0 && l <= 1)) throw input_error("--loss: losses are fractions in [0, 1], got " + num(l));
+  if (o.jobs < 1) throw input_error("--jobs must be >= 1");
+  scenario base = load_scenario(o.scenario_path);
+  if (o.duration > 0) override_duration(base, o.duration);
+  if (o.links == sweep_links::observer && (base.sim.followers.empty() || !base.sim.followers.front().observer))
+    throw input_error("--links observer: " + o.scenario_path + " has no leader observer (controller.leader_observer): no estimates travel");
+  {
+    // The largest delay must fit the fault model's limits (armada/limits.hpp), as in a file.
+    scenario worst = base;
+    fault_rule r;
+    r.links.which = selector_of(o.links);
+    r.fault.delay = sim_duration::from_seconds(*std::max_element(o.delays.begin(), o.delays.end()));
+    worst.sim.faults.rules.push_back(r);
+    try {
+      check_fault_limits(worst.sim);
+    } catch (const input_error& e) {
+      throw input_error(std::string("--delay: ") + e.what());
+    }
+  }
+  return base;
+}
+
+/// One cell over DDS: the cell's scenario is the file with one more rule at the end of
+/// faults.links (the same rule, with the same precedence, as in-process), and the result is
+/// what the logger wrote to summary.json.
+void run_dds_cell(const scenario& base, const sweep_options& o, cell_result& res) {
+  const std::filesystem::path dir(o.out_dir);
+  YAML::Node root = YAML::Load(base.text);
+  YAML::Node rule;
+  rule["links"] = group_of(o.links);
+  rule["delay"] = res.delay;
+  rule["loss"] = res.loss;
+  root["faults"]["links"].push_back(rule);
+  // The cell's file lives in another folder: relative model files must still be found.
+  auto absolute_model = [&](YAML::Node follower) {
+    if (!follower.IsMap() || !follower["plant"].IsMap() || !follower["plant"]["model"].IsScalar()) return;
+    const std::filesystem::path m(follower["plant"]["model"].as<std::string>());
+    if (m.is_relative())
+      follower["plant"]["model"] = std::filesystem::absolute(std::filesystem::path(o.scenario_path).parent_path() / m).lexically_normal().string();
+  };
+  absolute_model(root["follower_defaults"]);
+  for (YAML::Node f : root["followers"]) absolute_model(f);
+  const auto cell_dir = dir / "cells" / ("delay-" + num(res.delay) + "-loss-" + num(res.loss));
+  std::filesystem::create_directories(cell_dir);
+  const auto file = cell_dir / "scenario.yaml";
+  {
+    std::ofstream f(file);
+    f << "# " << o.scenario_path << " with delay " << num(res.delay) << " s and loss " << num(res.loss)
+      << " on the links '" << group_of(o.links) << "' (armada sweep --dds --links " << to_string(o.links) << ")\n"
+      << YAML::Dump(root) << "\n";
+    if (!f) throw std::runtime_error(file.string() + ": cannot write");
+  }
+  const int rc = o.dds_run(file.string(), cell_dir.string());
+  // A cell whose follower diverged is a result of the sweep (its diverged column), not a failure.
+  if (rc != code(exit_status::ok) && rc != code(exit_status::diverged))
+    throw std::runtime_error("sweep --dds: the run of " + file.string() + " failed (exit " + std::to_string(rc) + ")");
+  std::ifstream in(cell_dir / "summary.json");
+  const auto doc = nlohmann::json::parse(in);
+  for (const auto& f : doc.at("followers")) {
+    const bool div = !f.at("diverged").is_boolean() || f.at("diverged").get<bool>();  // false or the time
+    res.diverged.push_back(div);
+    res.rms.push_back(div || f.at("rms_e_last10").is_null() ? std::nullopt
+                                                            : std::optional<double>(f.at("rms_e_last10").get<double>()));
+  }
+  if (doc.contains("faults"))
+    for (const auto& l : doc.at("faults").at("links"))
+      count_link(res, o.links, l.at("link").get<std::string>(), l.at("sent").get<std::uint64_t>(), l.at("dropped").get<std::uint64_t>());
+}
+
+/// One cell in-process: the scenario with `delay` and `loss` on the swept links (one more
+/// rule, after the scenario's own).
+void run_in_process_cell(const scenario& base, const sweep_options& o, cell_result& res) {
+  scenario sc = base;
+  fault_rule r;
+  r.links.which = selector_of(o.links);
+  r.fault.delay = sim_duration::from_seconds(res.delay);
+  r.fault.loss = res.loss;
+  sc.sim.faults.rules.push_back(r);
+  simulator sim(sc.sim);
+  run_recorder rec(sc, "");
+  sim.run(&rec);
+  for (const auto& st : rec.statistics()) {
+    res.diverged.push_back(st.diverged().has_value());
+    res.rms.push_back(st.diverged() ? std::nullopt : std::optional<double>(st.rms_tail()));
+  }
+  for (const auto& [name, ls] : sim.link_statistics()) count_link(res, o.links, name, ls.sent, ls.dropped);
+}
+
+void write_sweep_csv(const std::filesystem::path& dir, const sweep_options& o, const std::vector<cell_result>& cells, std::size_t N) {
+  std::ofstream csv(dir / "sweep.csv");
+  if (!csv) throw std::runtime_error((dir / "sweep.csv").string() + ": cannot open for writing");
+  csv << "delay_s,loss,follower,rms_e_last10,diverged,neighbour_samples_sent,neighbour_samples_dropped,links,samples_sent,"
+         "samples_dropped\n";
+  for (const cell_result& c : cells)
+    for (std::size_t i = 0; i < N; ++i) {
+      csv << num(c.delay) << "," << num(c.loss) << "," << i + 1 << ",";
+      if (c.rms[i]) {
+        std::string v;
+        append_number(v, *c.rms[i]);
+        csv << v;
+      }
+      csv << "," << (c.diverged[i] ? 1 : 0) << "," << c.sent << "," << c.dropped << "," << to_string(o.links) << "," << c.swept_sent
+          << "," << c.swept_dropped << "\n";
+    }
+}
+
+void write_sweep_html(const std::filesystem::path& dir, const sweep_options& o, const scenario& base,
+                      const std::vector<cell_result>& cells, std::size_t N) {
+  std::ofstream html(dir / "sweep.html");
+  if (!html) throw std::runtime_error((dir / "sweep.html").string() + ": cannot open for writing");
+  html << "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>sweep: "
+       << report::html_escape(base.name) << "</title><style>"
+       << "body{font-family:sans-serif;margin:2em;color:#222}table{border-collapse:collapse;margin:0 2em 2em 0;display:inline-table}"
+       << "td,th{border:1px solid #fff;padding:.4em .6em;text-align:center;font-size:.9em}td{color:#fff;min-width:4.5em}"
+       << "caption{font-weight:bold;margin-bottom:.4em}</style></head><body>";
+  html << "<h1>Delay × loss sweep: " << report::html_escape(base.name) << "</h1><p>"
+       << report::html_escape(o.scenario_path) << "; " << (o.links == sweep_links::neighbour ? "every neighbour link"
+                                                            : o.links == sweep_links::plant  ? "every joint-state and torque link"
+                                                            : o.links == sweep_links::observer ? "every leader-estimate link"
+                                                                                                : "every link")
+       << " delayed and lossy (Bernoulli), " << (o.dds_run ? "over DDS (lockstep)" : "in-process") << ", "
+       << cells.size() << " runs. Cell: RMS |e| over the last 10 s [m] (green 1 mm … red 10 m); grey ✕: diverged.</p>";
+  for (std::size_t i = 0; i < N; ++i) {
+    html << "<table><caption>follower " << i + 1 << "</caption><tr><th>delay [s] \\ loss</th>";
+    for (double l : o.losses) html << "<th>" << num(l) << "</th>";
+    html << "</tr>";
+    std::size_t c = 0;
+    for (double d : o.delays) {
+      html << "<tr><th>" << num(d) << "</th>";
+      for (std::size_t li = 0; li < o.losses.size(); ++li, ++c) {
+        const auto& r = cells[c].rms[i];
+        html << "<td style=\"background:" << cell_colour(r) << "\">" << (r ? num(*r) : std::string("✕")) << "</td>";
+      }
+      html << "</tr>";
+    }
+    html << "</table>";
+  }
+  html << "<table><caption>diverged followers</caption><tr><th>delay [s] \\ loss</th>";
+  for (double l : o.losses) html << "<th>" << num(l) << "</th>";
+  html << "</tr>";
+  std::size_t c = 0;
+  for (double d : o.delays) {
+    html << "<tr><th>" << num(d) << "</th>";
+    for (std::size_t li = 0; li < o.losses.size(); ++li, ++c) {
+      const auto k = static_cast<std::size_t>(std::count(cells[c].diverged.begin(), cells[c].diverged.end(), true));
+      html << "<td style=\"background:" << (k == 0 ? "#2e7d32" : k == N ? "#b71c1c" : "#ef6c00") << "\">" << k << "/" << N
+           << "</td>";
+    }
+    html << "</tr>";
+  }
+  html << "</table></body></html>\n";
+}
+
 }  // namespace
 
 sweep_links parse_sweep_links(const std::string& text, const std::string& what) {
@@ -110,82 +269,14 @@ const char* to_string(sweep_links l) {
 }
 
 int sweep_command(const sweep_options& o, std::ostream& out) {
-  if (o.delays.empty() || o.losses.empty()) throw input_error("--delay and --loss need at least one value each");
-  for (double d : o.delays)
-    if (!(d >= 0) || !std::isfinite(d) || d > 9.2e9) throw input_error("--delay: delays are seconds >= 0, got " + num(d));
-  for (double l : o.losses)
-    if (!(l >= 0 && l <= 1)) throw input_error("--loss: losses are fractions in [0, 1], got " + num(l));
-  if (o.jobs < 1) throw input_error("--jobs must be >= 1");
-  scenario base = load_scenario(o.scenario_path);  // bad input fails here, before any run
-  if (o.duration > 0) override_duration(base, o.duration);
-  if (o.links == sweep_links::observer && (base.sim.followers.empty() || !base.sim.followers.front().observer))
-    throw input_error("--links observer: " + o.scenario_path + " has no leader observer (controller.leader_observer): no estimates travel");
-  {
-    // The largest delay must fit the fault model's limits (armada/limits.hpp), as in a file.
-    scenario worst = base;
-    fault_rule r;
-    r.links.which = selector_of(o.links);
-    r.fault.delay = sim_duration::from_seconds(*std::max_element(o.delays.begin(), o.delays.end()));
-    worst.sim.faults.rules.push_back(r);
-    try {
-      check_fault_limits(worst.sim);
-    } catch (const input_error& e) {
-      throw input_error(std::string("--delay: ") + e.what());
-    }
-  }
+  const scenario base = sweep_base(o);
   std::vector<cell_result> cells;
   for (double d : o.delays)
     for (double l : o.losses) cells.push_back({d, l, {}, {}, 0, 0});
 
-  // Each cell is one in-process run of the scenario with `delay` and `loss` on every
-  // neighbour link (replacing the scenario's own link faults for them). Cells run on
-  // `jobs` threads; each run is deterministic, so the table does not depend on jobs.
-  // Over DDS: the cell's scenario is the file with one more rule at the end of
-  // faults.links (the same rule, with the same precedence, as in-process), and the
-  // result is what the logger wrote to summary.json.
-  const std::filesystem::path dir(o.out_dir);
-  auto run_dds_cell = [&](cell_result& res) {
-    YAML::Node root = YAML::Load(base.text);
-    YAML::Node rule;
-    rule["links"] = group_of(o.links);
-    rule["delay"] = res.delay;
-    rule["loss"] = res.loss;
-    root["faults"]["links"].push_back(rule);
-    // The cell's file lives in another folder: relative model files must still be found.
-    auto absolute_model = [&](YAML::Node follower) {
-      if (!follower.IsMap() || !follower["plant"].IsMap() || !follower["plant"]["model"].IsScalar()) return;
-      const std::filesystem::path m(follower["plant"]["model"].as<std::string>());
-      if (m.is_relative())
-        follower["plant"]["model"] = std::filesystem::absolute(std::filesystem::path(o.scenario_path).parent_path() / m).lexically_normal().string();
-    };
-    absolute_model(root["follower_defaults"]);
-    for (YAML::Node f : root["followers"]) absolute_model(f);
-    const auto cell_dir = dir / "cells" / ("delay-" + num(res.delay) + "-loss-" + num(res.loss));
-    std::filesystem::create_directories(cell_dir);
-    const auto file = cell_dir / "scenario.yaml";
-    {
-      std::ofstream f(file);
-      f << "# " << o.scenario_path << " with delay " << num(res.delay) << " s and loss " << num(res.loss)
-        << " on the links '" << group_of(o.links) << "' (armada sweep --dds --links " << to_string(o.links) << ")\n"
-        << YAML::Dump(root) << "\n";
-      if (!f) throw std::runtime_error(file.string() + ": cannot write");
-    }
-    const int rc = o.dds_run(file.string(), cell_dir.string());
-    // A cell whose follower diverged is a result of the sweep (its diverged column), not a failure.
-    if (rc != code(exit_status::ok) && rc != code(exit_status::diverged))
-      throw std::runtime_error("sweep --dds: the run of " + file.string() + " failed (exit " + std::to_string(rc) + ")");
-    std::ifstream in(cell_dir / "summary.json");
-    const auto doc = nlohmann::json::parse(in);
-    for (const auto& f : doc.at("followers")) {
-      const bool div = !f.at("diverged").is_boolean() || f.at("diverged").get<bool>();  // false or the time
-      res.diverged.push_back(div);
-      res.rms.push_back(div || f.at("rms_e_last10").is_null() ? std::nullopt
-                                                              : std::optional<double>(f.at("rms_e_last10").get<double>()));
-    }
-    if (doc.contains("faults"))
-      for (const auto& l : doc.at("faults").at("links"))
-        count_link(res, o.links, l.at("link").get<std::string>(), l.at("sent").get<std::uint64_t>(), l.at("dropped").get<std::uint64_t>());
-  };
+  // Each cell is one run of the scenario with `delay` and `loss` on the swept links. Cells
+  // run on `jobs` threads (over DDS one after another: a DDS run is a dozen processes
+  // already); each run is deterministic, so the table does not depend on jobs.
   std::mutex m;
   std::size_t next = 0, done = 0;
   std::exception_ptr failure;
@@ -197,33 +288,12 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
         if (next == cells.size() || failure) return;
         c = next++;
       }
-      if (o.dds_run) {
-        run_dds_cell(cells[c]);
-        std::lock_guard lock(m);
-        ++done;
-        out << "cell " << done << "/" << cells.size() << " (over DDS): delay " << num(cells[c].delay) << " s, loss "
-            << num(cells[c].loss) << "\n" << std::flush;
-        continue;
-      }
-      scenario sc = base;
-      fault_rule r;
-      r.links.which = selector_of(o.links);
-      r.fault.delay = sim_duration::from_seconds(cells[c].delay);
-      r.fault.loss = cells[c].loss;
-      sc.sim.faults.rules.push_back(r);
-      simulator sim(sc.sim);
-      run_recorder rec(sc, "");
-      sim.run(&rec);
-      cell_result& res = cells[c];
-      for (const auto& st : rec.statistics()) {
-        res.diverged.push_back(st.diverged().has_value());
-        res.rms.push_back(st.diverged() ? std::nullopt : std::optional<double>(st.rms_tail()));
-      }
-      for (const auto& [name, ls] : sim.link_statistics()) count_link(res, o.links, name, ls.sent, ls.dropped);
+      if (o.dds_run) run_dds_cell(base, o, cells[c]);
+      else run_in_process_cell(base, o, cells[c]);
       std::lock_guard lock(m);
       ++done;
-      out << "cell " << done << "/" << cells.size() << ": delay " << num(res.delay) << " s, loss " << num(res.loss) << "\n"
-          << std::flush;
+      out << "cell " << done << "/" << cells.size() << (o.dds_run ? " (over DDS)" : "") << ": delay " << num(cells[c].delay)
+          << " s, loss " << num(cells[c].loss) << "\n" << std::flush;
     }
   };
   // An exception must not leave a thread (std::terminate): keep the first, rethrow here.
@@ -236,75 +306,15 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
     }
   };
   std::vector<std::thread> pool;
-  const int jobs = o.dds_run ? 1 : o.jobs;  // a DDS run is a dozen processes already
+  const int jobs = o.dds_run ? 1 : o.jobs;
   for (int j = 0; j < std::min<int>(jobs, static_cast<int>(cells.size())); ++j) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
 
+  const std::filesystem::path dir(o.out_dir);
   std::filesystem::create_directories(dir);
-  const std::size_t N = base.sim.followers.size();
-  {
-    std::ofstream csv(dir / "sweep.csv");
-    if (!csv) throw std::runtime_error((dir / "sweep.csv").string() + ": cannot open for writing");
-    csv << "delay_s,loss,follower,rms_e_last10,diverged,neighbour_samples_sent,neighbour_samples_dropped,links,samples_sent,"
-           "samples_dropped\n";
-    for (const cell_result& c : cells)
-      for (std::size_t i = 0; i < N; ++i) {
-        csv << num(c.delay) << "," << num(c.loss) << "," << i + 1 << ",";
-        if (c.rms[i]) {
-          std::string v;
-          append_number(v, *c.rms[i]);
-          csv << v;
-        }
-        csv << "," << (c.diverged[i] ? 1 : 0) << "," << c.sent << "," << c.dropped << "," << to_string(o.links) << "," << c.swept_sent
-            << "," << c.swept_dropped << "\n";
-      }
-  }
-  {
-    std::ofstream html(dir / "sweep.html");
-    if (!html) throw std::runtime_error((dir / "sweep.html").string() + ": cannot open for writing");
-    html << "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>sweep: "
-         << report::html_escape(base.name) << "</title><style>"
-         << "body{font-family:sans-serif;margin:2em;color:#222}table{border-collapse:collapse;margin:0 2em 2em 0;display:inline-table}"
-         << "td,th{border:1px solid #fff;padding:.4em .6em;text-align:center;font-size:.9em}td{color:#fff;min-width:4.5em}"
-         << "caption{font-weight:bold;margin-bottom:.4em}</style></head><body>";
-    html << "<h1>Delay × loss sweep: " << report::html_escape(base.name) << "</h1><p>"
-         << report::html_escape(o.scenario_path) << "; " << (o.links == sweep_links::neighbour ? "every neighbour link"
-                                                              : o.links == sweep_links::plant  ? "every joint-state and torque link"
-                                                              : o.links == sweep_links::observer ? "every leader-estimate link"
-                                                                                                  : "every link")
-         << " delayed and lossy (Bernoulli), " << (o.dds_run ? "over DDS (lockstep)" : "in-process") << ", "
-         << cells.size() << " runs. Cell: RMS |e| over the last 10 s [m] (green 1 mm … red 10 m); grey ✕: diverged.</p>";
-    for (std::size_t i = 0; i < N; ++i) {
-      html << "<table><caption>follower " << i + 1 << "</caption><tr><th>delay [s] \\ loss</th>";
-      for (double l : o.losses) html << "<th>" << num(l) << "</th>";
-      html << "</tr>";
-      std::size_t c = 0;
-      for (double d : o.delays) {
-        html << "<tr><th>" << num(d) << "</th>";
-        for (std::size_t li = 0; li < o.losses.size(); ++li, ++c) {
-          const auto& r = cells[c].rms[i];
-          html << "<td style=\"background:" << cell_colour(r) << "\">" << (r ? num(*r) : std::string("✕")) << "</td>";
-        }
-        html << "</tr>";
-      }
-      html << "</table>";
-    }
-    html << "<table><caption>diverged followers</caption><tr><th>delay [s] \\ loss</th>";
-    for (double l : o.losses) html << "<th>" << num(l) << "</th>";
-    html << "</tr>";
-    std::size_t c = 0;
-    for (double d : o.delays) {
-      html << "<tr><th>" << num(d) << "</th>";
-      for (std::size_t li = 0; li < o.losses.size(); ++li, ++c) {
-        const auto k = static_cast<std::size_t>(std::count(cells[c].diverged.begin(), cells[c].diverged.end(), true));
-        html << "<td style=\"background:" << (k == 0 ? "#2e7d32" : k == N ? "#b71c1c" : "#ef6c00") << "\">" << k << "/" << N
-             << "</td>";
-      }
-      html << "</tr>";
-    }
-    html << "</table></body></html>\n";
-  }
+  write_sweep_csv(dir, o, cells, base.sim.followers.size());
+  write_sweep_html(dir, o, base, cells, base.sim.followers.size());
   out << "wrote " << (dir / "sweep.csv").string() << " and " << (dir / "sweep.html").string() << "\n";
   return 0;
 }

@@ -119,10 +119,9 @@ nlohmann::json opt(const std::optional<double>& v) { return v ? nlohmann::json(*
 /// A measured figure, or null when nothing was measured or it is not finite (JSON has no
 /// NaN; nlohmann would write null anyway, but a placeholder must never look measured).
 nlohmann::json figure(bool measured, double v) { return measured && std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-}  // namespace
 
-void write_summary(const std::string& path, const scenario& sc, const std::vector<tracking_statistics>& stats,
-                   const run_info& run) {
+/// summary.json's followers (figures) and initial (the drawn initial values).
+std::pair<nlohmann::json, nlohmann::json> followers_json(const scenario& sc, const std::vector<tracking_statistics>& stats) {
   using nlohmann::json;
   json followers = json::array(), initial = json::array();
   for (std::size_t i = 0; i < stats.size(); ++i) {
@@ -146,6 +145,74 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
                          {"diverged", s.diverged() ? json(s.diverged()->seconds()) : json(false)}});
     initial.push_back({{"id", f.id}, {"q", vec(f.q0)}, {"qd", vec(f.qd0)}, {"theta_hat", vec(f.theta_hat0)}});
   }
+  return {followers, initial};
+}
+
+/// summary.json's faults: each link's counts and delays, and the totals.
+nlohmann::json faults_json(const scenario& sc, const run_info& run) {
+  using nlohmann::json;
+  json links = json::array();
+  std::uint64_t sent = 0, dropped = 0;
+  for (const auto& [name, s] : run.links) {
+    links.push_back({{"link", name}, {"sent", s.sent}, {"dropped", s.dropped}, {"cut", s.cut},
+                     {"mean_delay_steps", s.sent > s.dropped ? json(static_cast<double>(s.delay_steps_total) /
+                                                                    static_cast<double>(s.sent - s.dropped))
+                                                             : json(nullptr)},
+                     {"max_delay_steps", s.delay_steps_max}, {"missing_steps", s.missing_steps}});
+    sent += s.sent;
+    dropped += s.dropped;
+  }
+  return {{"seed", sc.sim.faults.seed}, {"sent", sent}, {"dropped", dropped}, {"links", links}};
+}
+
+/// summary.json's crashes: each scheduled or detected crash, who noticed it and when.
+nlohmann::json crashes_json(const run_info& run) {
+  using nlohmann::json;
+  json crashes = json::array();
+  for (const crash_report& c : run.crashes) {
+    json det = json::array();
+    std::optional<double> first;
+    for (const auto& d : c.detections) {
+      det.push_back({{"by", d.by}, {"how", d.how}, {"after_s", d.after_s}});
+      if (!first || d.after_s < *first) first = d.after_s;
+    }
+    crashes.push_back({{"service", c.service},
+                       {"killed_at_s", c.at_s},
+                       {"killed_at_step", c.killed_at_step},
+                       {"restarted", c.rejoined_at_step.has_value()},
+                       {"rejoined_at_step", c.rejoined_at_step ? json(*c.rejoined_at_step) : json(nullptr)},
+                       {"down_s", c.down_s ? json(*c.down_s) : json(nullptr)},
+                       {"detected", first.has_value()},
+                       {"detected_after_s", first ? json(*first) : json(nullptr)},
+                       {"limit_s", c.limit_s},
+                       {"detected_in_time", first.has_value() && *first <= c.limit_s},
+                       {"detections", det},
+                       {"notes", c.notes}});
+  }
+  return crashes;
+}
+
+/// summary.json's services: each service's own account of its steps and inputs.
+nlohmann::json services_json(const run_info& run) {
+  using nlohmann::json;
+  json services = json::array();
+  static constexpr const char* reasons[6] = {"other_run", "unknown_sender", "wrong_dimension", "not_finite", "step_backwards",
+                                             "duplicate_step"};
+  for (const service_account& a : run.services) {
+    json rejected = json::object();
+    for (std::size_t i = 0; i < a.rejected.size(); ++i) rejected[reasons[i]] = a.rejected[i];
+    services.push_back({{"service", a.service}, {"steps", a.steps}, {"received", a.received}, {"rejected", rejected},
+                        {"inputs_lost", a.inputs_lost}, {"inputs_resumed", a.inputs_resumed}, {"late_steps", a.late_steps},
+                        {"missed_steps", a.missed_steps}, {"deadline_missed", a.deadline_missed}});
+  }
+  return services;
+}
+}  // namespace
+
+void write_summary(const std::string& path, const scenario& sc, const std::vector<tracking_statistics>& stats,
+                   const run_info& run) {
+  using nlohmann::json;
+  auto [followers, initial] = followers_json(sc, stats);
   const double sim_s = sc.sim.duration.seconds();
   json doc = {{"scenario", {{"name", sc.name}, {"file", sc.file}, {"seed", sc.seed}, {"duration", sim_s},
                             {"step", sc.sim.step.seconds()}, {"substep", sc.sim.substep.seconds()},
@@ -160,20 +227,7 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
     if (const auto d = stats[i].diverged()) diverged.push_back({{"id", sc.sim.followers[i].id}, {"at", d->seconds()}});
   doc["run"]["diverged"] = diverged;
   if (run.deadline_missed) doc["run"]["deadline_missed"] = *run.deadline_missed;
-  if (!run.links.empty()) {
-    json links = json::array();
-    std::uint64_t sent = 0, dropped = 0;
-    for (const auto& [name, s] : run.links) {
-      links.push_back({{"link", name}, {"sent", s.sent}, {"dropped", s.dropped}, {"cut", s.cut},
-                       {"mean_delay_steps", s.sent > s.dropped ? json(static_cast<double>(s.delay_steps_total) /
-                                                                      static_cast<double>(s.sent - s.dropped))
-                                                               : json(nullptr)},
-                       {"max_delay_steps", s.delay_steps_max}, {"missing_steps", s.missing_steps}});
-      sent += s.sent;
-      dropped += s.dropped;
-    }
-    doc["faults"] = {{"seed", sc.sim.faults.seed}, {"sent", sent}, {"dropped", dropped}, {"links", links}};
-  }
+  if (!run.links.empty()) doc["faults"] = faults_json(sc, run);
   if (run.recording) {
     json streams = json::array();
     std::uint64_t total = 0, gaps = 0;
@@ -196,30 +250,7 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
                      {"liveliness_lost", i.liveliness_lost}, {"inputs_lost", i.inputs_lost}, {"inputs_resumed", i.inputs_resumed}});
     doc["incidents"] = inc;
   }
-  if (!run.crashes.empty()) {
-    json crashes = json::array();
-    for (const crash_report& c : run.crashes) {
-      json det = json::array();
-      std::optional<double> first;
-      for (const auto& d : c.detections) {
-        det.push_back({{"by", d.by}, {"how", d.how}, {"after_s", d.after_s}});
-        if (!first || d.after_s < *first) first = d.after_s;
-      }
-      crashes.push_back({{"service", c.service},
-                         {"killed_at_s", c.at_s},
-                         {"killed_at_step", c.killed_at_step},
-                         {"restarted", c.rejoined_at_step.has_value()},
-                         {"rejoined_at_step", c.rejoined_at_step ? json(*c.rejoined_at_step) : json(nullptr)},
-                         {"down_s", c.down_s ? json(*c.down_s) : json(nullptr)},
-                         {"detected", first.has_value()},
-                         {"detected_after_s", first ? json(*first) : json(nullptr)},
-                         {"limit_s", c.limit_s},
-                         {"detected_in_time", first.has_value() && *first <= c.limit_s},
-                         {"detections", det},
-                         {"notes", c.notes}});
-    }
-    doc["crashes"] = crashes;
-  }
+  if (!run.crashes.empty()) doc["crashes"] = crashes_json(run);
   if (!run.timing.empty()) {
     json timing = json::array();
     for (const loop_timing& t : run.timing)
@@ -228,19 +259,7 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
                         {"late_inputs", t.late_inputs}, {"deadline_missed", t.deadline_missed}});
     doc["run"]["timing"] = timing;
   }
-  if (!run.services.empty()) {
-    json services = json::array();
-    static constexpr const char* reasons[6] = {"other_run", "unknown_sender", "wrong_dimension", "not_finite", "step_backwards",
-                                               "duplicate_step"};
-    for (const service_account& a : run.services) {
-      json rejected = json::object();
-      for (std::size_t i = 0; i < a.rejected.size(); ++i) rejected[reasons[i]] = a.rejected[i];
-      services.push_back({{"service", a.service}, {"steps", a.steps}, {"received", a.received}, {"rejected", rejected},
-                          {"inputs_lost", a.inputs_lost}, {"inputs_resumed", a.inputs_resumed}, {"late_steps", a.late_steps},
-                          {"missed_steps", a.missed_steps}, {"deadline_missed", a.deadline_missed}});
-    }
-    doc["services"] = services;
-  }
+  if (!run.services.empty()) doc["services"] = services_json(run);
   if (run.exact) {
     const exactness& x = *run.exact;
     doc["run"]["exact"] = x.exact;
