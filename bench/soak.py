@@ -3,7 +3,9 @@
 recommended preset at RTF 1, in one process and with a process per service, samples the
 resident memory of every armada process of the run every few seconds, and prints:
   - the growth per hour of each process and of all together (least-squares slope of RSS
-    over time, after a warm-up: the first minute, or the first sixth of shorter runs);
+    over time, after a warm-up: the first minute, or the first half of shorter runs), and
+    over the second half alone; the RSS of all at each tenth of the run; every sample in
+    LAYOUT/rss.csv;
   - each paced service's wake-up lateness (p50, p99, max) and the deadline misses per
     timing window (10 minutes of simulated time; the services report them as they go);
   - the final summary.json accounting (loop timing, deadline misses, steps);
@@ -117,11 +119,24 @@ for layout in args.layouts.split(","):
     warmup = min(60.0, args.duration / 2)
     print(f"{layout}: realtime {args.duration:g} s at RTF 1 (recommended preset), exit {p.returncode}, {wall:.0f} s wall; "
           f"load average {' '.join(before)} before, {' '.join(load())} after")
+    # Every sample, for a plot or a second look (a bounded cache filling up and a leak both
+    # have a positive slope at first; only the later part tells them apart).
+    with open(os.path.join(out, "rss.csv"), "w") as f:
+        f.write("t_s,process,rss_kb\n")
+        for name, s in series.items():
+            for t, kb in s:
+                f.write(f"{t:.1f},{name},{kb}\n")
+    half = args.duration / 2
     for name in sorted(series, key=lambda n: (n == "all", n)):
         s = series[name]
         k = slope_per_hour(s, warmup)
+        k2 = slope_per_hour(s, half)
         print(f"  {name:<14} RSS {s[0][1] / 1024:7.1f} -> {s[-1][1] / 1024:7.1f} MB; growth after {warmup:.0f} s: "
-              + ("n/a (too few samples)" if k is None else f"{k / 1024:+8.2f} MB/h"))
+              + ("n/a (too few samples)" if k is None else f"{k / 1024:+8.2f} MB/h")
+              + "; over the second half: " + ("n/a" if k2 is None else f"{k2 / 1024:+8.2f} MB/h"))
+        if name == "all" and len(s) >= 10:
+            tenths = [s[min(len(s) - 1, (len(s) - 1) * q // 10)] for q in range(11)]
+            print("  all, RSS at each tenth of the run [MB]: " + " ".join(f"{kb / 1024:.1f}" for _, kb in tenths))
         if name != "all" and k is not None and k / 1024 / 60 > worst_process[0]:
             worst_process = (k / 1024 / 60, f"{layout} {name}")
     # The services' timing windows, from their events in run.mcap.

@@ -7,7 +7,11 @@
     its class), and ends at the first closing brace at the same column. Lambdas count toward
     the function that holds them; the text of raw string literals (embedded JS) is not C++;
   - the repository maps of README.md and docs/architecture.md name every library folder
-    under libs/ (a folder with a CMakeLists.txt), and every libs/NAME they name exists.
+    under libs/ (a folder with a CMakeLists.txt), and every libs/NAME they name exists;
+  - no service name is written as a literal ("logger", "plant-", ...) in the libraries that
+    know services (SERVICE_AWARE) outside the service-kind table
+    (libs/core/include/armada/service_kind.hpp): a service is a typed service_id. The
+    scenario's YAML keys and choices, which share some of these words, are not names.
 
   check_code_shape.py SOURCE_DIR [--self-test]
 
@@ -105,6 +109,28 @@ def check_sources(src):
     return problems
 
 
+SERVICE_AWARE = ("libs/services", "libs/scenario", "libs/app", "libs/replay", "libs/output", "services")
+NAME_LITERAL = re.compile(r'"(leader|topology|logger|plant|follower|orchestrator)(-)?"')
+# YAML vocabulary: keys and choices of the scenario format, and CLI choices.
+VOCABULARY = re.compile(r'(allow_keys|as_choice|IsMember|has|optional)\(|\["(leader|plant|follower)"\]|sweep_links::')
+
+
+def check_names(src):
+    problems = []
+    for top in SERVICE_AWARE:
+        for root, _, files in os.walk(os.path.join(src, top)):
+            for f in sorted(files):
+                if not f.endswith(SOURCE_EXT):
+                    continue
+                path = os.path.join(root, f)
+                rel = os.path.relpath(path, src)
+                for n, line in enumerate(open(path, encoding="utf-8"), 1):
+                    code = line.split("//")[0]
+                    if NAME_LITERAL.search(code) and not VOCABULARY.search(code):
+                        problems.append(f"{rel}:{n}: a service name written as a literal (use service_kind / service_id): {line.strip()[:90]}")
+    return problems
+
+
 def map_entries(text, heading):
     """The libs/NAME entries of the table under `heading` (up to the next heading)."""
     m = re.search(r"^#+ " + re.escape(heading) + r"\s*$(.*?)(?=^#+ |\Z)", text, re.M | re.S)
@@ -152,6 +178,10 @@ def self_test():
     f2 = [b - a + 1 for _, a, b in functions(lines, 2)]
     ok = any(x > MAX_FUNCTION_LINES for x in f0) and any(x > MAX_FUNCTION_LINES for x in f2) and 3 in f0
     print(("ok" if ok else "FAIL") + f" self-test: column 0 lengths {f0}, column 2 lengths {f2}")
+    flagged = [bool(NAME_LITERAL.search(c) and not VOCABULARY.search(c))
+               for c in ('if (s.name == "logger") {', 'name.starts_with("plant-")', 'f.allow_keys({"leader", "graph"});')]
+    print(("ok" if flagged == [True, True, False] else "FAIL") + f" self-test: name literals flagged {flagged} (want True, True, False)")
+    ok = ok and flagged == [True, True, False]
     return ok
 
 
@@ -159,11 +189,12 @@ def main():
     src = sys.argv[1]
     if "--self-test" in sys.argv:
         return 0 if self_test() else 1
-    problems = check_sources(src) + check_maps(src)
+    problems = check_sources(src) + check_maps(src) + check_names(src)
     for p in problems:
         print(p)
     if not problems:
-        print(f"ok: no file over {MAX_FILE_LINES} lines, no function over {MAX_FUNCTION_LINES}, repository maps complete")
+        print(f"ok: no file over {MAX_FILE_LINES} lines, no function over {MAX_FUNCTION_LINES}, repository maps complete, "
+              "no service-name literal outside the service-kind table")
     return 1 if problems else 0
 
 

@@ -102,7 +102,7 @@ int validate_command(const std::string& path, std::ostream& out) {
     for (const crash_spec& c : sc.crashes) {
       out << "  " << c.service << ": dies after step " << c.kill_step - 1 << ", down from step " << c.kill_step << " (t = " << c.at.seconds()
           << " s)";
-      if (c.restart_step && c.service == "topology")  // (it has no steps: nothing waits for it)
+      if (c.restart_step && !parse_service_id(c.service)->info().stepped)  // (the topology has no steps: nothing waits for it)
         out << ", restarted at once: its lists are published again as soon as it is up\n";
       else if (c.restart_step)
         out << ", rejoins at step " << *c.restart_step << " (t = " << sim_time::at_step(*c.restart_step, sc.sim.step).seconds() << " s)\n";

@@ -315,7 +315,7 @@ void fields(csv_builder& b, const armada_LinkFaultLog& s, std::size_t k) {
   // The link's stream (idl/armada.idl; older recordings have none: an end effector, or the leader).
   static constexpr const char* streams[] = {"end_effector", "joint", "torque", "estimate"};
   const std::uint8_t code = k < s.stream._length ? s.stream._buffer[k] : 0;
-  b.col("stream"), b.row.text(code == 0 && s.from_id._buffer[k] == 0 ? "leader" : code < 4 ? streams[code] : "?");
+  b.col("stream"), b.row.text(code == 0 && s.from_id._buffer[k] == 0 ? to_string(link_kind::leader) : code < 4 ? streams[code] : "?");
 }
 template <class T>
 void fields(csv_builder& b, const T& s, std::size_t) { fields(b, s); }
@@ -413,12 +413,7 @@ int report_command(const std::string& mcap_path, const std::string& html_path, s
     } else if constexpr (std::is_same_v<T, armada_ServiceEvent>) {
       const std::string text = s.text;
       if (s.kind == armada_EVENT_INFO && text == "progress") return;  // the logger's pacing ticks
-      d.events.push_back({seconds(s.header.t_ns), s.header.sender_id == 0 ? std::string("leader")
-                                                  : s.header.sender_id < 1000 ? "robot " + std::to_string(s.header.sender_id)
-                                                  : s.header.sender_id == 1000 ? std::string("topology")
-                                                  : s.header.sender_id == 1001 ? std::string("logger")
-                                                                               : "service " + std::to_string(s.header.sender_id),
-                          kind_name(s.kind), text});
+      d.events.push_back({seconds(s.header.t_ns), sender_name(s.header.sender_id), kind_name(s.kind), text});
     }
   });
   for (const auto& [name, values] : r.reader().metadata())

@@ -77,16 +77,13 @@ std::vector<crash_spec> parse_crashes(const field& f, int n_followers, sim_durat
     c.allow_keys({"service", "at", "restart_after"});
     crash_spec cs;
     cs.service = c["service"].as_string();
-    const auto dash = cs.service.find('-');
-    const std::string kind = cs.service.substr(0, dash);
-    if (kind == "plant" || kind == "follower") {
-      int id = 0;
-      const std::string num = dash == std::string::npos ? "" : cs.service.substr(dash + 1);
-      const auto [p, ec] = std::from_chars(num.data(), num.data() + num.size(), id);
-      if (num.empty() || ec != std::errc() || p != num.data() + num.size() || id < 1 || id > n_followers)
-        c["service"].fail_value("must be " + kind + "-<i> with i a follower id 1.." + std::to_string(n_followers));
-    } else if (cs.service != "leader" && cs.service != "topology" && cs.service != "logger") {
-      c["service"].fail_value("must be leader, topology, logger, plant-<i> or follower-<i>");
+    const auto kind = parse_service_kind(std::string_view(cs.service).substr(0, cs.service.find('-')));
+    const auto who = parse_service_id(cs.service);
+    if (kind && row(*kind).indexed) {
+      if (!who || who->index > n_followers)
+        c["service"].fail_value("must be " + std::string(row(*kind).name) + "-<i> with i a follower id 1.." + std::to_string(n_followers));
+    } else if (!who) {
+      c["service"].fail_value("must be " + service_forms_text());
     }
     // Steps, not wall time: the crash happens at the same step in every run.
     cs.at = c["at"].as_duration();
@@ -101,7 +98,7 @@ std::vector<crash_spec> parse_crashes(const field& f, int n_followers, sim_durat
       if (*cs.restart_step > K)
         r->fail_value("the restart at t = " + num((cs.at + *cs.restart_after).seconds()) + " s comes after the end of the run (" +
                       num(duration.seconds()) + " s): remove restart_after for a crash without restart");
-    } else if (cs.service == "logger") {
+    } else if (who->info().ends_run) {
       c.fail("the logger must restart (give restart_after): nothing else records the run");
     }
     for (const crash_spec& o : out)
@@ -111,10 +108,12 @@ std::vector<crash_spec> parse_crashes(const field& f, int n_followers, sim_durat
   }
   // A restarted logger has only what it receives: a stream that is down when it rejoins
   // would have nothing to record (the value to hold was sent before it came back).
-  if (const crash_spec* lg = crash_of(out, "logger"))
+  const std::string logger = service_name(service_kind::logger);
+  if (const crash_spec* lg = crash_of(out, logger))
     for (std::size_t i = 0; i < out.size(); ++i)
-      if (out[i].service != "logger" && out[i].service != "topology" && lg->restart_step && out[i].down().contains(*lg->restart_step)) {
-        const std::size_t at = static_cast<std::size_t>(std::find_if(out.begin(), out.end(), [](const crash_spec& c) { return c.service == "logger"; }) - out.begin());
+      if (const service_kind_row& r = parse_service_id(out[i].service)->info();
+          r.stepped && !r.ends_run && lg->restart_step && out[i].down().contains(*lg->restart_step)) {
+        const std::size_t at = static_cast<std::size_t>(std::find_if(out.begin(), out.end(), [&](const crash_spec& c) { return c.service == logger; }) - out.begin());
         where[at]["restart_after"].fail_value("the logger rejoins at t = " + num((lg->at + *lg->restart_after).seconds()) + " s while " +
                                               out[i].service + " is down (from " + num(out[i].at.seconds()) + " s" +
                                               (out[i].restart_after ? " to " + num((out[i].at + *out[i].restart_after).seconds()) + " s" : "") +

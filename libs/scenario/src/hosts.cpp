@@ -14,16 +14,6 @@ namespace armada {
 
 using scenario_parse::field;
 
-std::vector<std::string> service_names(int n_followers) {
-  std::vector<std::string> v = {"topology", "logger"};
-  for (int i = 1; i <= n_followers; ++i) {
-    v.push_back("plant-" + std::to_string(i));
-    v.push_back("follower-" + std::to_string(i));
-  }
-  v.push_back("leader");
-  return v;
-}
-
 const host_spec* deployment::find(const std::string& name) const {
   for (const host_spec& h : hosts)
     if (h.name == name) return &h;
@@ -117,8 +107,7 @@ deployment parse_deployment(const YAML::Node& root, const std::string& file, int
       const field s = sv.at(k);
       const std::string name = s.as_string();
       if (!known.contains(name))
-        s.fail_value("is not a service of this run (leader, topology, logger, plant-1..plant-" + std::to_string(n_followers) +
-                     ", follower-1..follower-" + std::to_string(n_followers) + ")");
+        s.fail_value("is not a service of this run (" + service_list_text(n_followers) + ")");
       if (auto it = placed.find(name); it != placed.end())
         s.fail_value("already runs on host '" + it->second + "' (every service runs on exactly one host)");
       placed[name] = spec.name;

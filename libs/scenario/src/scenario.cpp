@@ -247,12 +247,12 @@ crash_schedule schedule_of(const std::vector<crash_spec>& crashes, std::size_t N
   s.plants.resize(N);
   s.followers.resize(N);
   for (const crash_spec& c : crashes) {
-    const auto dash = c.service.find('-');
-    const std::string kind = c.service.substr(0, dash);
-    if (c.service == "leader") s.leader = c.down();
-    if (kind != "plant" && kind != "follower") continue;  // the logger and the topology move no arm
-    const auto i = static_cast<std::size_t>(std::stoi(c.service.substr(dash + 1)) - 1);
-    (kind == "plant" ? s.plants : s.followers).at(i) = c.down();
+    const auto who = parse_service_id(c.service);
+    if (!who) throw input_error("faults.crashes: '" + c.service + "' is not a service");
+    if (who->kind == service_kind::leader) s.leader = c.down();
+    if (!who->info().moves_arm) continue;  // the logger and the topology move no arm
+    const auto i = static_cast<std::size_t>(who->index - 1);
+    (who->kind == service_kind::plant ? s.plants : s.followers).at(i) = c.down();
   }
   return s;
 }

@@ -7,14 +7,6 @@
 
 namespace armada::svc {
 
-std::string service_name(const std::string& kind, int id) { return kind + "-" + std::to_string(id); }
-
-std::pair<std::string, int> parse_service_name(const std::string& name) {
-  const auto dash = name.find('-');
-  if (dash == std::string::npos) return {name, 0};
-  return {name.substr(0, dash), std::stoi(name.substr(dash + 1))};
-}
-
 namespace {
 
 /// Whether robot j's followers in any topology version include i (a_ij > 0).
@@ -48,7 +40,8 @@ const char* kind_name(topic_kind k) {
 int catalog::written_ahead(const std::string& topic) { return topic.rfind("LeaderEstimate_", 0) == 0 ? 1 : 0; }
 
 int catalog::lag(const std::string& topic, const std::string& reader) {
-  return topic.rfind("TorqueCommand_", 0) == 0 && reader.rfind("plant-", 0) == 0 ? 1 : 0;
+  const auto r = parse_service_id(reader);
+  return topic.rfind("TorqueCommand_", 0) == 0 && r && r->kind == service_kind::plant ? 1 : 0;
 }
 
 void catalog::add_topic(std::string name, std::string type, topic_kind kind, bool stepped, std::vector<std::string> writers,
@@ -84,64 +77,66 @@ catalog catalog::superset(int followers) {
 void catalog::build(const features& f) {
   const int N = f.followers;
   const bool observer = f.observer, faults = f.faults, realtime = f.realtime;
-  auto plant = [](int i) { return service_name("plant", i); };
-  auto follower = [](int i) { return service_name("follower", i); };
+  auto plant = [](int i) { return service_name(service_kind::plant, i); };
+  auto follower = [](int i) { return service_name(service_kind::follower, i); };
+  const std::string leader = service_name(service_kind::leader), logger = service_name(service_kind::logger),
+                    topology = service_name(service_kind::topology), orchestrator(orchestrator_name);
   const std::vector<std::string> all = service_names(N);
-  std::vector<std::string> paced = {"leader"};
+  std::vector<std::string> paced = {leader};
   for (int i = 1; i <= N; ++i) {
     paced.push_back(plant(i));
     paced.push_back(follower(i));
   }
-  auto with_logger = [](std::vector<std::string> v) {
-    v.insert(v.begin(), "logger");
+  auto with_logger = [&logger](std::vector<std::string> v) {
+    v.insert(v.begin(), logger);
     return v;
   };
 
   std::vector<std::string> leader_readers;
   for (int i = 1; i <= N; ++i)
     if (f.reads_leader(i)) leader_readers.push_back(follower(i));
-  add_topic("LeaderState", "armada::LeaderState", topic_kind::state, true, {"leader"}, with_logger(leader_readers));
+  add_topic("LeaderState", "armada::LeaderState", topic_kind::state, true, {leader}, with_logger(leader_readers));
   std::vector<std::string> followers;
   for (int i = 1; i <= N; ++i) followers.push_back(follower(i));
-  add_topic("NeighbourList", "armada::NeighbourList", topic_kind::durable, false, {"topology"}, with_logger(followers));
+  add_topic("NeighbourList", "armada::NeighbourList", topic_kind::durable, false, {topology}, with_logger(followers));
   // Everyone reports events; in realtime every paced service reads the leader's announced
   // start from them.
   std::vector<std::string> event_writers = all;
-  event_writers.push_back("orchestrator");
-  std::vector<std::string> event_readers = {"logger", "orchestrator"};
+  event_writers.push_back(orchestrator);
+  std::vector<std::string> event_readers = {logger, orchestrator};
   if (realtime) event_readers.insert(event_readers.end(), paced.begin(), paced.end());
   add_topic("ServiceEvent", "armada::ServiceEvent", topic_kind::durable, false, event_writers, event_readers);
   // The logger's progress paces lockstep runs and tells restarted services where the run is.
   std::vector<std::string> progress_readers = paced;
-  progress_readers.push_back("orchestrator");
-  add_topic("RunProgress", "armada::ServiceEvent", topic_kind::durable, false, {"logger"}, progress_readers);
-  if (realtime) add_topic("LoopTiming", "armada::LoopTiming", topic_kind::report, false, paced, {"logger"});
-  add_topic("ServiceReport", "armada::ServiceReport", topic_kind::report, false, all, {"logger"});
+  progress_readers.push_back(orchestrator);
+  add_topic("RunProgress", "armada::ServiceEvent", topic_kind::durable, false, {logger}, progress_readers);
+  if (realtime) add_topic("LoopTiming", "armada::LoopTiming", topic_kind::report, false, paced, {logger});
+  add_topic("ServiceReport", "armada::ServiceReport", topic_kind::report, false, all, {logger});
   if (faults) {  // every follower's links and every faulty torque link (its plant's)
     std::vector<std::string> receivers;
     for (int i = 1; i <= N; ++i) {
       receivers.push_back(follower(i));
       if (f.torque_faults(i)) receivers.push_back(plant(i));
     }
-    add_topic("LinkStats", "armada::LinkStats", topic_kind::report, false, receivers, {"logger"});
-    add_topic("LinkFaultLog", "armada::LinkFaultLog", topic_kind::log, false, receivers, {"logger"});
+    add_topic("LinkStats", "armada::LinkStats", topic_kind::report, false, receivers, {logger});
+    add_topic("LinkFaultLog", "armada::LinkFaultLog", topic_kind::log, false, receivers, {logger});
   }
   for (int j = 1; j <= N; ++j) {
     const std::string n = std::string("_").append(std::to_string(j));
     std::vector<std::string> listeners;
     for (int i = 1; i <= N; ++i)
       if (i != j && f.listens(i, j)) listeners.push_back(follower(i));
-    add_topic("JointState" + n, "armada::JointState", topic_kind::state, true, {plant(j)}, {"logger", follower(j)});
+    add_topic("JointState" + n, "armada::JointState", topic_kind::state, true, {plant(j)}, {logger, follower(j)});
     add_topic("EndEffectorState" + n, "armada::EndEffectorState", topic_kind::state, true, {plant(j)}, with_logger(listeners));
-    add_topic("TorqueCommand" + n, "armada::TorqueCommand", topic_kind::state, true, {follower(j)}, {"logger", plant(j)});
-    add_topic("ControllerDiagnostics" + n, "armada::ControllerDiagnostics", topic_kind::state, false, {follower(j)}, {"logger"});
+    add_topic("TorqueCommand" + n, "armada::TorqueCommand", topic_kind::state, true, {follower(j)}, {logger, plant(j)});
+    add_topic("ControllerDiagnostics" + n, "armada::ControllerDiagnostics", topic_kind::state, false, {follower(j)}, {logger});
     if (observer)
       add_topic("LeaderEstimate" + n, "armada::LeaderState", topic_kind::state, true, {follower(j)}, with_logger(listeners));
   }
 
   // Services: inputs (with the peer that writes them and whether lockstep waits) and outputs.
   std::vector<std::string> services = all;
-  services.push_back("orchestrator");
+  services.push_back(orchestrator);
   for (const std::string& s : services) {
     service_entry e{s, {}, {}};
     for (const topic_entry& t : topics_) {
@@ -150,7 +145,7 @@ void catalog::build(const features& f) {
       // Per-step inputs are waited for in lockstep (the logger waits for the stepped ones
       // it records per step: leader, joints, end effectors, torques; not the estimates).
       const bool waits = t.kind == topic_kind::state && t.stepped &&
-                         (s != "logger" || !(t.name.rfind("LeaderEstimate", 0) == 0));
+                         (s != logger || !(t.name.rfind("LeaderEstimate", 0) == 0));
       for (const std::string& w : t.writers) e.inputs.push_back({t.name, w, waits});
     }
     services_.push_back(std::move(e));

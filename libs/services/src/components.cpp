@@ -10,12 +10,16 @@ const follower_setup& follower_of(const run_context& ctx, int id) {
 }
 
 std::unique_ptr<component> make_component(run_context& ctx) {
-  const auto [kind, id] = parse_service_name(ctx.name());
-  if (kind == "leader") return make_leader_service(ctx);
-  if (kind == "topology") return make_topology_service(ctx);
-  if (kind == "logger") return make_logger_service(ctx);
-  if (kind == "plant") return make_plant_service(ctx, id);
-  if (kind == "follower") return make_follower_service(ctx, id);
+  const auto id = parse_service_id(ctx.name());
+  if (!id) throw input_error("unknown service '" + ctx.name() + "'");
+  // The factory of each row of the service-kind table (armada/service_kind.hpp).
+  switch (id->kind) {
+    case service_kind::leader: return make_leader_service(ctx);
+    case service_kind::topology: return make_topology_service(ctx);
+    case service_kind::logger: return make_logger_service(ctx);
+    case service_kind::plant: return make_plant_service(ctx, id->index);
+    case service_kind::follower: return make_follower_service(ctx, id->index);
+  }
   throw input_error("unknown service '" + ctx.name() + "'");
 }
 

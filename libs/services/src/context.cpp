@@ -11,12 +11,17 @@
 
 namespace armada::svc {
 
+// The sender ids of the service-kind table are the IDL's.
+static_assert(row(service_kind::leader).sender_id == armada_LEADER_ID);
+static_assert(row(service_kind::topology).sender_id == armada_TOPOLOGY_ID);
+static_assert(row(service_kind::logger).sender_id == armada_LOGGER_ID);
+static_assert(orchestrator_sender == armada_ORCHESTRATOR_ID);
+
 std::uint32_t sender_of(const std::string& service) {
-  if (service == "leader") return leader_sender;
-  if (service == "topology") return topology_sender;
-  if (service == "logger") return logger_sender;
-  if (service == "orchestrator") return orchestrator_sender;
-  return static_cast<std::uint32_t>(parse_service_name(service).second);
+  if (service == orchestrator_name) return orchestrator_sender;
+  const auto id = parse_service_id(service);
+  if (!id) throw input_error("'" + service + "' is not a service (" + service_forms_text() + ")");
+  return id->sender();
 }
 
 scenario load_for_service(const service_options& o) {

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "armada/service_kind.hpp"
+
 namespace armada {
 
 /// One machine of a run (`hosts[i]`).
@@ -42,9 +44,5 @@ struct deployment {
   /// The host that runs `service`, or nullptr.
   const host_spec* host_of(const std::string& service) const;
 };
-
-/// Every service of a run with `n_followers` followers, in start order: topology, logger,
-/// plant-1, follower-1, ..., plant-N, follower-N, leader.
-std::vector<std::string> service_names(int n_followers);
 
 }  // namespace armada

@@ -23,18 +23,18 @@ public:
               armada::make_leader(ctx.sc().sim.leader)->exosystem()),
         lists_(ctx, id_),
         joints_(ctx, ctx.joint_topic(id), ctx.env().state_qos(), "joint"),
-        own_(inputs_, "the joint state of plant " + std::to_string(id), service_name("plant", id)),
+        own_(inputs_, "the joint state of plant " + std::to_string(id), service_name(service_kind::plant, id)),
         wt_(ctx.pub(), ctx.torque_topic(id), ctx.env().state_qos()),
         wd_(ctx.pub(), ctx.diagnostics_topic(id), ctx.env().state_qos()),
         faults_(ctx, id_, ctx.sc().sim.faults.any()),
         sample_every_(ctx.sc().output.sample_period / ctx.sc().sim.step) {
-    joints_.watch("joint state of plant " + std::to_string(id), service_name("plant", id));
+    joints_.watch("joint state of plant " + std::to_string(id), service_name(service_kind::plant, id));
     // With the distributed leader observer a follower with b_i = 0 (in every topology
     // version) never subscribes to the leader: it estimates it from its neighbours.
     if (ctx.cat().reads(ctx.name(), "LeaderState")) {
-      leaders_.emplace(ctx, ctx.leader_topic(), ctx.env().state_qos(), "leader", 256);
-      leaders_->watch("leader state", "leader");
-      leader_.emplace(inputs_, "the leader state", "leader", "", [this](std::int64_t k) { return uses_leader(k); });
+      leaders_.emplace(ctx, ctx.leader_topic(), ctx.env().state_qos(), service_name(service_kind::leader), 256);
+      leaders_->watch("leader state", service_name(service_kind::leader));
+      leader_.emplace(inputs_, "the leader state", service_name(service_kind::leader), "", [this](std::int64_t k) { return uses_leader(k); });
     }
     if (node_.observes()) west_.emplace(ctx.pub(), ctx.estimate_topic(id), ctx.env().state_qos());
   }
@@ -93,7 +93,7 @@ public:
     const auto to = static_cast<std::int64_t>(*own_.queue().oldest_step());
     if (to <= k) return std::nullopt;
     ctx_.event(armada_EVENT_INFO, fmt::format("follower {}: its plant is at step {}; going on from there (was at {})", id_, to, k), id_,
-               static_cast<double>(to - k), static_cast<std::uint64_t>(to), service_name("plant", static_cast<int>(id_)));
+               static_cast<double>(to - k), static_cast<std::uint64_t>(to), service_name(service_kind::plant, static_cast<int>(id_)));
     return to;
   }
 
@@ -128,13 +128,13 @@ private:
   struct neighbour_in {
     neighbour_in(follower& f, std::uint32_t j)
         : ees(f.ctx_, f.ctx_.ee_topic(static_cast<int>(j)), f.ctx_.env().state_qos(), "end_effector", 256),
-          ee(f.inputs_, "the end effector of plant " + std::to_string(j), service_name("plant", static_cast<int>(j)), "",
+          ee(f.inputs_, "the end effector of plant " + std::to_string(j), service_name(service_kind::plant, static_cast<int>(j)), "",
              [&f, j](std::int64_t k) { return f.lists_.lists(static_cast<std::uint64_t>(k), j); }) {
-      ees.watch("end effector of " + std::to_string(j), service_name("plant", static_cast<int>(j)));
+      ees.watch("end effector of " + std::to_string(j), service_name(service_kind::plant, static_cast<int>(j)));
       if (!f.node_.observes()) return;
       ests.emplace(f.ctx_, f.ctx_.estimate_topic(static_cast<int>(j)), f.ctx_.env().state_qos(), "leader estimate", 256);
-      ests->watch("leader estimate of " + std::to_string(j), service_name("follower", static_cast<int>(j)));
-      est.emplace(f.inputs_, "the leader estimate of follower " + std::to_string(j), service_name("follower", static_cast<int>(j)),
+      ests->watch("leader estimate of " + std::to_string(j), service_name(service_kind::follower, static_cast<int>(j)));
+      est.emplace(f.inputs_, "the leader estimate of follower " + std::to_string(j), service_name(service_kind::follower, static_cast<int>(j)),
                   "", [&f, j](std::int64_t k) { return f.lists_.lists(static_cast<std::uint64_t>(k), j); }, 0, written::ahead);
     }
     inbox<armada_EndEffectorState> ees;

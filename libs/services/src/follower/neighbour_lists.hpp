@@ -21,7 +21,7 @@ public:
   neighbour_lists(run_context& ctx, std::uint32_t id)
       : ctx_(&ctx), id_(id), n_(ctx.sc().sim.followers.size()),
         in_(ctx, ctx.neighbours_topic(), ctx.env().durable_qos(), "neighbours", 16) {
-    in_.watch("neighbour lists", "topology", false);
+    in_.watch("neighbour lists", service_name(service_kind::topology), false);
   }
 
   /// Takes new lists; `subscribe(j)` for every neighbour j (1-based) a list names.

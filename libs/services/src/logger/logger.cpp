@@ -18,13 +18,13 @@ public:
         dir_(ctx.options().out_dir),
         K_(ctx.steps()),
         all_(ctx.env().recording_qos()),
-        leaders_(ctx, ctx.leader_topic(), all_, "leader", 512),
-        lq_(inputs_, "the leader state", "leader"),
+        leaders_(ctx, ctx.leader_topic(), all_, service_name(service_kind::leader), 512),
+        lq_(inputs_, "the leader state", service_name(service_kind::leader)),
         reports_(ctx) {
     if (dir_.empty()) throw input_error("the logger needs --out DIR");
     std::filesystem::create_directories(dir_);
     if (!ctx.options().live.empty()) live_ = std::make_unique<live_feed>(ctx);  // refuses a port it cannot listen on
-    leaders_.watch("leader state", "leader");
+    leaders_.watch("leader state", service_name(service_kind::leader));
     for (int i = 1; i <= static_cast<int>(ctx.sc().sim.followers.size()); ++i)
       robots_.push_back(std::make_unique<logged_robot>(ctx, inputs_, i, all_));
     records_.resize(robots_.size());
@@ -240,7 +240,7 @@ bool logger::finish(steady_clock::duration waited) {
     std::vector<std::string> out;
     if (const topic_entry* t = ctx_.cat().find_topic(topic))
       for (const std::string& w : t->writers)  // (a service down at the end by the schedule sends nothing)
-        if (w != "logger" && !ctx_.peer_lost(w) && ctx_.env().up(w, K_) && !has(w)) out.push_back(w);
+        if (w != ctx_.name() && !ctx_.peer_lost(w) && ctx_.env().up(w, K_) && !has(w)) out.push_back(w);
     return out;
   };
   const auto no_report = missing("ServiceReport", [&](const std::string& w) { return reports_.accounts.count(w) > 0; });

@@ -13,20 +13,20 @@ logged_robot::logged_robot(run_context& ctx, input_set& inputs, int i, const dds
       ee(ctx, ctx.ee_topic(i), all, "end_effector", batch),
       torque(ctx, ctx.torque_topic(i), all, "torque", batch),
       diag(ctx, ctx.diagnostics_topic(i), all, "diagnostics", batch),
-      jq(inputs, "the joint state of plant " + std::to_string(i), service_name("plant", i)),
-      eq(inputs, "the end effector of plant " + std::to_string(i), service_name("plant", i)),
-      tq(inputs, "the torque of follower " + std::to_string(i), service_name("follower", i), service_name("plant", i)),
+      jq(inputs, "the joint state of plant " + std::to_string(i), service_name(service_kind::plant, i)),
+      eq(inputs, "the end effector of plant " + std::to_string(i), service_name(service_kind::plant, i)),
+      tq(inputs, "the torque of follower " + std::to_string(i), service_name(service_kind::follower, i), service_name(service_kind::plant, i)),
       model(link_lengths(follower_of(ctx, i).arm), ctx.sc().sim.gravity),
       ws(model),
       J(2, model.dof()) {
   const std::string n = std::to_string(i);
-  joint.watch("joint state " + n, service_name("plant", i));
-  ee.watch("end effector " + n, service_name("plant", i));
-  torque.watch("torque " + n, service_name("follower", i));
-  diag.watch("diagnostics " + n, service_name("follower", i), false);
+  joint.watch("joint state " + n, service_name(service_kind::plant, i));
+  ee.watch("end effector " + n, service_name(service_kind::plant, i));
+  torque.watch("torque " + n, service_name(service_kind::follower, i));
+  diag.watch("diagnostics " + n, service_name(service_kind::follower, i), false);
   if (ctx.observer()) {
     estimate.emplace(ctx, ctx.estimate_topic(i), all, "leader estimate", batch);
-    estimate->watch("leader estimate " + n, service_name("follower", i));
+    estimate->watch("leader estimate " + n, service_name(service_kind::follower, i));
   }
 }
 
@@ -53,7 +53,7 @@ end_reports::end_reports(run_context& ctx)
   links.watch("link stats", {}, false);
   fault_logs.watch("fault log", {}, false);
   reports.watch("service reports", {}, false);
-  lists.watch("neighbour lists", "topology", false);
+  lists.watch("neighbour lists", service_name(service_kind::topology), false);
 }
 
 void end_reports::drain(spdlog::logger& log_to, const std::function<void(const logged_event&)>& on_event) {
@@ -74,7 +74,7 @@ void end_reports::drain(spdlog::logger& log_to, const std::function<void(const l
     st.missing_steps = s.missing_steps;
     link_by_name[s.link] = st;
     // Plant i reports its torque link, follower i every other (both carry id i).
-    link_reporters.insert(service_name(std::string_view(s.link).starts_with("torque->") ? "plant" : "follower", static_cast<int>(s.id)));
+    link_reporters.insert(service_name(std::string_view(s.link).starts_with("torque->") ? service_kind::plant : service_kind::follower, static_cast<int>(s.id)));
     return std::nullopt;
   });
   reports.drain([&](const armada_ServiceReport& r) -> std::optional<reject> {

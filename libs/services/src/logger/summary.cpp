@@ -53,7 +53,7 @@ run_info assemble_run_info(const run_facts& f) {
     exactness_facts x;
     x.reports = info.services;
     for (const std::string& s : service_names(static_cast<int>(N)))  // not those the schedule leaves dead at the end
-      if (s != "logger" && f.ctx.env().up(s, K)) x.expected.push_back(s);
+      if (s != f.ctx.name() && f.ctx.env().up(s, K)) x.expected.push_back(s);
     x.steps_held = f.steps_held;
     x.first_step = f.first_step;
     x.steps_recorded = info.steps;

@@ -90,7 +90,7 @@ class run_watch {
 public:
   run_watch(const run_command_options& o, const scenario& sc, const service_plan& plan, run_env& env)
       : o_(o), sc_(sc), plan_(plan),
-        ctx_(env, "orchestrator", spdlog::default_logger(), no_status_.get_executor(), {}),
+        ctx_(env, std::string(orchestrator_name), spdlog::default_logger(), no_status_.get_executor(), {}),
         events_(ctx_, ctx_.events_topic(), env.events_qos(), "events", 64, false),
         progress_(ctx_, ctx_.progress_topic(), env.progress_qos(), "progress", 8, false),
         tty_(isatty(2)) {
@@ -149,8 +149,8 @@ public:
       const double back = sim_time::at_step(*p.spec.restart_step, sc_.sim.step).seconds();
       ctx_.event(armada_EVENT_RESTARTED, fmt::format("restarted {}: it rejoins at step {} (t = {:.3f} s)", name, *p.spec.restart_step, back), 0,
                  p.spec.restart_after->seconds(), static_cast<std::uint64_t>(*p.spec.restart_step), name);
-      if (name == "topology")  // (no steps: it publishes its lists again as soon as it is up)
-        std::cerr << (tty_ ? "\r" : "") << "fault: restarted topology: it publishes its lists again at once\n";
+      if (!parse_service_id(name)->info().stepped)  // (the topology: it publishes its lists again as soon as it is up)
+        std::cerr << (tty_ ? "\r" : "") << "fault: restarted " << name << ": it publishes its lists again at once\n";
       else
         std::cerr << (tty_ ? "\r" : "") << "fault: restarted " << name << ": it rejoins at step " << *p.spec.restart_step << " (t = "
                   << back << " s)\n";
@@ -160,9 +160,10 @@ public:
   /// Whether the run is over, and if a service failed (named on stderr).
   enum class verdict { running, ended, failed };
   verdict check(service_set& set, std::ostream& out) {
-    if (here("logger"))
-      if (const auto st = set.status("logger"); st && !crashed_on_purpose("logger", st)) return verdict::ended;
-    if (!here("logger") && logger_stopped_) {
+    const std::string logger = service_name(service_kind::logger);
+    if (here(logger))
+      if (const auto st = set.status(logger); st && !crashed_on_purpose(logger, st)) return verdict::ended;
+    if (!here(logger) && logger_stopped_) {
       out << "the logger announced the end of the run: stopping the services of this host\n";
       return verdict::ended;
     }
@@ -177,7 +178,7 @@ public:
       }
     }
     if (failed) return verdict::failed;
-    return !here("logger") && all_ended ? verdict::ended : verdict::running;
+    return !here(logger) && all_ended ? verdict::ended : verdict::running;
   }
 
   void print_progress(clock_type::time_point t0) {
@@ -231,9 +232,10 @@ int final_code(service_set& set, const service_plan& plan, const run_watch& w, b
   bool diverged = false;
   for (const std::string& name : plan.services) {
     const int st = set.status(name).value_or(0);
-    if (name == "logger" && st == code(exit_status::not_exact)) {
+    const bool decides = parse_service_id(name)->info().ends_run;  // the logger's status is the run's
+    if (decides && st == code(exit_status::not_exact)) {
       inexact = true;
-    } else if (name == "logger" && st == code(exit_status::diverged)) {
+    } else if (decides && st == code(exit_status::diverged)) {
       diverged = true;
     } else if (st != 0 && st != signalled(SIGTERM) && !w.crashed_on_purpose(name, st)) {
       const std::string why = w.error_told(name) ? std::string() : last_error_in(set.log_of(name));
@@ -263,7 +265,7 @@ int run_services(const run_command_options& o, const scenario& sc, const service
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
   // With DDS Security the orchestrator is a participant of its own identity ("orchestrator").
-  ::setenv("ARMADA_SERVICE", "orchestrator", 1);
+  ::setenv("ARMADA_SERVICE", std::string(orchestrator_name).c_str(), 1);
   run_env env(so);
   run_watch watch(o, sc, plan, env);
   const set_options set_opts{plan.services, so, to_string(sc.mode), dir, o.bin_dir.empty() ? self_dir() : o.bin_dir};
@@ -297,7 +299,7 @@ int run_services(const run_command_options& o, const scenario& sc, const service
   set.reset();
   const double wall = std::chrono::duration<double>(clock_type::now() - t0).count();
   if (o.progress && watch.tty()) std::cerr << "\n";
-  if (rc == 0 && sc.mode != time_mode::lockstep && watch.here("logger")) print_timing(out, dir / "summary.json");
+  if (rc == 0 && sc.mode != time_mode::lockstep && watch.here(service_name(service_kind::logger))) print_timing(out, dir / "summary.json");
   if (inexact) print_inexact(std::cerr, dir / "summary.json");
   if (rc == code(exit_status::diverged)) print_diverged(out, dir / "summary.json");
   out << (rc == 0                                 ? "completed"

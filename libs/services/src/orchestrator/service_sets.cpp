@@ -82,14 +82,15 @@ public:
     for (const std::string& name : o.services) {
       child c;
       c.name = name;
-      c.exe = o.bin_dir + "/armada-" + name.substr(0, name.find('-'));
+      const service_id id = *parse_service_id(name);
+      c.exe = o.bin_dir + "/armada-" + std::string(id.info().name);
       c.args = common;
-      if (name == "logger") {
+      if (id.info().ends_run) {
         c.args.insert(c.args.end(), {"--out", o.out_dir.string()});
         if (!so.record) c.args.push_back("--no-mcap");
         if (!so.live.empty()) c.args.insert(c.args.end(), {"--live", so.live, "--live-rate", fmt::format("{}", so.live_rate)});
-      } else if (name.starts_with("plant-") || name.starts_with("follower-")) {
-        c.args.insert(c.args.end(), {"--id", name.substr(name.find('-') + 1)});
+      } else if (id.info().indexed) {
+        c.args.insert(c.args.end(), {"--id", std::to_string(id.index)});
       }
       c.pid = spawn(c.exe, c.args, log_of(name), name);
       kids_.push_back(std::move(c));
@@ -187,7 +188,7 @@ public:
     if (killed_.count(name)) return signalled(SIGKILL);
     if (host_->crashed(name)) return scheduled_crash_exit;
     if (ended_)
-      return host_->failed(name) ? code(exit_status::failed) : name == "logger" && rc_ != code(exit_status::failed) ? rc_.load() : 0;
+      return host_->failed(name) ? code(exit_status::failed) : parse_service_id(name)->info().ends_run && rc_ != code(exit_status::failed) ? rc_.load() : 0;
     return std::nullopt;
   }
   std::optional<double> ended_at(const std::string& name) override { return host_->crashed_at(name); }

@@ -21,11 +21,11 @@ public:
         // If the controller is gone (its torque given up), the drive switches the torque
         // off (zero torque, like a drive's safe torque off: holding the last torque for
         // seconds would fling the arm) and the plant keeps stepping.
-        torque_(inputs_, "the torque of follower " + std::to_string(id), service_name("follower", id), {}, {}, 1),
+        torque_(inputs_, "the torque of follower " + std::to_string(id), service_name(service_kind::follower, id), {}, {}, 1),
         wj_(ctx.pub(), ctx.joint_topic(id), ctx.env().state_qos()),
         we_(ctx.pub(), ctx.ee_topic(id), ctx.env().state_qos()),
         faults_(ctx, id_, node_.has_links()) {
-    torques_.watch("torque of follower " + std::to_string(id), service_name("follower", id));
+    torques_.watch("torque of follower " + std::to_string(id), service_name(service_kind::follower, id));
   }
 
   std::optional<double> phase() const override { return 0.0; }

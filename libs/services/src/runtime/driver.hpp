@@ -23,6 +23,7 @@ namespace armada::svc {
 struct slot {
   enum class state { preparing, joining, running, finishing, done, dead, failed };
   std::string name;
+  service_id id;  // what it is (name is its to_string)
   bool restart = false;
   int restarts = 0;
   std::shared_ptr<spdlog::logger> log;

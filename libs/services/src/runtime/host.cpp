@@ -33,7 +33,9 @@ struct component_host::impl {
         throw input_error("unknown service '" + name + "' (this scenario's services: " + fmt::format("{}", fmt::join(known, ", ")) + ")");
       for (const slot& s : slots)
         if (s.name == name) throw input_error("service '" + name + "' is given twice");
-      slots.emplace_back().name = name;
+      slot& s = slots.emplace_back();
+      s.name = name;
+      s.id = *parse_service_id(name);
     }
     if (slots.empty()) throw input_error("no services to run");
     const host_view view{io, env, start_epoch, [this](slot& s, const std::function<void()>& fn) { guarded(s, fn); },
@@ -133,7 +135,7 @@ struct component_host::impl {
     // Beside paced services, one that runs on its data (the logger: chunk compression, file
     // writes) gets a thread of its own, so that its work never delays a tick.
     s.own_thread = s.batched && slots.size() > 1;
-    if (env.lockstep() && s.name != "logger") s.progress = std::make_unique<run_progress>(*s.ctx);
+    if (env.lockstep() && s.id.info().paced_by_progress) s.progress = std::make_unique<run_progress>(*s.ctx);
     // Realtime: where the leader's announced start comes from (when it is not in this host).
     if (!env.lockstep())
       s.start_events = std::make_unique<inbox<armada_ServiceEvent>>(*s.ctx, s.ctx->events_topic(), env.events_qos(), "events", 64, false);
@@ -234,7 +236,7 @@ struct component_host::impl {
   void check_end() {
     bool end = failed || stop_signal.load() != 0 || stop_requested;
     for (const slot& s : slots)
-      if (s.name == "logger" && s.st == slot::state::done) end = true;
+      if (s.id.info().ends_run && s.st == slot::state::done) end = true;
     if (end) {
       work.reset();
       io.stop();
@@ -320,10 +322,10 @@ int component_host::run() {
   if (p_->failed) return code(exit_status::failed);
   // A logger that wrote its outputs decides (a stop that came after it changes nothing).
   for (const slot& s : p_->slots)
-    if (s.name == "logger" && s.st == slot::state::done) return s.exit_code;
+    if (s.id.info().ends_run && s.st == slot::state::done) return s.exit_code;
   if (const int sig = p_->stop_signal.load()) return signalled(sig);
   for (const slot& s : p_->slots)
-    if (s.name == "logger") return code(exit_status::incomplete);
+    if (s.id.info().ends_run) return code(exit_status::incomplete);
   return code(exit_status::ok);
 }
 

@@ -59,7 +59,7 @@ private:
     if (k <= window_base(s, s.progress->last()) + protocol::progress_window) return true;
     if (k <= window_base(s, s.progress->recorded()) + protocol::progress_window) return true;
     // Beyond the window only while the logger is gone, at pace_without_logger x real time.
-    if (s.progress->since_news() < timeout_ && !s.ctx->peer_lost("logger")) return false;
+    if (s.progress->since_news() < timeout_ && !s.ctx->peer_lost(service_name(service_kind::logger))) return false;
     const auto now = steady_clock::now();
     if (now - s.paced_at >= paced_period_) {
       s.paced_at = now;
@@ -83,7 +83,7 @@ private:
   }
 
   steady_clock::duration timeout_, paced_period_;
-  std::optional<outage> logger_down_ = h_.env.outage_of("logger");
+  std::optional<outage> logger_down_ = h_.env.outage_of(service_name(service_kind::logger));
 };
 
 }  // namespace

@@ -62,7 +62,7 @@ private:
   std::optional<double> start(slot& s) {
     std::lock_guard lock(start_m_);  // (the logger may ask from a thread of its own)
     if (h_.start_epoch) return h_.start_epoch;
-    if (s.name == "leader" && !s.restart) {
+    if (s.id.kind == service_kind::leader && !s.restart) {
       h_.start_epoch = epoch_of(sys_clock::now() + protocol::realtime_start_delay);
       return h_.start_epoch;
     }

@@ -97,9 +97,4 @@ private:
   std::vector<service_entry> services_;
 };
 
-/// "plant-3" for (plant, 3).
-std::string service_name(const std::string& kind, int id);
-/// The kind ("plant") and id (3) of "plant-3"; id 0 for leader, topology, logger.
-std::pair<std::string, int> parse_service_name(const std::string& name);
-
 }  // namespace armada::svc

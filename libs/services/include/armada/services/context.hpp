@@ -45,11 +45,11 @@ struct service_options {
   double live_rate = 100;            ///< logger: live messages per client and channel [Hz of simulated time]; 0: all
 };
 
-/// Sender ids in sample headers.
-inline constexpr std::uint32_t leader_sender = 0;
-inline constexpr std::uint32_t topology_sender = 1000;
-inline constexpr std::uint32_t logger_sender = 1001;
-inline constexpr std::uint32_t orchestrator_sender = 1002;
+/// Sender ids in sample headers (the service-kind table's, armada/service_kind.hpp).
+inline constexpr std::uint32_t leader_sender = row(service_kind::leader).sender_id;
+inline constexpr std::uint32_t topology_sender = row(service_kind::topology).sender_id;
+inline constexpr std::uint32_t logger_sender = row(service_kind::logger).sender_id;
+using armada::orchestrator_sender;
 /// The sender id of a service by name ("plant-2" -> 2, "logger" -> logger_sender).
 std::uint32_t sender_of(const std::string& service);
 

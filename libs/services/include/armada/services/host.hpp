@@ -79,8 +79,9 @@ private:
 };
 
 /// The standalone host's `main` (armada-host and every armada-SERVICE executable): parses
-/// the shared service options (plus --services for armada-host), sets up logging, runs a
-/// component_host, maps exceptions to exit codes (2 bad input, 4 runtime error).
-int host_main(int argc, char** argv, const std::string& program);
+/// the shared service options (plus --services for armada-host, which is `kind` empty),
+/// sets up logging, runs a component_host, maps exceptions to exit codes
+/// (armada/exit_status.hpp).
+int host_main(int argc, char** argv, std::optional<service_kind> kind);
 
 }  // namespace armada::svc
