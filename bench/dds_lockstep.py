@@ -53,7 +53,7 @@ cpu_per_datagram_us = (ping_cpu + pong_cpu) / (2 * round_trips) * 1e6 if round_t
 
 # (a) in-process reference.
 out = os.path.join(work, "sim")
-subprocess.run([os.path.join(bindir, "armada"), "simulate", scenario, "--duration", str(duration), "--out", out],
+subprocess.run([os.path.join(bindir, "armada"), "simulate", "--force", scenario, "--duration", str(duration), "--out", out],
                check=True, capture_output=True)
 sim = json.load(open(os.path.join(out, "summary.json")))["run"]
 sim_step_us = sim["wall_seconds"] / steps * 1e6

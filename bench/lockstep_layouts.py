@@ -32,7 +32,7 @@ def step_us(out):
 
 def simulate(k):
     out = os.path.join(work, f"sim-{k}")
-    subprocess.run([armada, "simulate", scenario, "--duration", str(duration), "--out", out], check=True, capture_output=True)
+    subprocess.run([armada, "simulate", "--force", scenario, "--duration", str(duration), "--out", out], check=True, capture_output=True)
     return step_us(out)
 
 

@@ -63,7 +63,7 @@ print(f"  {'N':>4} {'in-process [us]':>16} {'one process [us]':>17} {'per follow
 per = {}
 for n in sizes:
     path = scenario(n, seed=n)
-    sim = step_us([armada, "simulate", path], os.path.join(work, f"sim-{n}"))
+    sim = step_us([armada, "simulate", "--force", path], os.path.join(work, f"sim-{n}"))
     one = step_us([armada, "run", path, "--mode", "lockstep", "--no-progress", "--no-report", "--processes", "single"],
                   os.path.join(work, f"run-{n}"))
     per[n] = one / n

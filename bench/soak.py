@@ -141,7 +141,7 @@ for layout in args.layouts.split(","):
             worst_process = (k / 1024 / 60, f"{layout} {name}")
     # The services' timing windows, from their events in run.mcap.
     csvdir = os.path.join(out, "csv")
-    e = subprocess.run([armada, "export", os.path.join(out, "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
+    e = subprocess.run([armada, "export", "--force", os.path.join(out, "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
     windows = []
     if e.returncode == 0 and os.path.exists(os.path.join(csvdir, "ServiceEvent.csv")):
         for row in csv.DictReader(open(os.path.join(csvdir, "ServiceEvent.csv"))):

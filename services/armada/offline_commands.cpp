@@ -7,6 +7,7 @@
 
 #include "armada/commands.hpp"
 #include "armada/error.hpp"
+#include "armada/out_dir.hpp"
 #include "armada/replay.hpp"
 #include "armada/services/catalog.hpp"
 #include "armada/services/orchestrator.hpp"
@@ -71,6 +72,7 @@ command add_simulate(CLI::App& app) {
   c->add_option("--duration", s->sim.duration, "Override time.duration [s]")->check(svc::finite_positive(" [s]"));
   s->seed_opt = c->add_option("--seed", s->seed, "Override the scenario's seed (changes the random initial values)")
                     ->check(svc::uint64_digits());
+  c->add_flag("--force", s->sim.force, force_help);
   return {c, [s] {
             if (*s->seed_opt) s->sim.seed = s->seed;
             return simulate_command(s->sim, std::cout);
@@ -110,6 +112,7 @@ command add_sweep(CLI::App& app) {
       ->check(CLI::IsMember({"neighbour", "plant", "observer", "all"}))
       ->capture_default_str();
   c->add_flag("--dds", s->dds, "Run each cell over DDS (armada run, lockstep), one after another");
+  c->add_flag("--force", s->sw.force, force_help);
   return {c, [s] {
             sweep_options& sw = s->sw;
             if (s->dds)
@@ -143,11 +146,16 @@ command add_mjcf(CLI::App& app) {
 }
 
 command add_export(CLI::App& app) {
-  auto s = std::make_shared<std::pair<std::string, std::string>>();  // recording, folder
+  struct state {
+    std::string recording, folder;
+    bool force = false;
+  };
+  auto s = std::make_shared<state>();
   auto* c = app.add_subcommand("export", "Write one tidy CSV per topic of a recording (run.mcap)");
-  c->add_option("recording", s->first, "The run's MCAP file")->required()->check(CLI::ExistingFile);
-  c->add_option("--csv", s->second, "Output folder for the CSV files")->required();
-  return {c, [s] { return export_command(s->first, s->second, std::cout); }};
+  c->add_option("recording", s->recording, "The run's MCAP file")->required()->check(CLI::ExistingFile);
+  c->add_option("--csv", s->folder, "Output folder for the CSV files")->required();
+  c->add_flag("--force", s->force, force_help);
+  return {c, [s] { return export_command(s->recording, s->folder, std::cout, s->force); }};
 }
 
 command add_catalog(CLI::App& app) {

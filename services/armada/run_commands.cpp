@@ -6,6 +6,7 @@
 
 #include "armada/commands.hpp"
 #include "armada/replay.hpp"
+#include "armada/out_dir.hpp"
 #include "armada/services/orchestrator.hpp"
 #include "armada/services/service_main.hpp"
 #include "cli.hpp"
@@ -39,7 +40,7 @@ void add_run_options(CLI::App& c, svc::run_command_options& r, bool across) {
        across ? "single | per-service (default: the host's processes in the manifest, else single)"
               : "single (default: every service in this process, fastest) | per-service (each its own process)")
       ->check(CLI::IsMember({"single", "per-service"}));
-  c.add_flag("--force", r.force, "Replace the outputs of an earlier run in --out (else a folder holding them is refused)");
+  c.add_flag("--force", r.force, force_help);
   c.add_flag("!--no-mcap", r.record, across ? "Do not record run.mcap" : "Do not record run.mcap (and so no report.html)");
   // --live and friends (docs/live.md).
   svc::add_live_options(c, r);

@@ -103,3 +103,7 @@ add_test(NAME e2e.exit_codes
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/exit_codes.py $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/exit_codes)
 set_tests_properties(e2e.exit_codes PROPERTIES LABELS e2e TIMEOUT 300)
+add_test(NAME e2e.force
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/force.py $<TARGET_FILE_DIR:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/force)
+set_tests_properties(e2e.force PROPERTIES LABELS e2e TIMEOUT 300)

@@ -129,7 +129,7 @@ def check_run(out, r, label):
         prev = rec.get("previous_files", [])
         check("run.before-restart-1.mcap" in prev and "trajectory.before-restart-1.csv" in prev,
               f"{label}: what the killed logger wrote is kept: {prev}")
-        e = subprocess.run([armada, "export", os.path.join(out, "run.before-restart-1.mcap"), "--csv", os.path.join(out, "before")],
+        e = subprocess.run([armada, "export", "--force", os.path.join(out, "run.before-restart-1.mcap"), "--csv", os.path.join(out, "before")],
                            capture_output=True, text=True, timeout=120)
         check(e.returncode == 0, f"{label}: armada export reads the killed logger's run.before-restart-1.mcap ({e.stderr.strip()[-200:]})")
         before = read(os.path.join(out, "trajectory.before-restart-1.csv")).splitlines()

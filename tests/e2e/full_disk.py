@@ -37,7 +37,7 @@ for layout in ("single", "per-service"):
               f"{layout}: the terminal names the file and the OS error")
         check("FAILED" in r.stdout, f"{layout}: the last line says FAILED")
         check(not os.path.exists(os.path.join(out, "report.html")), f"{layout}: no empty report.html is left")
-        e = subprocess.run([armada, "export", os.path.join(out, "run.mcap"), "--csv", os.path.join(work, f"csv-{layout}")],
+        e = subprocess.run([armada, "export", "--force", os.path.join(out, "run.mcap"), "--csv", os.path.join(work, f"csv-{layout}")],
                            capture_output=True, text=True, timeout=120)
         m = re.search(r"exported (\d+) messages", e.stdout)
         check(e.returncode == 0 and m and int(m.group(1)) > 0, f"{layout}: the truncated run.mcap reads ({e.stdout.strip()[-120:]})")

@@ -78,7 +78,7 @@ check(r.returncode == 2 and "--follower" in r.stderr, "mjcf refuses a follower t
 runs, facts = {}, {}
 for name, path in (("mujoco", mujoco), ("builtin", known), ("payload", payload), ("recommended", recommended)):
     out = os.path.join(work, "simulate-" + name)
-    r = run("simulate", path, "--out", out, "--duration", "2")
+    r = run("simulate", "--force", path, "--out", out, "--duration", "2")
     check(r.returncode == 0, f"simulate {name} exits 0: " + r.stderr.strip())
     summary = json.load(open(os.path.join(out, "summary.json")))
     check(all(f["diverged"] is False for f in summary["followers"]), f"simulate {name}: nothing diverged")
@@ -87,7 +87,7 @@ for name, path in (("mujoco", mujoco), ("builtin", known), ("payload", payload),
 check(len(runs["mujoco"]) == facts["mujoco"].rows and len(runs["builtin"]) == facts["builtin"].rows,
       f"simulate: {facts['mujoco'].followers} x {facts['mujoco'].samples} rows each")
 again = os.path.join(work, "simulate-payload-again")
-r = run("simulate", payload, "--out", again, "--duration", "2")
+r = run("simulate", "--force", payload, "--out", again, "--duration", "2")
 same = open(os.path.join(again, "trajectory.csv"), "rb").read() == open(os.path.join(work, "simulate-payload", "trajectory.csv"), "rb").read()
 check(r.returncode == 0 and same, "simulate: a second process writes the same trajectory.csv bytes (MuJoCo is deterministic)")
 d = max_q_difference(runs["mujoco"], runs["builtin"], {1, 2, 3, 4})
@@ -97,7 +97,7 @@ check(d1 > 1e-3, f"simulate: the payload moves follower 1 differently (max |dq| 
 
 # sweep with MuJoCo plants (in-process cells).
 sweep_out = os.path.join(work, "sweep")
-r = run("sweep", payload, "--delay", "0,0.01", "--loss", "0", "--out", sweep_out, "--duration", "1", "--jobs", "2")
+r = run("sweep", "--force", payload, "--delay", "0,0.01", "--loss", "0", "--out", sweep_out, "--duration", "1", "--jobs", "2")
 check(r.returncode == 0, "sweep with MuJoCo plants exits 0: " + r.stderr.strip())
 with open(os.path.join(sweep_out, "sweep.csv")) as fh:
     rows = list(csv.DictReader(fh))

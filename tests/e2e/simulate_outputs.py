@@ -47,7 +47,7 @@ for name, graph in (("13-no-spanning-tree.yaml", "graph"), ("39-change-without-s
 
 # simulate the paper example.
 out = os.path.join(work, "paper")
-r = run("simulate", paper, "--out", out)
+r = run("simulate", "--force", paper, "--out", out)
 check(r.returncode == 0, "simulate exits 0: " + r.stderr.strip())
 summary = json.load(open(os.path.join(out, "summary.json")))
 facts = run_facts(summary)
@@ -88,14 +88,14 @@ text = re.sub(r"^seed: \d+", "seed: 999", text, flags=re.M)
 replay_yaml = os.path.join(work, "replay.yaml")
 open(replay_yaml, "w").write(text)
 out2 = os.path.join(work, "replay")
-r2 = run("simulate", replay_yaml, "--out", out2)
+r2 = run("simulate", "--force", replay_yaml, "--out", out2)
 check(r2.returncode == 0, "replay from summary.json runs: " + r2.stderr.strip())
 check(open(os.path.join(out2, "trajectory.csv")).read() == open(os.path.join(out, "trajectory.csv")).read(),
       "replaying summary.json's initial values gives a byte-identical trajectory.csv")
 
 # Known parameters: every follower below 1e-3 within 15 s.
 out3 = os.path.join(work, "known")
-r3 = run("simulate", known, "--out", out3)
+r3 = run("simulate", "--force", known, "--out", out3)
 check(r3.returncode == 0, "known-parameters run")
 s3 = json.load(open(os.path.join(out3, "summary.json")))
 for f in s3["followers"]:
@@ -105,7 +105,7 @@ for f in s3["followers"]:
 # Bad input: a clear error naming the file, exit code 2, nothing half-written.
 bad = os.path.join(src, "tests/scenarios/bad/03-negative-step.yaml")
 out4 = os.path.join(work, "bad")
-r4 = run("simulate", bad, "--out", out4)
+r4 = run("simulate", "--force", bad, "--out", out4)
 check(r4.returncode == 2, "a bad scenario exits 2")
 check(bad in r4.stderr and "time.step: must be > 0" in r4.stderr, "the error names the file and the field")
 check(not os.path.exists(os.path.join(out4, "summary.json")), "no output for a bad scenario")
@@ -126,7 +126,7 @@ for name in sorted(os.listdir(bad_dir)):
     path = os.path.join(bad_dir, name)
     outd = os.path.join(work, "refused", name)
     rv = run("validate", path)
-    rs = run("simulate", path, "--out", outd)
+    rs = run("simulate", "--force", path, "--out", outd)
     same = rv.returncode == 2 and rs.returncode == 2 and rv.stderr == rs.stderr and rv.stderr.startswith("armada: error: " + path + ":")
     check(same, f"{name}: validate and simulate refuse it alike (exit {rv.returncode}/{rs.returncode}): {rv.stderr.strip()[:120]}")
     check(not os.path.exists(outd) or not os.listdir(outd), f"{name}: a refused simulate leaves no output")
@@ -134,7 +134,7 @@ for name in sorted(os.listdir(bad_dir)):
 # A diverged run: exit 5 (divergence is a result, but the rows after it are not a solution),
 # said on the terminal and in summary.json (run.diverged), and no number that was not measured.
 out5 = os.path.join(work, "diverged")
-r5 = run("simulate", paper, "--out", out5, "--seed", "1", "--duration", "4")
+r5 = run("simulate", "--force", paper, "--out", out5, "--seed", "1", "--duration", "4")
 check(r5.returncode == 5, f"a diverging run exits 5 (got {r5.returncode})")
 check("DIVERGED: follower 2 at t = 0.312 s" in r5.stdout, "the terminal names the diverged followers and times: " + r5.stdout[-300:])
 s5 = json.load(open(os.path.join(out5, "summary.json")))
@@ -157,7 +157,7 @@ assert "1e200" in text0
 first_step = os.path.join(work, "diverge-at-0.yaml")
 open(first_step, "w").write(text0)
 out6 = os.path.join(work, "diverged0")
-r6 = run("simulate", first_step, "--out", out6)
+r6 = run("simulate", "--force", first_step, "--out", out6)
 check(r6.returncode == 5 and "DIVERGED: follower 1 at t = 0 s" in r6.stdout, "diverged at t = 0 is reported: " + r6.stdout.strip()[-200:])
 s6 = json.load(open(os.path.join(out6, "summary.json")))
 for f in s6["followers"]:

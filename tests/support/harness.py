@@ -110,7 +110,7 @@ def simulate(armada, scenario, out, duration=None):
     """`armada simulate SCENARIO --out OUT [--duration S]`; dies if it fails. Returns
     trajectory.csv's text (the reference every DDS run is compared with)."""
     extra = [] if duration is None else ["--duration", duration]
-    r = run(armada, "simulate", scenario, *extra, "--out", out)
+    r = run(armada, "simulate", "--force", scenario, *extra, "--out", out)
     if r.returncode != 0:
         die(f"armada simulate {scenario} exits {r.returncode}: {r.stderr.strip()[-500:]}")
     return read(os.path.join(out, "trajectory.csv"))

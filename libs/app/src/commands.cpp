@@ -11,6 +11,7 @@
 #include "armada/error.hpp"
 #include "armada/exit_status.hpp"
 #include "armada/graph.hpp"
+#include "armada/out_dir.hpp"
 #include "armada/recorder.hpp"
 #include "armada/scenario.hpp"
 #include "armada/simulator.hpp"
@@ -143,7 +144,7 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
   scenario sc = load_scenario(o.scenario_path, o.seed);
   if (o.duration != 0.0) override_duration(sc, o.duration);  // 0: not given (the CLI refuses nan and <= 0)
   simulator sim(sc.sim);  // refuses what validate refuses, before any output exists
-  std::filesystem::create_directories(o.out_dir);
+  prepare_out_dir(o.out_dir, o.force, [](const std::string& name) { return name == "summary.json" || name == "trajectory.csv"; });
   const auto dir = std::filesystem::path(o.out_dir);
   run_recorder rec(sc, (dir / "trajectory.csv").string());
   estimate_tee tee(rec, sim_time::at_step(sim.steps(), sc.sim.step));

@@ -12,6 +12,7 @@
 #include "armada/commands.hpp"
 #include "armada/error.hpp"
 #include "armada/exit_status.hpp"
+#include "armada/out_dir.hpp"
 #include "armada/recorder.hpp"
 #include "armada/report/report.hpp"
 #include "armada/scenario.hpp"
@@ -270,6 +271,7 @@ const char* to_string(sweep_links l) {
 
 int sweep_command(const sweep_options& o, std::ostream& out) {
   const scenario base = sweep_base(o);
+  prepare_out_dir(o.out_dir, o.force, [](const std::string& name) { return name == "sweep.csv" || name == "sweep.html" || name == "cells"; });
   std::vector<cell_result> cells;
   for (double d : o.delays)
     for (double l : o.losses) cells.push_back({d, l, {}, {}, 0, 0});
@@ -312,7 +314,6 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
   if (failure) std::rethrow_exception(failure);
 
   const std::filesystem::path dir(o.out_dir);
-  std::filesystem::create_directories(dir);
   write_sweep_csv(dir, o, cells, base.sim.followers.size());
   write_sweep_html(dir, o, base, cells, base.sim.followers.size());
   out << "wrote " << (dir / "sweep.csv").string() << " and " << (dir / "sweep.html").string() << "\n";

@@ -1,5 +1,7 @@
 #include "armada/replay.hpp"
 
+#include "armada/out_dir.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -329,9 +331,17 @@ std::string file_name_of(const std::string& topic) {
 
 }  // namespace
 
-int export_command(const std::string& mcap_path, const std::string& csv_dir, std::ostream& out) {
+int export_command(const std::string& mcap_path, const std::string& csv_dir, std::ostream& out, bool force) {
   decoding_reader r(mcap_path);
-  std::filesystem::create_directories(csv_dir);
+  // The CSV files of an earlier export (one per topic, each starting with the header
+  // "log_time_ns,publish_time_ns,") are its outputs; any other file is left alone.
+  prepare_out_dir(csv_dir, force, [&csv_dir](const std::string& name) {
+    if (name.size() <= 4 || !name.ends_with(".csv")) return false;
+    std::ifstream f(std::filesystem::path(csv_dir) / name);
+    std::string head;
+    std::getline(f, head);
+    return head.rfind("log_time_ns,publish_time_ns,", 0) == 0;
+  }, "--csv");
   std::map<std::string, csv_topic> topics;
   csv_row row;
   const auto res = r.visit([&](const record::message_view& m, const auto& sample) {

@@ -40,7 +40,7 @@ injected = {"not_finite": (s.run_id, 1, 1_000_000), "wrong_dimension": (s.run_id
             "step_backwards": (s.run_id, 1, 0)}
 counts = {a["service"]: a["rejected"] for a in summary["services"]}
 csvdir = os.path.join(work, "bad-csv")
-e = subprocess.run([armada, "export", os.path.join(s.dir, "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
+e = subprocess.run([armada, "export", "--force", os.path.join(s.dir, "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
 check(e.returncode == 0, "armada export reads the run: " + e.stderr[-300:])
 events = list(csv.DictReader(open(os.path.join(csvdir, "ServiceEvent.csv")))) if e.returncode == 0 else []
 pattern = re.compile(r"rejected joint sample from sender (\d+) \(step (\d+), run (\d+)\): (\w+) \(count (\d+)\)")

@@ -43,7 +43,7 @@ def run_armada(out, *extra, timeout=300, scenario=paper):
 
 def export_csv(mcap, out):
     """`armada export MCAP --csv OUT`: one CSV per topic."""
-    return subprocess.run([armada, "export", mcap, "--csv", out], capture_output=True, text=True)
+    return subprocess.run([armada, "export", "--force", mcap, "--csv", out], capture_output=True, text=True)
 
 
 def catalog_services(scenario=paper):

@@ -17,7 +17,7 @@ check(r.returncode == 5, f"armada run exits 5 when a follower diverged (got {r.r
 check("DIVERGED: follower 2 at t = 0.312 s" in r.stdout and "completed, a follower DIVERGED" in r.stdout,
       "the terminal names the diverged followers: " + r.stdout[-400:])
 sim = os.path.join(work, "diverged-sim")
-rs = harness.run(armada, "simulate", paper, "--seed", "1", "--duration", "4", "--out", sim)
+rs = harness.run(armada, "simulate", "--force", paper, "--seed", "1", "--duration", "4", "--out", sim)
 check(rs.returncode == 5, f"simulate exits 5 too (got {rs.returncode})")
 check(open(os.path.join(out, "trajectory.csv")).read() == open(os.path.join(sim, "trajectory.csv")).read(),
       "the diverging run's trajectory.csv is byte-identical to simulate")

@@ -44,7 +44,7 @@ check(all(l["max_delay_steps"] == delay_steps and l["mean_delay_steps"] == delay
 check(all(l["dropped"] == 0 for l in sa["links"] if l["link"].startswith("leader")), "leader links untouched")
 # Every drop and delay is recorded next to the data: the LinkFaultLog topic of run.mcap.
 csvdir = os.path.join(work, "a-csv")
-e = subprocess.run([armada, "export", os.path.join(outs[0], "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
+e = subprocess.run([armada, "export", "--force", os.path.join(outs[0], "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
 check(e.returncode == 0, "armada export reads the lossy run: " + e.stderr[-300:])
 fates = {}
 for row in csv.DictReader(open(os.path.join(csvdir, "LinkFaultLog.csv"))):

@@ -20,7 +20,7 @@ check(r.returncode == 0, "observer run exits 0: " + r.stderr[-500:])
 ref = simulate(4, os.path.join(work, "obs-sim"), scenario=sc)
 check(open(os.path.join(out, "trajectory.csv")).read() == ref, "observer lockstep trajectory.csv is byte-identical to simulate")
 csvdir = os.path.join(work, "obs-csv")
-e = subprocess.run([armada, "export", os.path.join(out, "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
+e = subprocess.run([armada, "export", "--force", os.path.join(out, "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
 check(e.returncode == 0, "export of the observer run: " + e.stderr[-300:])
 got = {}
 for row in csv.DictReader(open(os.path.join(csvdir, "ServiceEvent.csv"))):

@@ -18,7 +18,7 @@ cells, followers = len(delays) * len(losses), scenario_followers(armada, paper)
 outs = {}
 for name, extra in (("dds", ["--dds"]), ("inproc", [])):
     outs[name] = os.path.join(work, "sweep-" + name)
-    r = subprocess.run([armada, "sweep", paper, *grid, "--out", outs[name], *extra], capture_output=True, text=True, timeout=600)
+    r = subprocess.run([armada, "sweep", "--force", paper, *grid, "--out", outs[name], *extra], capture_output=True, text=True, timeout=600)
     check(r.returncode == 0, f"armada sweep {' '.join(extra)} exits 0: " + r.stderr[-300:])
 a, b = (open(os.path.join(outs[n], "sweep.csv")).read() for n in ("dds", "inproc"))
 check(a == b and a.count("\n") == 1 + cells * followers,
@@ -35,7 +35,7 @@ check(all(os.path.exists(os.path.join(outs["dds"], "cells", f"delay-{d}-loss-{l}
 plant = {}
 for name, extra in (("dds", ["--dds"]), ("inproc", [])):
     plant[name] = os.path.join(work, "sweep-plant-" + name)
-    r = subprocess.run([armada, "sweep", paper, *grid, "--links", "plant", "--out", plant[name], *extra], capture_output=True, text=True,
+    r = subprocess.run([armada, "sweep", "--force", paper, *grid, "--links", "plant", "--out", plant[name], *extra], capture_output=True, text=True,
                        timeout=600)
     check(r.returncode == 0, f"armada sweep --links plant {' '.join(extra)} exits 0: " + r.stderr[-300:])
 a, b = (open(os.path.join(plant[n], "sweep.csv")).read() for n in ("dds", "inproc"))

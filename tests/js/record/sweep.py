@@ -23,7 +23,7 @@ shutil.rmtree(out_dir, ignore_errors=True)
 scenario = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
 delays, losses = ["0", "0.01", "0.05", "0.1"], ["0", "0.1", "0.3", "0.5"]
 n_cells, n_followers = len(delays) * len(losses), scenario_followers(os.path.join(bindir, "armada"), scenario)
-r = subprocess.run([os.path.join(bindir, "armada"), "sweep", scenario, "--delay", ",".join(delays), "--loss", ",".join(losses),
+r = subprocess.run([os.path.join(bindir, "armada"), "sweep", "--force", scenario, "--delay", ",".join(delays), "--loss", ",".join(losses),
                     "--out", out_dir, "--jobs", "2", "--duration", "5"], capture_output=True, text=True, timeout=600)
 check(r.returncode == 0, "armada sweep exits 0: " + tail(r.stderr))
 rows = list(csv.DictReader(open(os.path.join(out_dir, "sweep.csv"))))

@@ -18,6 +18,7 @@ struct simulate_options {
   std::string out_dir;
   double duration = 0.0;  ///< > 0 overrides time.duration [s]
   std::optional<std::uint64_t> seed;  ///< overrides the scenario's seed (random draws change)
+  bool force = false;                 ///< replace summary.json and trajectory.csv of an earlier run in out_dir
 };
 
 /// `armada simulate SCENARIO --out DIR`: runs in-process and writes DIR/summary.json and
@@ -54,6 +55,7 @@ struct sweep_options {
   std::string out_dir;
   int jobs = 1;
   double duration = 0.0;  ///< > 0 overrides time.duration [s]
+  bool force = false;     ///< replace sweep.csv, sweep.html and cells/ of an earlier sweep in out_dir
   /// Over DDS (`--dds`): runs one cell's scenario file as `armada run` does (lockstep),
   /// writing summary.json into the given folder; returns the exit code. Cells
   /// then run one after another, each in DIR/cells/<cell>/.

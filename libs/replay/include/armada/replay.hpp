@@ -9,7 +9,7 @@ namespace armada {
 /// message: log_time_ns, publish_time_ns, the sample header, then every field (vectors
 /// as name_1..name_n). Reads files that end early (a killed logger) up to their last
 /// complete chunk and says so. Returns the process exit code.
-int export_command(const std::string& mcap_path, const std::string& csv_dir, std::ostream& out);
+int export_command(const std::string& mcap_path, const std::string& csv_dir, std::ostream& out, bool force = false);
 
 /// `armada report RUN.mcap -o report.html`: one self-contained HTML file with the paper's
 /// figures (positions and velocities against the leader's, paths in the plane, error

@@ -1,4 +1,5 @@
 #include "armada/services/orchestrator.hpp"
+#include "armada/out_dir.hpp"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -63,30 +64,10 @@ std::string write_config(const std::string& xml, const std::string& out_dir) {
 }
 
 void prepare_out_dir(const std::string& out_dir, bool force) {
-  const fs::path dir(out_dir);
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw input_error("--out " + out_dir + ": cannot create the folder: " + ec.message());
-  std::vector<fs::path> earlier;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    const std::string name = e.path().filename().string();
-    const bool ours = name == "summary.json" || name == "trajectory.csv" || name == "run.mcap" || name == "report.html" ||
-                      name == "logs" || name == "cyclonedds.xml" || name.find(".before-restart-") != std::string::npos;
-    if (ours) earlier.push_back(e.path());
-  }
-  if (ec) throw input_error("--out " + out_dir + ": cannot list the folder: " + ec.message());
-  if (earlier.empty()) return;
-  std::sort(earlier.begin(), earlier.end());
-  if (!force) {
-    std::string names;
-    for (const auto& p : earlier) names += (names.empty() ? "" : ", ") + p.filename().string();
-    throw input_error("--out " + out_dir + " holds the outputs of an earlier run (" + names +
-                      "): choose another folder, or pass --force to replace them");
-  }
-  for (const auto& p : earlier) {
-    fs::remove_all(p, ec);
-    if (ec) throw input_error("--force: cannot remove " + p.string() + ": " + ec.message());
-  }
+  armada::prepare_out_dir(out_dir, force, [](const std::string& name) {
+    return name == "summary.json" || name == "trajectory.csv" || name == "run.mcap" || name == "report.html" || name == "logs" ||
+           name == "cyclonedds.xml" || name.find(".before-restart-") != std::string::npos;
+  });
 }
 
 process_layout layout_for(const run_command_options& o, const scenario& sc, process_layout wanted, std::ostream& out) {
