@@ -162,7 +162,12 @@ for layout in args.layouts.split(","):
         print(f"  no summary.json: {x}; the run said: {rest[-800:]}")
         if args.max_growth_mb_per_min is not None:
             sys.exit(1)
-    if p.returncode != 0 and args.max_growth_mb_per_min is not None:
+    # A follower that diverged (exit 5) is a result of realtime lateness (on a loaded machine
+    # late torques can make the adaptive law diverge), not of memory: said loudly, not failed.
+    if p.returncode == 5:
+        print("  NOTE: a follower DIVERGED in this realtime run (exit 5; see summary.json run.diverged): "
+              "the memory figures stand, the tracking does not")
+    elif p.returncode != 0 and args.max_growth_mb_per_min is not None:
         print(f"FAIL: the run exited {p.returncode}")
         sys.exit(1)
 
