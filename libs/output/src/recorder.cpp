@@ -1,5 +1,8 @@
 #include "armada/recorder.hpp"
 
+#include <cerrno>
+#include <cstring>
+
 #include <nlohmann/json.hpp>
 
 #include <charconv>
@@ -62,10 +65,12 @@ void trajectory_csv::row(sim_time t, int follower, const Eigen::Vector2d& x, con
 }
 
 void trajectory_csv::flush() {
+  // The OS's reason (a full disk: "No space left on device") goes with the file's name.
+  errno = 0;
   if (!buf_.empty() && std::fwrite(buf_.data(), 1, buf_.size(), f_) != buf_.size())
-    throw std::runtime_error(path_ + ": write failed");
+    throw std::runtime_error(path_ + ": write failed: " + (errno != 0 ? std::strerror(errno) : "short write"));
   buf_.clear();
-  if (std::fflush(f_) != 0) throw std::runtime_error(path_ + ": write failed");
+  if (std::fflush(f_) != 0) throw std::runtime_error(path_ + ": write failed: " + std::strerror(errno));
 }
 
 run_recorder::run_recorder(const scenario& sc, const std::string& csv_path)
@@ -272,10 +277,12 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
                                {"services_unreported", x.services_unreported}};
   }
   if (run.live) doc["live"] = nlohmann::json::parse(*run.live);
+  errno = 0;
   std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot open for writing");
+  if (!out) throw std::runtime_error(path + ": cannot open for writing: " + std::strerror(errno));
   out << doc.dump(2) << '\n';
-  if (!out) throw std::runtime_error(path + ": write failed");
+  out.flush();
+  if (!out) throw std::runtime_error(path + ": write failed: " + (errno != 0 ? std::strerror(errno) : "stream error"));
 }
 
 }  // namespace armada
