@@ -87,25 +87,29 @@ def without_raw_strings(lines):
     return out
 
 
-def check_sources(src):
-    problems = []
-    for top in ("libs", "services"):
+def source_files(src, tops):
+    """(path, path relative to src) of every C++ source under the folders `tops` of src."""
+    for top in tops:
         for root, _, files in os.walk(os.path.join(src, top)):
             for f in sorted(files):
-                if not f.endswith(SOURCE_EXT):
-                    continue
-                path = os.path.join(root, f)
-                rel = os.path.relpath(path, src)
-                lines = open(path, encoding="utf-8").read().split("\n")
-                if len(lines) - 1 > MAX_FILE_LINES:
-                    problems.append(f"{rel}:1: {len(lines) - 1} lines, at most {MAX_FILE_LINES}")
-                code = without_raw_strings(lines)
-                for indent in (0, 2):
-                    for at, a, b in functions(code, indent):
-                        length = b - a + 1
-                        if length > MAX_FUNCTION_LINES:
-                            problems.append(f"{rel}:{at}: a function of {length} lines, at most {MAX_FUNCTION_LINES}: "
-                                            f"{lines[at - 1].strip()[:80]}")
+                if f.endswith(SOURCE_EXT):
+                    path = os.path.join(root, f)
+                    yield path, os.path.relpath(path, src)
+
+
+def check_sources(src):
+    problems = []
+    for path, rel in source_files(src, ("libs", "services")):
+        lines = open(path, encoding="utf-8").read().split("\n")
+        if len(lines) - 1 > MAX_FILE_LINES:
+            problems.append(f"{rel}:1: {len(lines) - 1} lines, at most {MAX_FILE_LINES}")
+        code = without_raw_strings(lines)
+        for indent in (0, 2):
+            for at, a, b in functions(code, indent):
+                length = b - a + 1
+                if length > MAX_FUNCTION_LINES:
+                    problems.append(f"{rel}:{at}: a function of {length} lines, at most {MAX_FUNCTION_LINES}: "
+                                    f"{lines[at - 1].strip()[:80]}")
     return problems
 
 
@@ -117,17 +121,11 @@ VOCABULARY = re.compile(r'(allow_keys|as_choice|IsMember|has|optional)\(|\["(lea
 
 def check_names(src):
     problems = []
-    for top in SERVICE_AWARE:
-        for root, _, files in os.walk(os.path.join(src, top)):
-            for f in sorted(files):
-                if not f.endswith(SOURCE_EXT):
-                    continue
-                path = os.path.join(root, f)
-                rel = os.path.relpath(path, src)
-                for n, line in enumerate(open(path, encoding="utf-8"), 1):
-                    code = line.split("//")[0]
-                    if NAME_LITERAL.search(code) and not VOCABULARY.search(code):
-                        problems.append(f"{rel}:{n}: a service name written as a literal (use service_kind / service_id): {line.strip()[:90]}")
+    for path, rel in source_files(src, SERVICE_AWARE):
+        for n, line in enumerate(open(path, encoding="utf-8"), 1):
+            code = line.split("//")[0]
+            if NAME_LITERAL.search(code) and not VOCABULARY.search(code):
+                problems.append(f"{rel}:{n}: a service name written as a literal (use service_kind / service_id): {line.strip()[:90]}")
     return problems
 
 

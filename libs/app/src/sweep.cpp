@@ -3,6 +3,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <mutex>
 #include <ostream>
@@ -218,34 +219,29 @@ void write_sweep_html(const std::filesystem::path& dir, const sweep_options& o, 
                                                                                                 : "every link")
        << " delayed and lossy (Bernoulli), " << (o.dds_run ? "over DDS (lockstep)" : "in-process") << ", "
        << cells.size() << " runs. Cell: RMS |e| over the last 10 s [m] (green 1 mm … red 10 m); grey ✕: diverged.</p>";
-  for (std::size_t i = 0; i < N; ++i) {
-    html << "<table><caption>follower " << i + 1 << "</caption><tr><th>delay [s] \\ loss</th>";
+  // One table per follower, then one of the diverged followers: a row per delay, a column per
+  // loss, `cell(c)` writes the cell of cells[c].
+  auto grid = [&](const std::string& caption, const std::function<void(const cell_result&)>& cell) {
+    html << "<table><caption>" << caption << "</caption><tr><th>delay [s] \\ loss</th>";
     for (double l : o.losses) html << "<th>" << num(l) << "</th>";
     html << "</tr>";
     std::size_t c = 0;
     for (double d : o.delays) {
       html << "<tr><th>" << num(d) << "</th>";
-      for (std::size_t li = 0; li < o.losses.size(); ++li, ++c) {
-        const auto& r = cells[c].rms[i];
-        html << "<td style=\"background:" << cell_colour(r) << "\">" << (r ? num(*r) : std::string("✕")) << "</td>";
-      }
+      for (std::size_t li = 0; li < o.losses.size(); ++li, ++c) cell(cells[c]);
       html << "</tr>";
     }
+  };
+  for (std::size_t i = 0; i < N; ++i) {
+    grid("follower " + std::to_string(i + 1), [&](const cell_result& r) {
+      html << "<td style=\"background:" << cell_colour(r.rms[i]) << "\">" << (r.rms[i] ? num(*r.rms[i]) : std::string("✕")) << "</td>";
+    });
     html << "</table>";
   }
-  html << "<table><caption>diverged followers</caption><tr><th>delay [s] \\ loss</th>";
-  for (double l : o.losses) html << "<th>" << num(l) << "</th>";
-  html << "</tr>";
-  std::size_t c = 0;
-  for (double d : o.delays) {
-    html << "<tr><th>" << num(d) << "</th>";
-    for (std::size_t li = 0; li < o.losses.size(); ++li, ++c) {
-      const auto k = static_cast<std::size_t>(std::count(cells[c].diverged.begin(), cells[c].diverged.end(), true));
-      html << "<td style=\"background:" << (k == 0 ? "#2e7d32" : k == N ? "#b71c1c" : "#ef6c00") << "\">" << k << "/" << N
-           << "</td>";
-    }
-    html << "</tr>";
-  }
+  grid("diverged followers", [&](const cell_result& r) {
+    const auto k = static_cast<std::size_t>(std::count(r.diverged.begin(), r.diverged.end(), true));
+    html << "<td style=\"background:" << (k == 0 ? "#2e7d32" : k == N ? "#b71c1c" : "#ef6c00") << "\">" << k << "/" << N << "</td>";
+  });
   html << "</table></body></html>\n";
 }
 
