@@ -26,7 +26,7 @@ std::map<std::string, double>& results() {
 const sim_duration kStep = sim_duration::from_ns(1'000'000), kSub = sim_duration::from_ns(100'000);
 
 scenario example41(plant_engine_kind engine) {
-  scenario sc = load_scenario(std::string(ARMADA_SOURCE_DIR) + "/deploy/scenarios/paper-example-4.1.yaml");
+  scenario sc = load_scenario(std::string(ARMADA_SOURCE_DIR) + "/deploy/scenarios/paper-example-4.1.yaml", std::nullopt, armada::plant_engines());
   for (follower_setup& f : sc.sim.followers) f.plant.engine = engine;
   sc.sim.make_plant = make_plant;
   return sc;

@@ -12,7 +12,8 @@ add_library(armada_core STATIC
   src/nodes.cpp
   src/simulator.cpp
   src/statistics.cpp
-  src/service_kind.cpp)
+  src/service_kind.cpp
+  src/plant_registry.cpp)
 target_include_directories(armada_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(armada_core PUBLIC Eigen3::Eigen PRIVATE armada_warnings)
 set_target_properties(armada_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

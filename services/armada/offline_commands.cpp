@@ -5,6 +5,7 @@
 #include <memory>
 #include <sstream>
 
+#include "armada/plants.hpp"
 #include "armada/commands.hpp"
 #include "armada/error.hpp"
 #include "armada/out_dir.hpp"
@@ -171,7 +172,7 @@ command add_catalog(CLI::App& app) {
   c->add_flag("--json", s->json, "JSON (services with inputs and outputs, topics with writers and readers)");
   return {c, [s] {
             if (s->scenario.empty() == (s->followers == 0)) throw input_error("catalog: give a scenario file or --followers N (one of them)");
-            const svc::catalog cat = s->scenario.empty() ? svc::catalog::superset(s->followers) : svc::catalog(load_scenario(s->scenario));
+            const svc::catalog cat = s->scenario.empty() ? svc::catalog::superset(s->followers) : svc::catalog(load_scenario(s->scenario, std::nullopt, plant_engines()));
             std::cout << (s->json ? cat.json() + "\n" : cat.markdown());
             return code(exit_status::ok);
           }};

@@ -35,7 +35,7 @@ struct named_arm {
 /// 4, 6 under a gravity vector with both components (so its mapping to MuJoCo is checked).
 std::vector<named_arm> test_arms() {
   std::vector<named_arm> out;
-  const scenario sc = load_scenario(kSource + "/deploy/scenarios/paper-example-4.1.yaml");
+  const scenario sc = load_scenario(kSource + "/deploy/scenarios/paper-example-4.1.yaml", std::nullopt, plant_engines());
   for (const follower_setup& f : sc.sim.followers) out.push_back({"paper arm " + std::to_string(f.id), f.arm, sc.sim.gravity});
   rng r(1414);
   for (int n : {2, 4, 6}) out.push_back({"random arm n=" + std::to_string(n), test::random_arm(r, n), {2.5, -9.1}});
@@ -256,7 +256,7 @@ TEST(MuJoCo, GeneratedModelIsTheArm) {
 }
 
 TEST(MuJoCo, PayloadModelIsAcceptedAndHeavier) {
-  const scenario sc = load_scenario(kSource + "/deploy/scenarios/mujoco-payload.yaml");
+  const scenario sc = load_scenario(kSource + "/deploy/scenarios/mujoco-payload.yaml", std::nullopt, plant_engines());
   const follower_setup& f = sc.sim.followers[0];
   ASSERT_EQ(f.plant.engine, plant_engine_kind::mujoco);
   ASSERT_NE(f.plant.model.find("deploy/models/"), std::string::npos) << f.plant.model;
@@ -271,7 +271,7 @@ TEST(MuJoCo, PayloadModelIsAcceptedAndHeavier) {
 }
 
 TEST(MuJoCo, SimulatorNeedsAFactoryForMujocoPlants) {
-  scenario sc = load_scenario(kSource + "/deploy/scenarios/paper-example-4.1-mujoco.yaml");
+  scenario sc = load_scenario(kSource + "/deploy/scenarios/paper-example-4.1-mujoco.yaml", std::nullopt, plant_engines());
   // The parser sets every engine's factory; a configuration built without it says so.
   ASSERT_TRUE(static_cast<bool>(sc.sim.make_plant));
   EXPECT_EQ(error_of([&] { simulator sim(sc.sim); }), "(no error)");
@@ -298,7 +298,7 @@ struct last_above final : step_observer {
 };
 
 TEST(MuJoCo, KnownParametersScenarioTracksWithin15Seconds) {
-  scenario sc = load_scenario(kSource + "/deploy/scenarios/paper-example-4.1-mujoco.yaml");
+  scenario sc = load_scenario(kSource + "/deploy/scenarios/paper-example-4.1-mujoco.yaml", std::nullopt, plant_engines());
   for (const follower_setup& f : sc.sim.followers) {
     ASSERT_EQ(f.plant.engine, plant_engine_kind::mujoco);
     ASSERT_EQ(f.plant.integrator, plant_integrator::rk4);

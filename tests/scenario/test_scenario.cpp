@@ -12,6 +12,7 @@
 
 #include "armada/error.hpp"
 #include "armada/limits.hpp"
+#include "armada/plants.hpp"
 #include "armada/scenario.hpp"
 
 #ifndef ARMADA_SOURCE_DIR
@@ -243,6 +244,36 @@ TEST(Scenario, OverrideDurationNamesTheOption) {
   }
 }
 
+// The parser knows no engine itself: it is given the engines' rules. Without MuJoCo's
+// (the default, libs/core's builtin only) a MuJoCo scenario is refused by name, at the key.
+TEST(Scenario, AnEngineTheProgramLacksIsRefusedByName) {
+  const std::string path = (kSource / "deploy/scenarios/paper-example-4.1-mujoco.yaml").string();
+  try {
+    load_scenario(path);
+    FAIL() << "a MuJoCo scenario was accepted without the MuJoCo engine";
+  } catch (const scenario_error& e) {
+    EXPECT_NE(std::string(e.what()).find("plant.engine: must be one of: builtin (got 'mujoco')"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind(path + ":", 0), 0u) << e.what();
+  }
+  const scenario sc = load_scenario(path, std::nullopt, plant_engines());
+  EXPECT_EQ(sc.sim.followers.front().plant.engine, plant_engine_kind::mujoco);
+  // A registry's rules are data: an engine with Euler only refuses RK4... and says who has it.
+  plant_registry r = builtin_plant_registry();
+  r.add({plant_engine_kind::mujoco, "stub", {plant_integrator::rk4, plant_integrator::euler}, false, {}, {}});
+  std::string text = minimal_text();
+  const std::string key = "follower_defaults:\n";
+  ASSERT_NE(text.find(key), std::string::npos);
+  text.replace(text.find(key), key.size(), key + "  plant: {integrator: Euler}\n");
+  try {
+    parse_scenario(text, "euler.yaml", std::nullopt, r);
+    FAIL() << "the builtin engine took Euler";
+  } catch (const scenario_error& e) {
+    EXPECT_NE(std::string(e.what()).find("the builtin engine integrates with RK4 only (Euler and implicit need engine: stub)"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Scenario, MissingFileIsNamed) {
   try {
     load_scenario("/nonexistent/dir/x.yaml");
@@ -275,7 +306,7 @@ TEST_P(BadScenario, FailsWithTheAnnouncedError) {
   const std::string at = p.string() + ":" + want[1].str() + ":" + want[2].str() + ": ", expected = want[3].str();
   EXPECT_GE(std::stoi(want[1]), 2) << "line 1 is the '# expect:' comment, never the offending node";
   try {
-    load_scenario(p.string());
+    load_scenario(p.string(), std::nullopt, plant_engines());  // every engine's rules and checks
     FAIL() << p << " was accepted";
   } catch (const scenario_error& e) {
     const std::string msg = e.what();

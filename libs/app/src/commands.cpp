@@ -1,3 +1,4 @@
+#include "armada/plants.hpp"
 #include "armada/commands.hpp"
 
 #include <chrono>
@@ -71,7 +72,7 @@ void print_spanning_tree(std::ostream& out, const std::vector<int>& unreachable,
 
 scenario load_for_validate(const std::string& path, std::ostream& out) {
   try {
-    return load_scenario(path);
+    return load_scenario(path, std::nullopt, plant_engines());
   } catch (const scenario_error& e) {
     // The loader refuses a graph without a spanning tree: say "no" before the error (exit 2).
     if (e.no_spanning_tree) print_spanning_tree(out, e.no_spanning_tree->followers, e.no_spanning_tree->graph);
@@ -141,7 +142,7 @@ int validate_command(const std::string& path, std::ostream& out) {
 }
 
 int simulate_command(const simulate_options& o, std::ostream& out) {
-  scenario sc = load_scenario(o.scenario_path, o.seed);
+  scenario sc = load_scenario(o.scenario_path, o.seed, plant_engines());
   if (o.duration != 0.0) override_duration(sc, o.duration);  // 0: not given (the CLI refuses nan and <= 0)
   simulator sim(sc.sim);  // refuses what validate refuses, before any output exists
   prepare_out_dir(o.out_dir, o.force, [](const std::string& name) { return name == "summary.json" || name == "trajectory.csv"; });
@@ -204,7 +205,7 @@ int compare_command(const compare_options& o, std::ostream& out) {
     std::vector<int> diverged;
     std::string name;
     for (std::uint64_t seed = o.first_seed; seed <= o.last_seed; ++seed) {
-      scenario sc = load_scenario(path, seed);
+      scenario sc = load_scenario(path, seed, plant_engines());
       name = sc.name;
       simulator sim(sc.sim);
       run_recorder rec(sc, "");

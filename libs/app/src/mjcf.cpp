@@ -9,7 +9,7 @@
 namespace armada {
 
 int mjcf_command(const mjcf_command_options& o, std::ostream& out) {
-  const scenario sc = load_scenario(o.scenario_path);
+  const scenario sc = load_scenario(o.scenario_path, std::nullopt, plant_engines());
   const auto count = static_cast<int>(sc.sim.followers.size());
   if (o.follower < 1 || o.follower > count)
     throw input_error("--follower: the scenario has followers 1.." + std::to_string(count) + ", got " + std::to_string(o.follower));

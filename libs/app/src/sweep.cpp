@@ -10,6 +10,7 @@
 #include <sstream>
 #include <thread>
 
+#include "armada/plants.hpp"
 #include "armada/commands.hpp"
 #include "armada/error.hpp"
 #include "armada/exit_status.hpp"
@@ -99,7 +100,7 @@ scenario sweep_base(const sweep_options& o) {
   for (double l : o.losses)
     if (!(l >= 0 && l <= 1)) throw input_error("--loss: losses are fractions in [0, 1], got " + num(l));
   if (o.jobs < 1) throw input_error("--jobs must be >= 1");
-  scenario base = load_scenario(o.scenario_path);
+  scenario base = load_scenario(o.scenario_path, std::nullopt, plant_engines());
   if (o.duration > 0) override_duration(base, o.duration);
   if (o.links == sweep_links::observer && (base.sim.followers.empty() || !base.sim.followers.front().observer))
     throw input_error("--links observer: " + o.scenario_path + " has no leader observer (controller.leader_observer): no estimates travel");

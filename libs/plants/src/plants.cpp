@@ -45,6 +45,22 @@ void check_plant(const follower_setup& s, const planar_arm& model) {
   mujoco::check_chain(m, model);
 }
 
+const plant_registry& plant_engines() {
+  static const plant_registry r = [] {
+    plant_registry x = builtin_plant_registry();
+    plant_engine_entry mj;
+    mj.kind = plant_engine_kind::mujoco;
+    mj.name = "mujoco";
+    mj.integrators = {plant_integrator::rk4, plant_integrator::euler, plant_integrator::implicit};
+    mj.takes_model = true;
+    mj.check = check_plant;
+    mj.make = make_plant;
+    x.add(std::move(mj));
+    return x;
+  }();
+  return r;
+}
+
 std::string generated_mjcf(const follower_setup& s, const planar_arm& model, sim_duration substep) {
   mujoco::mjcf_options o;
   o.name = generated_name(s);

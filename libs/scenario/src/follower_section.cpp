@@ -1,7 +1,9 @@
 // The scenario's followers: each arm, its controller, its plant engine, its initial state.
 #include <yaml-cpp/yaml.h>
 
-#include "armada/plants.hpp"
+#include <algorithm>
+
+#include "armada/plant_registry.hpp"
 #include "armada/rng.hpp"
 #include "sections.hpp"
 
@@ -110,20 +112,70 @@ observer_gains parse_leader_observer(const field& f) {
   return g;
 }
 
-/// plant: {engine: builtin | mujoco, model: FILE.xml, integrator: RK4 | Euler | implicit}.
-/// A relative model path is resolved against the scenario file's folder. The model itself
-/// is checked against the follower's arm by check_plant (libs/plants) once it is read.
-plant_spec parse_plant(const field& f) {
+namespace {
+
+std::string joined(const std::vector<std::string>& v, const char* sep) {
+  std::string out;
+  for (const auto& x : v) {
+    if (!out.empty()) out.append(sep);
+    out.append(x);
+  }
+  return out;
+}
+
+/// "the builtin engine integrates with RK4 only (Euler and implicit need engine: mujoco)".
+std::string integrator_refusal(const plant_engine_entry& engine, const std::vector<plant_integrator>& all, const plant_registry& engines) {
+  std::vector<std::string> has, lacks;
+  for (plant_integrator x : all) {
+    const bool offered = std::find(engine.integrators.begin(), engine.integrators.end(), x) != engine.integrators.end();
+    (offered ? has : lacks).emplace_back(to_string(x));
+  }
+  std::vector<std::string> others;
+  for (const auto& e : engines.entries())
+    if (e.name != engine.name && e.integrators.size() > engine.integrators.size()) others.push_back(e.name);
+  std::string msg = "the ";
+  msg.append(engine.name).append(" engine integrates with ").append(joined(has, ", ")).append(" only");
+  if (!others.empty()) msg.append(" (").append(joined(lacks, " and ")).append(" need engine: ").append(joined(others, " or ")).append(")");
+  return msg;
+}
+
+/// The engines that take a model file ("mujoco"), or a note that none does.
+std::string model_engines(const plant_registry& engines) {
+  std::vector<std::string> v;
+  for (const auto& e : engines.entries())
+    if (e.takes_model) v.push_back(e.name);
+  return v.empty() ? std::string("(none in this program)") : joined(v, " or ");
+}
+
+}  // namespace
+
+/// plant: {engine: NAME, model: FILE.xml, integrator: RK4 | Euler | implicit}, by the
+/// rules of the engines the parser is given (armada/plant_registry.hpp). A relative model
+/// path is resolved against the scenario file's folder. The model itself is checked
+/// against the follower's arm by the engine's check once it is read.
+plant_spec parse_plant(const field& f, const plant_registry& engines) {
   f.allow_keys({"engine", "model", "integrator"});
   plant_spec p;
-  if (auto e = f.optional("engine")) p.engine = static_cast<plant_engine_kind>(e->as_choice({"builtin", "mujoco"}));
+  const plant_engine_entry* engine = engines.find(plant_engine_kind::builtin);
+  if (auto e = f.optional("engine")) {
+    std::vector<std::string> names;
+    for (const auto& x : engines.entries()) names.push_back(x.name);
+    const std::string& name = names[e->as_choice(names)];
+    engine = engines.find(name);
+    p.engine = engine->kind;
+  }
+  if (!engine) f.fail("this program has no builtin plant engine; name one of: " + engines.names());
   if (auto i = f.optional("integrator")) {
-    p.integrator = static_cast<plant_integrator>(i->as_choice({"RK4", "Euler", "implicit"}));
-    if (p.engine == plant_engine_kind::builtin && p.integrator != plant_integrator::rk4)
-      i->fail_value("the builtin engine integrates with RK4 only (Euler and implicit need engine: mujoco)");
+    const std::vector<plant_integrator> all = {plant_integrator::rk4, plant_integrator::euler, plant_integrator::implicit};
+    std::vector<std::string> spellings;
+    for (plant_integrator x : all) spellings.emplace_back(to_string(x));
+    p.integrator = all[i->as_choice(spellings)];
+    const auto& offered = engine->integrators;
+    if (std::find(offered.begin(), offered.end(), p.integrator) == offered.end())
+      i->fail_value(integrator_refusal(*engine, all, engines));
   }
   if (auto m = f.optional("model")) {
-    if (p.engine != plant_engine_kind::mujoco) m->fail("a model file needs engine: mujoco");
+    if (!engine->takes_model) m->fail("a model file needs engine: " + model_engines(engines));
     const std::filesystem::path given(m->as_string());
     if (given.empty()) m->fail_value("must be an MJCF file name");
     p.model = (given.is_absolute() ? given : (std::filesystem::path(f.file()).parent_path() / given).lexically_normal()).string();
@@ -131,7 +183,8 @@ plant_spec parse_plant(const field& f) {
   return p;
 }
 
-follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::Vector2d& gravity, double kp, int expected_id) {
+follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::Vector2d& gravity, double kp, int expected_id,
+                              const plant_registry& engines) {
   f.allow_keys({"id", "links", "friction", "controller", "initial", "missing_data", "missing_torque", "plant"});
   follower_setup s;
   const field idf = f["id"];
@@ -173,8 +226,9 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
   const Eigen::VectorXd theta = with_field(links, [&] { return model.theta(s.arm); });
   if (!theta.allFinite()) links.fail("the arm's dynamic parameters overflow (mass, length, inertia or gravity too large)");
   if (auto pl = f.optional("plant")) {
-    s.plant = parse_plant(*pl);
-    with_field(pl->has("model") ? (*pl)["model"] : *pl, [&] { check_plant(s, model); });
+    s.plant = parse_plant(*pl, engines);
+    const plant_engine_entry* engine = engines.find(s.plant.engine);
+    if (engine && engine->check) with_field(pl->has("model") ? (*pl)["model"] : *pl, [&] { engine->check(s, model); });
   }
   s.controller = parse_controller(f["controller"], n, model.num_params(), kp, reach);
   if (auto o = f["controller"].optional("leader_observer")) s.observer = parse_leader_observer(*o);

@@ -5,7 +5,6 @@
 #include <fstream>
 
 #include "armada/graph.hpp"
-#include "armada/plants.hpp"
 #include "armada/rng.hpp"
 #include "hosts_parse.hpp"
 #include "sections.hpp"
@@ -105,7 +104,7 @@ void check_observer_placement(const scenario& sc, const field& fl, const std::op
 }
 
 /// The whole scenario from its document (sc.file and sc.text set). Throws scenario_error.
-void parse_document(const YAML::Node& root, scenario& sc, std::optional<std::uint64_t> seed) {
+void parse_document(const YAML::Node& root, scenario& sc, std::optional<std::uint64_t> seed, const plant_registry& engines) {
   check_expansion(root, sc.text, sc.file);  // first: every later walk is then bounded
   const field top(root, "", &sc.file);
   if (!root.IsMap()) top.fail("the scenario must be a YAML mapping");
@@ -142,7 +141,7 @@ void parse_document(const YAML::Node& root, scenario& sc, std::optional<std::uin
     one.expect_map();
     if (defaults) one = field(one.node(), one.path(), &sc.file, defaults->node());
     sc.sim.followers.push_back(parse_follower(one, sc.seed, sc.sim.gravity, sc.P(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i)),
-                                              static_cast<int>(i) + 1));
+                                              static_cast<int>(i) + 1, engines));
   }
 
   // The fault seed derives from the scenario's seed also without a faults section, so that
@@ -177,7 +176,8 @@ using scenario_parse::location;
 using scenario_parse::num;
 using scenario_parse::parse_document;
 
-scenario parse_scenario(const std::string& text, const std::string& file, std::optional<std::uint64_t> seed) {
+scenario parse_scenario(const std::string& text, const std::string& file, std::optional<std::uint64_t> seed,
+                        const plant_registry& engines) {
   scenario sc;
   sc.file = file;
   sc.text = text;
@@ -190,8 +190,8 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
     throw scenario_error(location(file, e.mark) + ": YAML syntax error: " + e.msg);
   }
   try {
-    parse_document(root, sc, seed);
-    sc.sim.make_plant = make_plant;  // every engine the scenario may name (builtin, MuJoCo)
+    parse_document(root, sc, seed, engines);
+    sc.sim.make_plant = engines.factory();  // every engine the scenario may name
     return sc;
   } catch (const YAML::Exception& e) {
     // A yaml-cpp lookup no field guarded: never let it out without a location.
@@ -228,12 +228,12 @@ void override_duration(scenario& sc, double seconds) {
   }
 }
 
-scenario load_scenario(const std::string& path, std::optional<std::uint64_t> seed) {
+scenario load_scenario(const std::string& path, std::optional<std::uint64_t> seed, const plant_registry& engines) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw scenario_error(path + ": cannot open scenario file");
   std::ostringstream ss;
   ss << in.rdbuf();
-  return parse_scenario(ss.str(), path, seed);
+  return parse_scenario(ss.str(), path, seed, engines);
 }
 
 const crash_spec* crash_of(const std::vector<crash_spec>& crashes, const std::string& service) {

@@ -2,12 +2,15 @@
 // parse_document (scenario.cpp). Each throws scenario_error at the field it refuses.
 #pragma once
 
+#include "armada/plant_registry.hpp"
 #include "yaml_field.hpp"
 
 namespace armada::scenario_parse {
 
 /// One entry of `followers` (follower_defaults already merged under it); `kp` is P_ii.
-follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::Vector2d& gravity, double kp, int expected_id);
+/// `engines`: the plant engines `plant` may name (their rules and checks).
+follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::Vector2d& gravity, double kp, int expected_id,
+                              const plant_registry& engines);
 
 /// `faults` without its crashes; `observer`: the followers run the leader observer.
 fault_config parse_faults(const field& f, std::uint64_t seed, int n_followers, const Eigen::MatrixXd& adjacency, sim_duration duration,

@@ -161,6 +161,16 @@ public:
     }
     fail_value("must be one of: " + list);
   }
+  /// The same for choices known at run time (the plant engines a program has).
+  std::size_t as_choice(const std::vector<std::string>& choices) const {
+    const std::string s = as_string();
+    std::string list;
+    for (std::size_t i = 0; i < choices.size(); ++i) {
+      if (s == choices[i]) return i;
+      list += (list.empty() ? "" : ", ") + choices[i];
+    }
+    fail_value("must be one of: " + list);
+  }
   /// A simulated time span [s] > 0: a whole number of nanoseconds (the time resolution),
   /// at most limits::max_sim_seconds.
   sim_duration as_duration() const { return to_duration(as_positive()); }

@@ -6,9 +6,14 @@
 #include <string>
 
 #include "armada/plant.hpp"
+#include "armada/plant_registry.hpp"
 #include "armada/simulator.hpp"
 
 namespace armada {
+
+/// Every plant engine armada has (builtin RK4; MuJoCo with RK4, Euler, implicit and model
+/// files), for the scenario parser and simulation_config::make_plant.
+const plant_registry& plant_engines();
 
 /// The plant of follower `s` (engine, model, integrator from s.plant; true parameters from
 /// s.arm; start at s.q0, s.qd0) for `model` (its lengths and gravity; must outlive the

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "armada/hosts.hpp"
+#include "armada/plant_registry.hpp"
 #include "armada/simulator.hpp"
 
 namespace armada {
@@ -76,10 +77,15 @@ struct scenario {
 };
 
 /// Reads and validates a scenario file; `seed`, if given, replaces the file's seed before
-/// any value is drawn. Throws scenario_error.
-scenario load_scenario(const std::string& path, std::optional<std::uint64_t> seed = std::nullopt);
+/// any value is drawn. `engines`: the plant engines `plant.engine` may name, with their
+/// rules and checks (libs/plants' plant_engines() has every engine armada has; the default
+/// knows builtin only, and refuses another engine by name). sim.make_plant builds with
+/// them. Throws scenario_error.
+scenario load_scenario(const std::string& path, std::optional<std::uint64_t> seed = std::nullopt,
+                       const plant_registry& engines = builtin_plant_registry());
 /// Parses scenario text; `file` names it in errors. Throws scenario_error.
-scenario parse_scenario(const std::string& text, const std::string& file, std::optional<std::uint64_t> seed = std::nullopt);
+scenario parse_scenario(const std::string& text, const std::string& file, std::optional<std::uint64_t> seed = std::nullopt,
+                        const plant_registry& engines = builtin_plant_registry());
 
 /// Replaces time.duration (a command-line override) and checks it against the step.
 /// Throws input_error.
