@@ -46,17 +46,19 @@ int main(int argc, char** argv) {
     svc::run_context ctx(env, "leader", spdlog::default_logger(), no_status.get_executor(), {});
     const std::size_t N = ctx.sc().sim.followers.size();
     const std::int64_t K = ctx.steps();
-    const auto q = env.state_qos();
-    dds::writer<armada_LeaderState> wl(ctx.pub(), ctx.leader_topic(), q);
+    // It stands in for every writer of the per-step state: topics straight from the
+    // protocol's declarations (svc::topics), with their QoS, not as one service's ports.
+    const auto q = env.qos(svc::qos_profile::state);
+    dds::writer<armada_LeaderState> wl(ctx.pub(), ctx.topic(svc::topics::leader), q);
     std::vector<dds::writer<armada_JointState>> wj;
     std::vector<dds::writer<armada_EndEffectorState>> we;
     std::vector<dds::writer<armada_TorqueCommand>> wt;
     std::vector<dds::writer<armada_ControllerDiagnostics>> wd;
     for (std::size_t i = 1; i <= N; ++i) {
-      wj.emplace_back(ctx.pub(), ctx.joint_topic(static_cast<int>(i)), q);
-      we.emplace_back(ctx.pub(), ctx.ee_topic(static_cast<int>(i)), q);
-      wt.emplace_back(ctx.pub(), ctx.torque_topic(static_cast<int>(i)), q);
-      wd.emplace_back(ctx.pub(), ctx.diagnostics_topic(static_cast<int>(i)), q);
+      wj.emplace_back(ctx.pub(), ctx.topic(svc::topics::joint_state, static_cast<int>(i)), q);
+      we.emplace_back(ctx.pub(), ctx.topic(svc::topics::end_effector, static_cast<int>(i)), q);
+      wt.emplace_back(ctx.pub(), ctx.topic(svc::topics::torque, static_cast<int>(i)), q);
+      wd.emplace_back(ctx.pub(), ctx.topic(svc::topics::diagnostics, static_cast<int>(i)), q);
     }
     auto matched = [](auto& w) { return w.wait_for_matched(1, std::chrono::seconds(30)); };
     bool ok = matched(wl);

@@ -2,7 +2,7 @@
 # steps them (runtime/), the service catalog, and the orchestrator (orchestrator/: armada run and
 # launch, the run watch, which services run where, the Cyclone configuration), over armada_dds.
 add_library(armada_services STATIC
-  src/context.cpp src/wire.cpp src/catalog.cpp src/components.cpp src/recording.cpp
+  src/context.cpp src/wire.cpp src/catalog.cpp src/ports.cpp src/components.cpp src/recording.cpp
   src/runtime/inputs.cpp src/runtime/driver.cpp src/runtime/lockstep.cpp src/runtime/realtime.cpp
   src/runtime/host.cpp src/runtime/host_main.cpp
   src/leader/leader.cpp src/topology/topology.cpp src/plant/plant.cpp src/follower/follower.cpp

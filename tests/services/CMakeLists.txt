@@ -2,6 +2,6 @@
 # Cyclone configuration made from a scenario's hosts (Hosts.*, with tests/scenario).
 add_executable(armada_services_tests test_catalog.cpp test_analysis.cpp test_runtime.cpp test_hosts.cpp)
 target_include_directories(armada_services_tests PRIVATE ${PROJECT_SOURCE_DIR}/libs/services/src)
-target_link_libraries(armada_services_tests PRIVATE armada_services nlohmann_json::nlohmann_json GTest::gtest_main armada_warnings)
+target_link_libraries(armada_services_tests PRIVATE armada_services armada_plants nlohmann_json::nlohmann_json GTest::gtest_main armada_warnings)
 target_compile_definitions(armada_services_tests PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(armada_services_tests PROPERTIES LABELS unit TIMEOUT 120 DISCOVERY_TIMEOUT 60)

@@ -14,6 +14,7 @@
 
 #include "armada/recorder.hpp"
 #include "armada/services/host.hpp"
+#include "armada/services/wire.hpp"
 #include "runtime/step_input.hpp"
 
 namespace {
@@ -105,6 +106,34 @@ std::string read(const std::filesystem::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+// A service makes readers and writers only as the catalog lists them: another is refused,
+// naming the service and the topic; the listed ones it has not made are reported (what the
+// drivers check once a service is prepared).
+TEST(Ports, AServiceMakesOnlyThePortsTheCatalogLists) {
+  boost::asio::io_context io;
+  run_env env(isolated("tests/scenarios/good-minimal.yaml"));
+  run_context ctx(env, "plant-2", spdlog::default_logger(), io.get_executor(), {});
+  try {
+    out_port<armada_TorqueCommand> w(ctx, topics::torque, 2);
+    FAIL() << "plant-2 made a writer of TorqueCommand_2";
+  } catch (const std::logic_error& e) {
+    EXPECT_NE(std::string(e.what()).find("plant-2 makes a writer of TorqueCommand_2, which the catalog does not list"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(inbox<armada_JointState>(ctx, topics::joint_state, 1, "joint"), std::logic_error) << "plant-2 reads no joint state";
+  auto unmade = ctx.unmade_ports();
+  EXPECT_NE(std::find(unmade.begin(), unmade.end(), "reads TorqueCommand_2"), unmade.end());
+  EXPECT_NE(std::find(unmade.begin(), unmade.end(), "writes JointState_2"), unmade.end());
+  EXPECT_EQ(std::find(unmade.begin(), unmade.end(), "writes ServiceEvent"), unmade.end()) << "the context makes its events writer";
+  out_port<armada_JointState> joint(ctx, topics::joint_state, 2);
+  out_port<armada_EndEffectorState> ee(ctx, topics::end_effector, 2);
+  inbox<armada_TorqueCommand> torque(ctx, topics::torque, 2, "torque");
+  inbox<armada_ServiceEvent> progress(ctx, topics::progress, 0, "progress", 8, false);
+  EXPECT_EQ(joint.topic(), "JointState_2");
+  EXPECT_EQ(torque.topic(), "TorqueCommand_2");
+  EXPECT_TRUE(ctx.unmade_ports().empty()) << ctx.unmade_ports().front();
 }
 
 TEST(Host, AllServicesInOneProcessEqualTheSimulator) {

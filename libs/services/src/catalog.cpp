@@ -25,28 +25,19 @@ bool reads_leader(const simulation_config& sim, int i) {
   return b;
 }
 
-const char* kind_name(topic_kind k) {
-  switch (k) {
-    case topic_kind::state: return "state";
-    case topic_kind::durable: return "durable";
-    case topic_kind::report: return "report";
-    case topic_kind::log: return "log";
-  }
-  return "?";
-}
-
 }  // namespace
 
-int catalog::written_ahead(const std::string& topic) { return topic.rfind("LeaderEstimate_", 0) == 0 ? 1 : 0; }
-
-int catalog::lag(const std::string& topic, const std::string& reader) {
-  const auto r = parse_service_id(reader);
-  return topic.rfind("TorqueCommand_", 0) == 0 && r && r->kind == service_kind::plant ? 1 : 0;
+int catalog::written_ahead(const std::string& topic) {
+  const named_topic t = parse_topic_name(topic);
+  return t.topic ? t.topic->written_ahead : 0;
 }
 
-void catalog::add_topic(std::string name, std::string type, topic_kind kind, bool stepped, std::vector<std::string> writers,
-                        std::vector<std::string> readers) {
-  topics_.push_back({std::move(name), std::move(type), std::move(writers), std::move(readers), kind, stepped});
+int catalog::lag(const std::string& topic, const std::string& reader) {
+  const named_topic t = parse_topic_name(topic);
+  const auto r = parse_service_id(reader);
+  if (!t.topic || !r) return 0;
+  const port_decl* p = find_port(ports_of(r->kind), *t.topic, false);
+  return p ? p->lag : 0;
 }
 
 catalog::catalog(const scenario& sc) {
@@ -56,6 +47,7 @@ catalog::catalog(const scenario& sc) {
   f.observer = f.followers > 0 && sim.followers.front().observer.has_value();
   f.faults = sim.faults.any();
   f.realtime = sc.mode == time_mode::realtime;
+  f.lockstep = !f.realtime;
   f.listens = [&sim](int i, int j) { return listens(sim, i, j); };
   f.reads_leader = [&sim](int i) { return reads_leader(sim, i); };
   f.torque_faults = [&sim](int i) { return sim.faults.covers(link_kind::torque, i, i); };
@@ -65,7 +57,7 @@ catalog::catalog(const scenario& sc) {
 catalog catalog::superset(int followers) {
   features f;
   f.followers = followers;
-  f.observer = f.faults = f.realtime = true;
+  f.observer = f.faults = f.lockstep = f.realtime = true;
   f.listens = [](int i, int j) { return i != j; };
   f.reads_leader = [](int) { return true; };
   f.torque_faults = [](int) { return true; };
@@ -75,81 +67,69 @@ catalog catalog::superset(int followers) {
 }
 
 void catalog::build(const features& f) {
-  const int N = f.followers;
-  const bool observer = f.observer, faults = f.faults, realtime = f.realtime;
-  auto plant = [](int i) { return service_name(service_kind::plant, i); };
-  auto follower = [](int i) { return service_name(service_kind::follower, i); };
-  const std::string leader = service_name(service_kind::leader), logger = service_name(service_kind::logger),
-                    topology = service_name(service_kind::topology), orchestrator(orchestrator_name);
-  const std::vector<std::string> all = service_names(N);
-  std::vector<std::string> paced = {leader};
-  for (int i = 1; i <= N; ++i) {
-    paced.push_back(plant(i));
-    paced.push_back(follower(i));
-  }
-  auto with_logger = [&logger](std::vector<std::string> v) {
-    v.insert(v.begin(), logger);
-    return v;
+  // Every service of the run and the orchestrator, with its kind's declared ports.
+  struct instance {
+    std::string name;
+    std::span<const port_decl> ports;
+    int robot;
   };
+  std::vector<instance> all;
+  for (const service_id& id : services_of_run(f.followers)) all.push_back({to_string(id), ports_of(id.kind), id.index});
+  all.push_back({std::string(orchestrator_name), orchestrator_ports(), 0});
 
-  std::vector<std::string> leader_readers;
-  for (int i = 1; i <= N; ++i)
-    if (f.reads_leader(i)) leader_readers.push_back(follower(i));
-  add_topic("LeaderState", "armada::LeaderState", topic_kind::state, true, {leader}, with_logger(leader_readers));
-  std::vector<std::string> followers;
-  for (int i = 1; i <= N; ++i) followers.push_back(follower(i));
-  add_topic("NeighbourList", "armada::NeighbourList", topic_kind::durable, false, {topology}, with_logger(followers));
-  // Everyone reports events; in realtime every paced service reads the leader's announced
-  // start from them.
-  std::vector<std::string> event_writers = all;
-  event_writers.push_back(orchestrator);
-  std::vector<std::string> event_readers = {logger, orchestrator};
-  if (realtime) event_readers.insert(event_readers.end(), paced.begin(), paced.end());
-  add_topic("ServiceEvent", "armada::ServiceEvent", topic_kind::durable, false, event_writers, event_readers);
-  // The logger's progress paces lockstep runs and tells restarted services where the run is.
-  std::vector<std::string> progress_readers = paced;
-  progress_readers.push_back(orchestrator);
-  add_topic("RunProgress", "armada::ServiceEvent", topic_kind::durable, false, {logger}, progress_readers);
-  if (realtime) add_topic("LoopTiming", "armada::LoopTiming", topic_kind::report, false, paced, {logger});
-  add_topic("ServiceReport", "armada::ServiceReport", topic_kind::report, false, all, {logger});
-  if (faults) {  // every follower's links and every faulty torque link (its plant's)
-    std::vector<std::string> receivers;
-    for (int i = 1; i <= N; ++i) {
-      receivers.push_back(follower(i));
-      if (f.torque_faults(i)) receivers.push_back(plant(i));
+  auto holds = [&f](when c, int i) {
+    switch (c) {
+      case when::always: return true;
+      case when::lockstep: return f.lockstep;
+      case when::realtime: return f.realtime;
+      case when::observer: return f.observer;
+      case when::faults: return f.faults;
+      case when::torque_faults: return f.faults && f.torque_faults(i);
+      case when::reads_leader: return f.reads_leader(i);
     }
-    add_topic("LinkStats", "armada::LinkStats", topic_kind::report, false, receivers, {logger});
-    add_topic("LinkFaultLog", "armada::LinkFaultLog", topic_kind::log, false, receivers, {logger});
-  }
-  for (int j = 1; j <= N; ++j) {
-    const std::string n = std::string("_").append(std::to_string(j));
-    std::vector<std::string> listeners;
-    for (int i = 1; i <= N; ++i)
-      if (i != j && f.listens(i, j)) listeners.push_back(follower(i));
-    add_topic("JointState" + n, "armada::JointState", topic_kind::state, true, {plant(j)}, {logger, follower(j)});
-    add_topic("EndEffectorState" + n, "armada::EndEffectorState", topic_kind::state, true, {plant(j)}, with_logger(listeners));
-    add_topic("TorqueCommand" + n, "armada::TorqueCommand", topic_kind::state, true, {follower(j)}, {logger, plant(j)});
-    add_topic("ControllerDiagnostics" + n, "armada::ControllerDiagnostics", topic_kind::state, false, {follower(j)}, {logger});
-    if (observer)
-      add_topic("LeaderEstimate" + n, "armada::LeaderState", topic_kind::state, true, {follower(j)}, with_logger(listeners));
-  }
+    return false;
+  };
+  // Whether port p of service s covers the topic of robot j (0: a topic of the run).
+  auto covers = [&f](const port_decl& p, const instance& s, int j) {
+    if (j == 0) return true;
+    switch (p.of) {
+      case robots::own: return s.robot == j;
+      case robots::heard: return s.robot != j && s.robot > 0 && f.listens(s.robot, j);
+      case robots::every: return true;
+    }
+    return false;
+  };
+  std::vector<service_entry> entries;
+  for (const instance& s : all) entries.push_back({s.name, {}, {}});
 
-  // Services: inputs (with the peer that writes them and whether lockstep waits) and outputs.
-  std::vector<std::string> services = all;
-  services.push_back(orchestrator);
-  for (const std::string& s : services) {
-    service_entry e{s, {}, {}};
-    for (const topic_entry& t : topics_) {
-      if (std::find(t.writers.begin(), t.writers.end(), s) != t.writers.end()) e.outputs.push_back(t.name);
-      if (std::find(t.readers.begin(), t.readers.end(), s) == t.readers.end()) continue;
-      // Per-step inputs are waited for in lockstep (the logger waits for the stepped ones
-      // it records per step: leader, joints, end effectors, torques; not the estimates).
-      const bool waits = t.kind == topic_kind::state && t.stepped &&
-                         (s != logger || !(t.name.rfind("LeaderEstimate", 0) == 0));
-      for (const std::string& w : t.writers) e.inputs.push_back({t.name, w, waits});
+  auto add = [&](const topic_info& t, int j) {
+    const std::string name = t.name(j);
+    topic_entry e{name, "armada::" + std::string(t.type), {}, {}, t.kind(), t.qos, t.stepped};
+    std::vector<std::optional<bool>> waits(all.size());  // per reader: whether its step waits
+    for (std::size_t n = 0; n < all.size(); ++n) {
+      bool writes = false;
+      for (const port_decl& p : all[n].ports) {
+        if (p.topic != &t || !holds(p.cond, all[n].robot) || !covers(p, all[n], j)) continue;
+        if (p.output) writes = true;
+        else waits[n] = waits[n].value_or(false) || p.waits;
+      }
+      if (writes) e.writers.push_back(all[n].name);
+      if (waits[n]) e.readers.push_back(all[n].name);
     }
-    services_.push_back(std::move(e));
-  }
+    if (e.writers.empty()) return;  // nobody writes it in this run: not a topic of it
+    for (std::size_t n = 0; n < all.size(); ++n) {
+      if (std::find(e.writers.begin(), e.writers.end(), all[n].name) != e.writers.end()) entries[n].outputs.push_back(name);
+      if (waits[n])
+        for (const std::string& w : e.writers) entries[n].inputs.push_back({name, w, *waits[n]});
+    }
+    topics_.push_back(std::move(e));
+  };
+  for (const topic_info* t : all_topics)
+    if (!t->per_robot) add(*t, 0);
+  for (int j = 1; j <= f.followers; ++j)
+    for (const topic_info* t : all_topics)
+      if (t->per_robot) add(*t, j);
+  services_ = std::move(entries);
 }
 
 const topic_entry& catalog::topic(const std::string& name) const {
@@ -170,9 +150,14 @@ const service_entry& catalog::service(const std::string& name) const {
   throw std::out_of_range("the catalog has no service " + name);
 }
 
+bool catalog::writes(const std::string& service, const std::string& topic) const {
+  const topic_entry* t = find_topic(topic);
+  return t && std::find(t->writers.begin(), t->writers.end(), service) != t->writers.end();
+}
+
 bool catalog::reads(const std::string& service, const std::string& topic) const {
-  const auto& r = this->topic(topic).readers;
-  return std::find(r.begin(), r.end(), service) != r.end();
+  const topic_entry* t = find_topic(topic);
+  return t && std::find(t->readers.begin(), t->readers.end(), service) != t->readers.end();
 }
 
 std::string catalog::json() const {
@@ -190,7 +175,8 @@ std::string catalog::json() const {
   for (const auto& t : topics_)
     j["topics"].push_back({{"name", t.name},
                            {"type", t.type},
-                           {"kind", kind_name(t.kind)},
+                           {"kind", to_string(t.kind)},
+                           {"qos", to_string(t.qos)},
                            {"stepped", t.stepped},
                            {"writers", t.writers},
                            {"readers", t.readers}});

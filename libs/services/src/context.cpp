@@ -69,38 +69,33 @@ double wall_now() {
 }
 }  // namespace
 
-dds::qos run_env::state_qos() const {
-  dds::qos q;
-  // A reliable write blocks while a reader's history is full, and a reader in a process
-  // that died stays matched until its lease runs out: the writer must outwait the lease,
-  // or a crash would make its peers' writes time out (and fail) too.
-  q.reliable(ms(2 * opt_.lease + 1));
-  if (!lockstep()) q.deadline(deadline());
-  q.liveliness_automatic(ms(opt_.lease));
-  if (lockstep()) q.keep_all();
-  else q.keep_last(1);
-  return q;
+dds::qos run_env::qos(qos_profile p, bool records) const {
+  switch (p) {
+    case qos_profile::state: {
+      dds::qos q;
+      // A reliable write blocks while a reader's history is full, and a reader in a process
+      // that died stays matched until its lease runs out: the writer must outwait the lease,
+      // or a crash would make its peers' writes time out (and fail) too.
+      q.reliable(ms(2 * opt_.lease + 1));
+      if (!lockstep()) q.deadline(deadline());
+      q.liveliness_automatic(ms(opt_.lease));
+      if (lockstep() || records) q.keep_all();
+      else q.keep_last(1);
+      return q;
+    }
+    case qos_profile::lists:
+      return dds::qos().reliable().transient_local().keep_last(protocol::neighbour_lists_depth).durable_depth(protocol::neighbour_lists_depth);
+    case qos_profile::events:
+      return dds::qos().reliable().keep_last(protocol::events_depth).transient_local().durable_depth(protocol::events_depth);
+    case qos_profile::progress:
+      return dds::qos().reliable().keep_last(1).transient_local().durable_depth(1).liveliness_automatic(ms(opt_.lease));
+    case qos_profile::report: return dds::qos().reliable().keep_last(1).transient_local().durable_depth(1);
+    case qos_profile::link_stats:
+      return dds::qos().reliable().keep_last(protocol::link_stats_depth).transient_local().durable_depth(protocol::link_stats_depth);
+    case qos_profile::fault_log: return dds::qos().reliable(std::chrono::seconds(5)).keep_all();
+  }
+  throw std::logic_error("no QoS for this topic profile");
 }
-
-dds::qos run_env::recording_qos() const { return dds::qos(state_qos()).keep_all(); }
-
-dds::qos run_env::durable_qos() const {
-  return dds::qos().reliable().transient_local().keep_last(protocol::neighbour_lists_depth).durable_depth(protocol::neighbour_lists_depth);
-}
-
-dds::qos run_env::events_qos() const {
-  return dds::qos().reliable().keep_last(protocol::events_depth).transient_local().durable_depth(protocol::events_depth);
-}
-
-dds::qos run_env::progress_qos() const {
-  return dds::qos().reliable().keep_last(1).transient_local().durable_depth(1).liveliness_automatic(ms(opt_.lease));
-}
-
-dds::qos run_env::report_qos(std::int32_t depth) const {
-  return dds::qos().reliable().keep_last(depth).transient_local().durable_depth(depth);
-}
-
-dds::qos run_env::fault_log_qos() const { return dds::qos().reliable(std::chrono::seconds(5)).keep_all(); }
 
 // ---------------------------------------------------------------------------------------
 std::optional<outage> run_env::outage_of(const std::string& service) const {
@@ -178,22 +173,44 @@ run_context::run_context(run_env& env, std::string name, std::shared_ptr<spdlog:
       on_data_(std::move(on_data)),
       incarnation_(incarnation),
       tag_("armada:" + name_ + "#" + std::to_string(incarnation)) {
-  const std::size_t n = sc().sim.followers.size();
-  ee_topics_.resize(n);
-  joint_topics_.resize(n);
-  torque_topics_.resize(n);
-  diagnostics_topics_.resize(n);
-  estimate_topics_.resize(n);
   // Every writer this service needs at its end exists from the start: DDS entities must not
   // be created from inside a listener, where a host of one service runs its steps.
-  events_.emplace(pub_, events_topic(), env.events_qos());
-  auto writes = [&](const char* topic) {
-    const topic_entry* t = cat().find_topic(topic);
-    return t && std::find(t->writers.begin(), t->writers.end(), name_) != t->writers.end();
+  events_.emplace(make_writer(topics::events));
+  auto writes = [&](const topic_info& t) { return cat().writes(name_, t.name()); };
+  if (writes(topics::progress)) progress_writer_.emplace(make_writer(topics::progress));
+  if (writes(topics::loop_timing)) timing_writer_.emplace(make_writer(topics::loop_timing));
+  if (writes(topics::service_report)) report_writer_.emplace(make_writer(topics::service_report));
+}
+
+void run_context::claim(const topic_info& t, int robot, bool output) {
+  const std::string topic = t.name(robot);
+  const bool listed = output ? cat().writes(name_, topic) : cat().reads(name_, topic);
+  if (!listed) {
+    std::string msg = name_;
+    msg.append(output ? " makes a writer of " : " makes a reader of ").append(topic);
+    msg.append(", which the catalog does not list it as ").append(output ? "writing" : "reading");
+    msg.append(" in this run (declare the port in libs/services/src/ports.cpp)");
+    throw std::logic_error(msg);
+  }
+  made_.insert(std::string(output ? "writes " : "reads ").append(topic));
+}
+
+dds::qos run_context::make_reader_qos(const topic_info& t, int robot) {
+  claim(t, robot, false);
+  const auto id = parse_service_id(name_);
+  const port_decl* p = find_port(id ? ports_of(id->kind) : orchestrator_ports(), t, false);
+  return tagged(env_->qos(t.qos, p && p->records));
+}
+
+std::vector<std::string> run_context::unmade_ports() const {
+  std::vector<std::string> out;
+  const service_entry& me = cat().service(name_);
+  auto check = [&](const std::string& what) {
+    if (!made_.count(what) && std::find(out.begin(), out.end(), what) == out.end()) out.push_back(what);
   };
-  if (writes("RunProgress")) progress_writer_.emplace(pub_, progress_topic(), env.progress_qos());
-  if (writes("LoopTiming")) timing_writer_.emplace(pub_, timing_topic(), env.report_qos());
-  if (writes("ServiceReport")) report_writer_.emplace(pub_, report_topic(), env.report_qos());
+  for (const input_port& in : me.inputs) check("reads " + in.topic);
+  for (const std::string& topic : me.outputs) check("writes " + topic);
+  return out;
 }
 
 run_context::~run_context() { listeners_.clear(); }

@@ -15,11 +15,11 @@ public:
   /// `on`: the scenario has faults (else nothing is written).
   fault_log(run_context& ctx, std::uint32_t id, bool on) : ctx_(&ctx), id_(id) {
     if (!on) return;
-    w_.emplace(ctx.pub(), ctx.fault_log_topic(), ctx.env().fault_log_qos());
-    stats_writer_.emplace(ctx.pub(), ctx.link_stats_topic(), ctx.env().report_qos(32));
+    w_.emplace(ctx, topics::fault_log);
+    stats_writer_.emplace(ctx, topics::link_stats);
   }
   /// Writers to match before the first step (none without faults).
-  const dds::writer<armada_LinkFaultLog>* writer() const { return w_ ? &*w_ : nullptr; }
+  const out_port<armada_LinkFaultLog>* writer() const { return w_ ? &*w_ : nullptr; }
 
   void note(std::span<const link_offer> offers, std::int64_t k) {
     if (!w_) return;
@@ -83,8 +83,8 @@ public:
 private:
   run_context* ctx_;
   std::uint32_t id_;
-  std::optional<dds::writer<armada_LinkFaultLog>> w_;
-  std::optional<dds::writer<armada_LinkStats>> stats_writer_;
+  std::optional<out_port<armada_LinkFaultLog>> w_;
+  std::optional<out_port<armada_LinkStats>> stats_writer_;
   std::vector<std::uint64_t> steps_;
   std::vector<std::uint32_t> from_;
   std::vector<std::int32_t> delay_;

@@ -21,13 +21,15 @@ std::unique_ptr<component> make_logger_service(run_context& ctx);
 /// The component for the context's service name ("plant-2" -> make_plant_service(ctx, 2)).
 std::unique_ptr<component> make_component(run_context& ctx);
 
-/// Whether `w`, a writer of `topic`, is matched with every reader the catalog lists (in
+/// Whether writer `p` is matched with every reader the catalog lists for its topic (in
 /// lockstep nothing may be written before: a volatile sample written before a reader
 /// matched would never reach it). Logs now and then while it waits.
 /// Readers are told apart by the tags they carry (run_context::readers_matched), at the
 /// step the context is asked for (its first step, or a step at which a reader rejoins).
-template <class W>
-bool all_readers_matched(run_context& ctx, const W& w, const std::string& topic) {
+template <class T>
+bool all_readers_matched(run_context& ctx, const out_port<T>& p) {
+  const auto& w = p.writer();
+  const std::string& topic = p.topic();
   if (ctx.readers_matched(w, topic, ctx.match_step(), ctx.match_rejoining())) return true;
   static thread_local steady_clock::time_point last_report{};
   if (steady_clock::now() - last_report > std::chrono::seconds(5)) {

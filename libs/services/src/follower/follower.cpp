@@ -22,21 +22,21 @@ public:
         node_(follower_of(ctx, id), ctx.sc().sim.gravity, ctx.sc().sim.faults, ctx.sc().sim.step, true,
               armada::make_leader(ctx.sc().sim.leader)->exosystem()),
         lists_(ctx, id_),
-        joints_(ctx, ctx.joint_topic(id), ctx.env().state_qos(), "joint"),
+        joints_(ctx, topics::joint_state, id, "joint"),
         own_(inputs_, "the joint state of plant " + std::to_string(id), service_name(service_kind::plant, id)),
-        wt_(ctx.pub(), ctx.torque_topic(id), ctx.env().state_qos()),
-        wd_(ctx.pub(), ctx.diagnostics_topic(id), ctx.env().state_qos()),
+        wt_(ctx, topics::torque, id),
+        wd_(ctx, topics::diagnostics, id),
         faults_(ctx, id_, ctx.sc().sim.faults.any()),
         sample_every_(ctx.sc().output.sample_period / ctx.sc().sim.step) {
     joints_.watch("joint state of plant " + std::to_string(id), service_name(service_kind::plant, id));
     // With the distributed leader observer a follower with b_i = 0 (in every topology
     // version) never subscribes to the leader: it estimates it from its neighbours.
-    if (ctx.cat().reads(ctx.name(), "LeaderState")) {
-      leaders_.emplace(ctx, ctx.leader_topic(), ctx.env().state_qos(), service_name(service_kind::leader), 256);
+    if (ctx.cat().reads(ctx.name(), topics::leader.name())) {
+      leaders_.emplace(ctx, topics::leader, 0, service_name(service_kind::leader), 256);
       leaders_->watch("leader state", service_name(service_kind::leader));
       leader_.emplace(inputs_, "the leader state", service_name(service_kind::leader), "", [this](std::int64_t k) { return uses_leader(k); });
     }
-    if (node_.observes()) west_.emplace(ctx.pub(), ctx.estimate_topic(id), ctx.env().state_qos());
+    if (node_.observes()) west_.emplace(ctx, topics::leader_estimate, id);
   }
 
   std::optional<double> phase() const override { return 0.5; }
@@ -47,10 +47,8 @@ public:
   /// scenario; every neighbour it will ever need gets its readers now.
   bool prepare() override {
     if (!lists_.complete()) return false;
-    const std::string n = "_" + std::to_string(id_);
-    return all_readers_matched(ctx_, wt_, "TorqueCommand" + n) && all_readers_matched(ctx_, wd_, "ControllerDiagnostics" + n) &&
-           (!faults_.writer() || all_readers_matched(ctx_, *faults_.writer(), "LinkFaultLog")) &&
-           (!west_ || all_readers_matched(ctx_, *west_, "LeaderEstimate" + n));
+    return all_readers_matched(ctx_, wt_) && all_readers_matched(ctx_, wd_) &&
+           (!faults_.writer() || all_readers_matched(ctx_, *faults_.writer())) && (!west_ || all_readers_matched(ctx_, *west_));
   }
 
   std::optional<std::int64_t> join(const join_point& at) override {
@@ -127,12 +125,12 @@ private:
   /// One neighbour j: its end effector and, with the observer, its leader estimate.
   struct neighbour_in {
     neighbour_in(follower& f, std::uint32_t j)
-        : ees(f.ctx_, f.ctx_.ee_topic(static_cast<int>(j)), f.ctx_.env().state_qos(), "end_effector", 256),
+        : ees(f.ctx_, topics::end_effector, static_cast<int>(j), "end_effector", 256),
           ee(f.inputs_, "the end effector of plant " + std::to_string(j), service_name(service_kind::plant, static_cast<int>(j)), "",
              [&f, j](std::int64_t k) { return f.lists_.lists(static_cast<std::uint64_t>(k), j); }) {
       ees.watch("end effector of " + std::to_string(j), service_name(service_kind::plant, static_cast<int>(j)));
       if (!f.node_.observes()) return;
-      ests.emplace(f.ctx_, f.ctx_.estimate_topic(static_cast<int>(j)), f.ctx_.env().state_qos(), "leader estimate", 256);
+      ests.emplace(f.ctx_, topics::leader_estimate, static_cast<int>(j), "leader estimate", 256);
       ests->watch("leader estimate of " + std::to_string(j), service_name(service_kind::follower, static_cast<int>(j)));
       est.emplace(f.inputs_, "the leader estimate of follower " + std::to_string(j), service_name(service_kind::follower, static_cast<int>(j)),
                   "", [&f, j](std::int64_t k) { return f.lists_.lists(static_cast<std::uint64_t>(k), j); }, 0, written::ahead);
@@ -180,9 +178,9 @@ private:
   std::optional<inbox<armada_LeaderState>> leaders_;
   std::optional<step_input<leader_sample>> leader_;
   std::map<std::uint32_t, std::unique_ptr<neighbour_in>> nbs_;  // by 1-based neighbour id
-  dds::writer<armada_TorqueCommand> wt_;
-  dds::writer<armada_ControllerDiagnostics> wd_;
-  std::optional<dds::writer<armada_LeaderState>> west_;
+  out_port<armada_TorqueCommand> wt_;
+  out_port<armada_ControllerDiagnostics> wd_;
+  std::optional<out_port<armada_LeaderState>> west_;
   fault_log faults_;
   std::int64_t sample_every_;
   std::vector<neighbour_sample> samples_;

@@ -20,7 +20,7 @@ public:
 
   neighbour_lists(run_context& ctx, std::uint32_t id)
       : ctx_(&ctx), id_(id), n_(ctx.sc().sim.followers.size()),
-        in_(ctx, ctx.neighbours_topic(), ctx.env().durable_qos(), "neighbours", 16) {
+        in_(ctx, topics::neighbour_lists, 0, "neighbours", 16) {
     in_.watch("neighbour lists", service_name(service_kind::topology), false);
   }
 

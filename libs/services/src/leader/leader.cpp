@@ -9,11 +9,11 @@ namespace {
 class leader final : public component {
 public:
   explicit leader(run_context& ctx)
-      : component(ctx), traj_(armada::make_leader(ctx.sc().sim.leader)), w_(ctx.pub(), ctx.leader_topic(), ctx.env().state_qos()) {}
+      : component(ctx), traj_(armada::make_leader(ctx.sc().sim.leader)), w_(ctx, topics::leader) {}
 
   std::optional<double> phase() const override { return 0.0; }
   std::int64_t last_step() const override { return ctx_.steps(); }
-  bool prepare() override { return all_readers_matched(ctx_, w_, "LeaderState"); }
+  bool prepare() override { return all_readers_matched(ctx_, w_); }
 
   std::optional<std::int64_t> join(const join_point& at) override {
     // A restart joins where the run is (what the logger recorded last, or the next tick).
@@ -47,7 +47,7 @@ public:
 
 private:
   std::unique_ptr<leader_trajectory> traj_;
-  dds::writer<armada_LeaderState> w_;
+  out_port<armada_LeaderState> w_;
 };
 
 }  // namespace

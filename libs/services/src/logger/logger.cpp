@@ -17,8 +17,7 @@ public:
       : component(ctx),
         dir_(ctx.options().out_dir),
         K_(ctx.steps()),
-        all_(ctx.env().recording_qos()),
-        leaders_(ctx, ctx.leader_topic(), all_, service_name(service_kind::leader), 512),
+        leaders_(ctx, topics::leader, 0, service_name(service_kind::leader), 512),
         lq_(inputs_, "the leader state", service_name(service_kind::leader)),
         reports_(ctx) {
     if (dir_.empty()) throw input_error("the logger needs --out DIR");
@@ -26,7 +25,7 @@ public:
     if (!ctx.options().live.empty()) live_ = std::make_unique<live_feed>(ctx);  // refuses a port it cannot listen on
     leaders_.watch("leader state", service_name(service_kind::leader));
     for (int i = 1; i <= static_cast<int>(ctx.sc().sim.followers.size()); ++i)
-      robots_.push_back(std::make_unique<logged_robot>(ctx, inputs_, i, all_));
+      robots_.push_back(std::make_unique<logged_robot>(ctx, inputs_, i));
     records_.resize(robots_.size());
     for (const auto& r : robots_) no_torque_.push_back({small_vector::Zero(r->dof), false});
   }
@@ -121,7 +120,6 @@ private:
 
   std::filesystem::path dir_;
   std::int64_t K_;
-  dds::qos all_;  // the logger keeps every sample in both modes (history is not part of QoS matching)
   inbox<armada_LeaderState> leaders_;
   step_input<leader_sample> lq_;
   std::optional<leader_sample> last_leader_;
@@ -148,30 +146,24 @@ void logger::open(bool restart) {
   if (restart) previous_files_ = move_outputs_aside(dir_);
   if (ctx_.options().record) mcap_.emplace(dir_ / "run.mcap", ctx_);
   if (mcap_ || live_) {
-    // Everything of the run goes into run.mcap and to the live view, as it travelled.
-    auto tap = [this]<class T>(inbox<T>& in, const std::string& topic, bool stepped) {
-      const std::optional<std::uint16_t> ch = mcap_ ? std::optional(mcap_->channel<T>(topic, stepped)) : std::nullopt;
-      const std::uint32_t live_ch = live_ ? live_->channel<T>(topic, stepped) : 0;
+    // Everything of the run goes into run.mcap and to the live view, as it travelled:
+    // every stream the catalog says the logger reads.
+    std::set<std::string> tapped;
+    auto tap = [this, &tapped]<class T>(inbox<T>& in) {
+      const bool stepped = ctx_.cat().topic(in.topic()).stepped;
+      const std::optional<std::uint16_t> ch = mcap_ ? std::optional(mcap_->channel<T>(in.topic(), stepped)) : std::nullopt;
+      const std::uint32_t live_ch = live_ ? live_->channel<T>(in.topic(), stepped) : 0;
       in.record_to([this, ch, live_ch](const T& s, std::span<const std::byte> cdr) {
         if (ch) mcap_->record(*ch, s.header, cdr);
         if (live_) live_->record(live_ch, s.header, cdr);
       });
+      tapped.insert(in.topic());
     };
-    tap(leaders_, "LeaderState", true);
-    tap(reports_.lists, "NeighbourList", false);
-    tap(reports_.events, "ServiceEvent", false);
-    tap(reports_.timings, "LoopTiming", false);
-    tap(reports_.links, "LinkStats", false);
-    tap(reports_.fault_logs, "LinkFaultLog", false);
-    tap(reports_.reports, "ServiceReport", false);
-    for (auto& r : robots_) {
-      const std::string n = "_" + std::to_string(r->id);
-      tap(r->joint, "JointState" + n, true);
-      tap(r->ee, "EndEffectorState" + n, true);
-      tap(r->torque, "TorqueCommand" + n, true);
-      tap(r->diag, "ControllerDiagnostics" + n, false);
-      if (r->estimate) tap(*r->estimate, "LeaderEstimate" + n, true);
-    }
+    tap(leaders_);
+    reports_.for_each_stream(tap);
+    for (auto& r : robots_) r->for_each_stream(tap);
+    for (const input_port& in : ctx_.cat().service(ctx_.name()).inputs)
+      if (!tapped.count(in.topic)) throw std::logic_error("the logger reads " + in.topic + " (the catalog) but records no stream of it");
   }
   rec_ = std::make_unique<run_recorder>(ctx_.sc(), (dir_ / "trajectory.csv").string());
   ctx_.event(armada_EVENT_STARTED, fmt::format("logger started, writing to {}", dir_.string()));

@@ -16,7 +16,7 @@ namespace armada::svc {
 /// Robot i's streams as the logger records them: joint state, end effector and torque per
 /// step (waited for in lockstep), diagnostics and leader estimates (recorded only).
 struct logged_robot {
-  logged_robot(run_context& ctx, input_set& inputs, int id, const dds::qos& all);
+  logged_robot(run_context& ctx, input_set& inputs, int id);
   std::uint32_t id;
   int dof;
   inbox<armada_JointState> joint;
@@ -35,17 +35,36 @@ struct logged_robot {
   arm_workspace ws;
   Eigen::MatrixXd J;
   void drain();
+  /// Calls f(inbox) for each of its streams.
+  template <class F>
+  void for_each_stream(F&& f) {
+    f(joint);
+    f(ee);
+    f(torque);
+    f(diag);
+    if (estimate) f(*estimate);
+  }
 };
 
 /// What every service reports at its end, collected for summary.json.
 struct end_reports {
   explicit end_reports(run_context& ctx);
   inbox<armada_ServiceEvent> events;
-  inbox<armada_LoopTiming> timings;
-  inbox<armada_LinkStats> links;
-  inbox<armada_LinkFaultLog> fault_logs;
   inbox<armada_ServiceReport> reports;
   inbox<armada_NeighbourList> lists;
+  std::optional<inbox<armada_LoopTiming>> timings;     // realtime
+  std::optional<inbox<armada_LinkStats>> links;        // with faults
+  std::optional<inbox<armada_LinkFaultLog>> fault_logs;
+  /// Calls f(inbox) for each of its streams.
+  template <class F>
+  void for_each_stream(F&& f) {
+    f(lists);  // (the order of run.mcap's channels)
+    f(events);
+    if (timings) f(*timings);
+    if (links) f(*links);
+    if (fault_logs) f(*fault_logs);
+    f(reports);
+  }
   /// The events the crash analysis reads (crash_relevant), in arrival order, at most
   /// protocol::max_kept_events (a long run's flood of deadline misses never grows it);
   /// every event is counted into `incidents` as it comes.

@@ -6,13 +6,13 @@ namespace {
 constexpr std::size_t batch = 512;  // the logger is off the critical path: it takes in batches
 }
 
-logged_robot::logged_robot(run_context& ctx, input_set& inputs, int i, const dds::qos& all)
+logged_robot::logged_robot(run_context& ctx, input_set& inputs, int i)
     : id(static_cast<std::uint32_t>(i)),
       dof(static_cast<int>(follower_of(ctx, i).arm.links.size())),
-      joint(ctx, ctx.joint_topic(i), all, "joint", batch),
-      ee(ctx, ctx.ee_topic(i), all, "end_effector", batch),
-      torque(ctx, ctx.torque_topic(i), all, "torque", batch),
-      diag(ctx, ctx.diagnostics_topic(i), all, "diagnostics", batch),
+      joint(ctx, topics::joint_state, i, "joint", batch),
+      ee(ctx, topics::end_effector, i, "end_effector", batch),
+      torque(ctx, topics::torque, i, "torque", batch),
+      diag(ctx, topics::diagnostics, i, "diagnostics", batch),
       jq(inputs, "the joint state of plant " + std::to_string(i), service_name(service_kind::plant, i)),
       eq(inputs, "the end effector of plant " + std::to_string(i), service_name(service_kind::plant, i)),
       tq(inputs, "the torque of follower " + std::to_string(i), service_name(service_kind::follower, i), service_name(service_kind::plant, i)),
@@ -24,8 +24,8 @@ logged_robot::logged_robot(run_context& ctx, input_set& inputs, int i, const dds
   ee.watch("end effector " + n, service_name(service_kind::plant, i));
   torque.watch("torque " + n, service_name(service_kind::follower, i));
   diag.watch("diagnostics " + n, service_name(service_kind::follower, i), false);
-  if (ctx.observer()) {
-    estimate.emplace(ctx, ctx.estimate_topic(i), all, "leader estimate", batch);
+  if (ctx.cat().reads(ctx.name(), topics::leader_estimate.name(i))) {  // with the leader observer
+    estimate.emplace(ctx, topics::leader_estimate, i, "leader estimate", batch);
     estimate->watch("leader estimate " + n, service_name(service_kind::follower, i));
   }
 }
@@ -42,29 +42,31 @@ void logged_robot::drain() {
 }
 
 end_reports::end_reports(run_context& ctx)
-    : events(ctx, ctx.events_topic(), ctx.env().events_qos(), "events", 64, false),
-      timings(ctx, ctx.timing_topic(), ctx.env().report_qos(), "timing", 64, false),
-      links(ctx, ctx.link_stats_topic(), ctx.env().report_qos(32), "link stats", 64, false),
-      fault_logs(ctx, ctx.fault_log_topic(), ctx.env().fault_log_qos(), "fault log", 16, false),
-      reports(ctx, ctx.report_topic(), ctx.env().report_qos(), "service reports", 64, false),
-      lists(ctx, ctx.neighbours_topic(), ctx.env().durable_qos(), "neighbours", 64, false) {
+    : events(ctx, topics::events, 0, "events", 64, false),
+      reports(ctx, topics::service_report, 0, "service reports", 64, false),
+      lists(ctx, topics::neighbour_lists, 0, "neighbours", 64, false) {
+  // Those of some runs only (realtime; faults): what the catalog lists.
+  auto listed = [&](const topic_info& t) { return ctx.cat().reads(ctx.name(), t.name()); };
+  if (listed(topics::loop_timing)) timings.emplace(ctx, topics::loop_timing, 0, "timing", 64, false);
+  if (listed(topics::link_stats)) links.emplace(ctx, topics::link_stats, 0, "link stats", 64, false);
+  if (listed(topics::fault_log)) fault_logs.emplace(ctx, topics::fault_log, 0, "fault log", 16, false);
   events.watch("events", {}, false);
-  timings.watch("loop timing", {}, false);
-  links.watch("link stats", {}, false);
-  fault_logs.watch("fault log", {}, false);
+  if (timings) timings->watch("loop timing", {}, false);
+  if (links) links->watch("link stats", {}, false);
+  if (fault_logs) fault_logs->watch("fault log", {}, false);
   reports.watch("service reports", {}, false);
   lists.watch("neighbour lists", service_name(service_kind::topology), false);
 }
 
 void end_reports::drain(spdlog::logger& log_to, const std::function<void(const logged_event&)>& on_event) {
   lists.drain([](const armada_NeighbourList&) -> std::optional<reject> { return std::nullopt; });
-  fault_logs.drain([](const armada_LinkFaultLog&) -> std::optional<reject> { return std::nullopt; });
-  timings.drain([&](const armada_LoopTiming& t) -> std::optional<reject> {
+  if (fault_logs) fault_logs->drain([](const armada_LinkFaultLog&) -> std::optional<reject> { return std::nullopt; });
+  if (timings) timings->drain([&](const armada_LoopTiming& t) -> std::optional<reject> {
     if (t.id != t.header.sender_id) return reject::unknown_sender;
     timing[t.service] = {t.service, t.ticks, t.lateness_p50_us, t.lateness_p99_us, t.lateness_max_us, t.late_inputs, t.deadline_missed};
     return std::nullopt;
   });
-  links.drain([&](const armada_LinkStats& s) -> std::optional<reject> {
+  if (links) links->drain([&](const armada_LinkStats& s) -> std::optional<reject> {
     link_stats st;
     st.sent = s.sent;
     st.dropped = s.dropped;

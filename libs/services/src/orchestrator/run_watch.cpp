@@ -91,8 +91,8 @@ public:
   run_watch(const run_command_options& o, const scenario& sc, const service_plan& plan, run_env& env)
       : o_(o), sc_(sc), plan_(plan),
         ctx_(env, std::string(orchestrator_name), spdlog::default_logger(), no_status_.get_executor(), {}),
-        events_(ctx_, ctx_.events_topic(), env.events_qos(), "events", 64, false),
-        progress_(ctx_, ctx_.progress_topic(), env.progress_qos(), "progress", 8, false),
+        events_(ctx_, topics::events, 0, "events", 64, false),
+        progress_(ctx_, topics::progress, 0, "progress", 8, false),
         tty_(isatty(2)) {
     for (const crash_spec& c : sc.crashes)
       if (here(c.service)) crashes_.push_back({c});

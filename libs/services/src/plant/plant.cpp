@@ -17,13 +17,13 @@ public:
         id_(static_cast<std::uint32_t>(id)),
         // Its engine (builtin RK4 or MuJoCo) and, with faults, its torque link.
         node_(follower_of(ctx, id), ctx.sc().sim.gravity, make_plant, &ctx.sc().sim.faults, ctx.sc().sim.step),
-        torques_(ctx, ctx.torque_topic(id), ctx.env().state_qos(), "torque"),
+        torques_(ctx, topics::torque, id, "torque"),
         // If the controller is gone (its torque given up), the drive switches the torque
         // off (zero torque, like a drive's safe torque off: holding the last torque for
         // seconds would fling the arm) and the plant keeps stepping.
         torque_(inputs_, "the torque of follower " + std::to_string(id), service_name(service_kind::follower, id), {}, {}, 1),
-        wj_(ctx.pub(), ctx.joint_topic(id), ctx.env().state_qos()),
-        we_(ctx.pub(), ctx.ee_topic(id), ctx.env().state_qos()),
+        wj_(ctx, topics::joint_state, id),
+        we_(ctx, topics::end_effector, id),
         faults_(ctx, id_, node_.has_links()) {
     torques_.watch("torque of follower " + std::to_string(id), service_name(service_kind::follower, id));
   }
@@ -33,9 +33,8 @@ public:
   std::string waiting_for(std::int64_t k) const override { return fmt::format("the torque of follower {} of step {}", id_, k - 1); }
 
   bool prepare() override {
-    return all_readers_matched(ctx_, wj_, "JointState_" + std::to_string(id_)) &&
-           all_readers_matched(ctx_, we_, "EndEffectorState_" + std::to_string(id_)) &&
-           (!faults_.writer() || all_readers_matched(ctx_, *faults_.writer(), "LinkFaultLog"));
+    return all_readers_matched(ctx_, wj_) && all_readers_matched(ctx_, we_) &&
+           (!faults_.writer() || all_readers_matched(ctx_, *faults_.writer()));
   }
 
   std::optional<std::int64_t> join(const join_point& at) override {
@@ -110,8 +109,8 @@ private:
   plant_node node_;
   inbox<armada_TorqueCommand> torques_;
   step_input<torque_payload> torque_;
-  dds::writer<armada_JointState> wj_;
-  dds::writer<armada_EndEffectorState> we_;
+  out_port<armada_JointState> wj_;
+  out_port<armada_EndEffectorState> we_;
   fault_log faults_;
   Eigen::Vector2d x_, xdot_;
   std::int64_t first_ = 0;

@@ -1,5 +1,6 @@
 #include "runtime/driver.hpp"
 
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include "runtime/protocol.hpp"
@@ -14,6 +15,11 @@ bool driver::lifecycle(slot& s, const std::function<join_point()>& where) {
     // Its writers must reach the readers of its first step (0, or where it rejoins).
     if (const auto j = scheduled_join(s)) s.ctx->set_match_step(j->step);
     if (!s.c->prepare()) return false;
+    // Every reader and writer the catalog lists for it exists now (a listed reader never
+    // made would hang its writer's wait; a missing one would lose what was sent before).
+    if (const std::vector<std::string> unmade = s.ctx->unmade_ports(); !unmade.empty())
+      throw std::logic_error(fmt::format("{} is listed by the catalog but never made these ports: {} (libs/services/src/ports.cpp)",
+                                         s.name, fmt::join(unmade, ", ")));
     s.matched_at = s.ctx->match_step();
     s.st = slot::state::joining;
     s.since = now;

@@ -138,7 +138,7 @@ struct component_host::impl {
     if (env.lockstep() && s.id.info().paced_by_progress) s.progress = std::make_unique<run_progress>(*s.ctx);
     // Realtime: where the leader's announced start comes from (when it is not in this host).
     if (!env.lockstep())
-      s.start_events = std::make_unique<inbox<armada_ServiceEvent>>(*s.ctx, s.ctx->events_topic(), env.events_qos(), "events", 64, false);
+      s.start_events = std::make_unique<inbox<armada_ServiceEvent>>(*s.ctx, topics::events, 0, "events", 64, false);
     s.next = 0;
     s.steps_run = 0;
     s.missed = 0;

@@ -11,7 +11,7 @@ namespace armada::svc {
 class run_progress {
 public:
   using clock = std::chrono::steady_clock;
-  explicit run_progress(run_context& ctx) : in_(ctx, ctx.progress_topic(), ctx.env().progress_qos(), "progress", 8, false) {
+  explicit run_progress(run_context& ctx) : in_(ctx, topics::progress, 0, "progress", 8, false) {
     in_.watch("the logger's progress", service_name(service_kind::logger), false);
   }
   /// The steps the logger has recorded (-1: no news yet).

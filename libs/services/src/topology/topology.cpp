@@ -10,7 +10,7 @@ namespace {
 
 class topology final : public component {
 public:
-  explicit topology(run_context& ctx) : component(ctx), w_(ctx.pub(), ctx.neighbours_topic(), ctx.env().durable_qos()) {
+  explicit topology(run_context& ctx) : component(ctx), w_(ctx, topics::neighbour_lists) {
     const simulation_config& sim = ctx.sc().sim;
     versions_.emplace_back(0, network_graph(sim.adjacency, sim.leader_weights));
     for (const graph_change& c : sim.graph_changes)
@@ -62,7 +62,7 @@ private:
     }
   }
 
-  dds::writer<armada_NeighbourList> w_;
+  out_port<armada_NeighbourList> w_;
   std::vector<std::pair<std::uint64_t, network_graph>> versions_;
 };
 

@@ -1,6 +1,8 @@
 #pragma once
 /// The service catalog of a run: every service, every topic, who writes it and who reads
-/// it, computed from the scenario in one place. Everything else derives from it: the
+/// it, computed in one place from the service kinds' declared ports (ports.hpp) and the
+/// scenario. Everything else derives from it: the readers and writers each service makes
+/// (run_context refuses others and reports listed ones it never made), the
 /// number of readers a writer waits for before its first write, the logger's
 /// subscriptions, the DDS Security grants (`armada catalog SCENARIO --json`, read by
 /// deploy/security/make-certs.sh), the services/topics table in the docs, the
@@ -12,16 +14,9 @@
 #include <vector>
 
 #include "armada/scenario.hpp"
+#include "armada/services/ports.hpp"
 
 namespace armada::svc {
-
-/// How a topic's samples are kept (the QoS family; see run_env in context.hpp).
-enum class topic_kind {
-  state,     ///< per-step state: reliable, KEEP_ALL in lockstep / KEEP_LAST 1 in realtime, liveliness
-  durable,   ///< late joiners get the history: reliable, TRANSIENT_LOCAL
-  report,    ///< once per service at the end (durable, one per writer)
-  log,       ///< batches, reliable KEEP_ALL
-};
 
 struct topic_entry {
   std::string name;                  ///< DDS topic name ("JointState_2")
@@ -29,6 +24,7 @@ struct topic_entry {
   std::vector<std::string> writers;  ///< services that write it
   std::vector<std::string> readers;  ///< services that read it (the logger reads every topic)
   topic_kind kind = topic_kind::state;
+  qos_profile qos = qos_profile::state;
   /// Every writer sends one sample per exchange step (the logger records it per step and
   /// counts missing steps as gaps).
   bool stepped = false;
@@ -71,12 +67,14 @@ public:
   /// follower's leader estimate, which serves its neighbours' next step; else 0).
   static int written_ahead(const std::string& topic);
   /// `reader` uses a sample of step s at its step s + lag(topic, reader) (1 for a plant's
-  /// torque, held over the next step; else 0).
+  /// torque, held over the next step; else 0): its port's lag.
   static int lag(const std::string& topic, const std::string& reader);
+  /// Whether `service` writes `topic` in this run.
+  bool writes(const std::string& service, const std::string& topic) const;
   bool reads(const std::string& service, const std::string& topic) const;
 
   /// The catalog as JSON: {"services": [{name, inputs: [{topic, peer, waits}], outputs}],
-  /// "topics": [{name, type, kind, stepped, writers, readers}]}.
+  /// "topics": [{name, type, kind, qos, stepped, writers, readers}]}.
   std::string json() const;
   /// A Markdown table: topic, type, writer(s), readers.
   std::string markdown() const;
@@ -85,14 +83,12 @@ private:
   catalog() = default;
   struct features {
     int followers = 0;
-    bool observer = false, faults = false, realtime = false;
+    bool observer = false, faults = false, lockstep = false, realtime = false;
     std::function<bool(int, int)> listens;  // follower i reads robot j (1-based)
     std::function<bool(int)> reads_leader;
     std::function<bool(int)> torque_faults;  ///< plant i's torque link has a fault (it writes LinkStats)
   };
   void build(const features& f);
-  void add_topic(std::string name, std::string type, topic_kind kind, bool stepped, std::vector<std::string> writers,
-                 std::vector<std::string> readers);
   std::vector<topic_entry> topics_;
   std::vector<service_entry> services_;
 };

@@ -8,9 +8,11 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,7 @@
 #include "armada/error.hpp"
 #include "armada/scenario.hpp"
 #include "armada/services/catalog.hpp"
+#include "armada/services/ports.hpp"
 
 namespace armada::svc {
 
@@ -86,22 +89,17 @@ public:
   bool observer() const { return !sc_.sim.followers.empty() && sc_.sim.followers.front().observer.has_value(); }
   dds::domain& domain() { return domain_; }
 
-  /// Per-step state topics: reliable (writes outwait the lease); KEEP_ALL in lockstep
-  /// (nothing may be lost), KEEP_LAST 1 in realtime with a deadline; automatic liveliness
-  /// with the lease.
-  dds::qos state_qos() const;
-  /// What the logger reads state topics with: as state_qos, but KEEP_ALL in both modes.
-  dds::qos recording_qos() const;
-  /// Neighbour lists: reliable, TRANSIENT_LOCAL, every topology version.
-  dds::qos durable_qos() const;
-  /// The events topic: reliable, TRANSIENT_LOCAL (late joiners see the history).
-  dds::qos events_qos() const;
-  /// RunProgress: reliable, TRANSIENT_LOCAL, KEEP_LAST 1, liveliness by the lease.
-  dds::qos progress_qos() const;
-  /// End-of-run reports (LoopTiming, ServiceReport, LinkStats): reliable, TRANSIENT_LOCAL.
-  dds::qos report_qos(std::int32_t depth = 1) const;
-  /// LinkFaultLog: reliable, KEEP_ALL, no deadline (batches come every 100 steps).
-  dds::qos fault_log_qos() const;
+  /// The QoS of a topic's readers and writers, by its profile: the one table of QoS.
+  ///   state:      reliable (writes outwait the lease); KEEP_ALL in lockstep (nothing may be
+  ///               lost), KEEP_LAST 1 in realtime with a deadline; automatic liveliness with
+  ///               the lease; `records` (the logger): KEEP_ALL in both modes
+  ///   lists:      reliable, TRANSIENT_LOCAL, every topology version
+  ///   events:     reliable, TRANSIENT_LOCAL (late joiners see the history)
+  ///   progress:   reliable, TRANSIENT_LOCAL, KEEP_LAST 1, liveliness by the lease
+  ///   report:     reliable, TRANSIENT_LOCAL, one per writer
+  ///   link_stats: the same, protocol::link_stats_depth per writer
+  ///   fault_log:  reliable, KEEP_ALL, no deadline (batches come every 100 steps)
+  dds::qos qos(qos_profile p, bool records = false) const;
   /// Deadline on state readers and writers [wall time]; in lockstep how long a stalled
   /// step waits before it is reported.
   std::chrono::nanoseconds deadline() const;
@@ -195,26 +193,33 @@ public:
   dds::participant& participant() { return pp_; }
   dds::publisher& pub() { return pub_; }
   dds::subscriber& sub() { return sub_; }
-  // The run's topics, each made on first use (a participant makes only those its service
-  // reads or writes: every topic costs type lookups). Per-robot streams have one topic per
-  // robot ("JointState_3"), so a sample travels only to the services that need it.
-  dds::topic<armada_LeaderState>& leader_topic() { return make(leader_topic_); }
-  dds::topic<armada_NeighbourList>& neighbours_topic() { return make(neighbours_topic_); }
-  dds::topic<armada_ServiceEvent>& events_topic() { return make(events_topic_); }
-  dds::topic<armada_LoopTiming>& timing_topic() { return make(timing_topic_); }
-  dds::topic<armada_LinkStats>& link_stats_topic() { return make(link_stats_topic_); }
-  dds::topic<armada_LinkFaultLog>& fault_log_topic() { return make(fault_log_topic_); }
-  dds::topic<armada_ServiceReport>& report_topic() { return make(report_topic_); }
-  /// The logger's progress (ServiceEvent, see idl/armada.idl): durable, one sample.
-  dds::topic<armada_ServiceEvent>& progress_topic() { return make(progress_topic_, "RunProgress"); }
-  dds::topic<armada_EndEffectorState>& ee_topic(int id) { return make(robot(ee_topics_, id), "EndEffectorState", id); }
-  dds::topic<armada_JointState>& joint_topic(int id) { return make(robot(joint_topics_, id), "JointState", id); }
-  dds::topic<armada_TorqueCommand>& torque_topic(int id) { return make(robot(torque_topics_, id), "TorqueCommand", id); }
-  dds::topic<armada_ControllerDiagnostics>& diagnostics_topic(int id) {
-    return make(robot(diagnostics_topics_, id), "ControllerDiagnostics", id);
+  /// The DDS topic of `t` (robot `robot`'s, for a per-robot topic), made on first use (a
+  /// participant makes only those its service reads or writes: every topic costs type
+  /// lookups). Unchecked: readers and writers come from make_writer / make_reader_qos,
+  /// which hold them to the catalog; a tool that stands in for several services
+  /// (bench/logger_blast) may use it with env().qos() directly.
+  template <dds::topic_type T>
+  dds::topic<T>& topic(const topic_def<T>& t, int robot = 0) {
+    const std::string name = t.name(robot);
+    auto it = topics_.find(name);
+    if (it == topics_.end()) it = topics_.emplace(name, std::make_shared<dds::topic<T>>(pp_, name)).first;
+    return *static_cast<dds::topic<T>*>(it->second.get());
   }
-  /// Follower id's leader estimate (LeaderState, see idl/armada.idl).
-  dds::topic<armada_LeaderState>& estimate_topic(int id) { return make(robot(estimate_topics_, id), "LeaderEstimate", id); }
+  /// A writer of `t` (robot `robot`'s), with the topic's QoS. Throws std::logic_error if
+  /// the catalog does not list this service as a writer of it.
+  template <dds::topic_type T>
+  dds::writer<T> make_writer(const topic_def<T>& t, int robot = 0) {
+    claim(t, robot, true);
+    return dds::writer<T>(pub_, topic(t, robot), env_->qos(t.qos));
+  }
+  /// The QoS (tagged) of this service's reader of `t` (robot `robot`'s), by its declared
+  /// port (the logger's keep every sample). Throws std::logic_error if the catalog does
+  /// not list this service as a reader of it.
+  dds::qos make_reader_qos(const topic_info& t, int robot = 0);
+  /// The topics the catalog lists this service as reading or writing that it has not made
+  /// a reader or writer of ("reads JointState_2"): each would hang a writer's wait for its
+  /// readers or lose what a volatile writer sends before it is made.
+  std::vector<std::string> unmade_ports() const;
 
   /// Publishes a ServiceEvent and logs it.
   void event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related = 0, double value = 0.0,
@@ -262,38 +267,11 @@ public:
   armada_SampleHeader header(std::int64_t k) const;
 
 private:
-  template <class T>
-  dds::topic<T>& make(std::optional<dds::topic<T>>& t) {
-    if (!t) t.emplace(pp_);
-    return *t;
-  }
-  template <class T>
-  dds::topic<T>& make(std::optional<dds::topic<T>>& t, const std::string& name) {
-    if (!t) t.emplace(pp_, name);
-    return *t;
-  }
-  template <class T>
-  dds::topic<T>& make(std::optional<dds::topic<T>>& t, const char* stem, int id) {
-    if (!t) t.emplace(pp_, std::string(stem) + "_" + std::to_string(id));
-    return *t;
-  }
-  /// Robot id's slot (1..N); throws std::out_of_range for another id.
-  template <class T>
-  std::optional<dds::topic<T>>& robot(std::vector<std::optional<dds::topic<T>>>& v, int id) {
-    return v.at(static_cast<std::size_t>(id - 1));
-  }
-  std::optional<dds::topic<armada_LeaderState>> leader_topic_;
-  std::optional<dds::topic<armada_NeighbourList>> neighbours_topic_;
-  std::optional<dds::topic<armada_ServiceEvent>> events_topic_, progress_topic_;
-  std::optional<dds::topic<armada_LoopTiming>> timing_topic_;
-  std::optional<dds::topic<armada_LinkStats>> link_stats_topic_;
-  std::optional<dds::topic<armada_LinkFaultLog>> fault_log_topic_;
-  std::optional<dds::topic<armada_ServiceReport>> report_topic_;
-  std::vector<std::optional<dds::topic<armada_EndEffectorState>>> ee_topics_;
-  std::vector<std::optional<dds::topic<armada_JointState>>> joint_topics_;
-  std::vector<std::optional<dds::topic<armada_TorqueCommand>>> torque_topics_;
-  std::vector<std::optional<dds::topic<armada_ControllerDiagnostics>>> diagnostics_topics_;
-  std::vector<std::optional<dds::topic<armada_LeaderState>>> estimate_topics_;
+  /// Holds a reader or writer of `t` to the catalog (throws std::logic_error naming the
+  /// service and the topic) and notes it as made.
+  void claim(const topic_info& t, int robot, bool output);
+  std::map<std::string, std::shared_ptr<void>> topics_;  // by DDS topic name (dds::topic<T>)
+  std::set<std::string> made_;                            // "reads X" / "writes X"
   boost::asio::any_io_executor executor_;
   std::function<void(bool step_input)> on_data_;
   int incarnation_ = 0;
@@ -316,6 +294,21 @@ private:
   mutable std::mutex peers_mutex_;
   std::atomic<int> lost_peers_{0};  // watches whose peer is lost now
   std::deque<peer_watch> peer_watches_;
+};
+
+/// A writer of one topic as a service's port: made as the catalog lists it (with its
+/// topic's QoS), knowing its topic's name (for all_readers_matched, services.hpp).
+template <dds::topic_type T>
+class out_port {
+public:
+  out_port(run_context& ctx, const topic_def<T>& t, int robot = 0) : topic_(t.name(robot)), w_(ctx.make_writer(t, robot)) {}
+  void write(const T& s) { w_.write(s); }
+  const std::string& topic() const { return topic_; }
+  const dds::writer<T>& writer() const { return w_; }
+
+private:
+  std::string topic_;
+  dds::writer<T> w_;
 };
 
 }  // namespace armada::svc

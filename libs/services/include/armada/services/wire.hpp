@@ -60,11 +60,16 @@ struct reject_counts {
 template <dds::topic_type T>
 class inbox {
 public:
-  /// `ordered`: samples of one instance (sender, key) must come with increasing steps
-  /// (not so for events, whose step is only informative).
-  inbox(run_context& ctx, dds::topic<T>& tp, const dds::qos& q, std::string name, std::size_t capacity = 64,
-        bool ordered = true)
-      : ctx_(&ctx), name_(std::move(name)), reader_(ctx.sub(), tp, ctx.tagged(q)), buf_(capacity), ordered_(ordered) {}
+  /// A reader of `t` (robot `robot`'s) as the catalog lists it for this service, with the
+  /// topic's QoS. `ordered`: samples of one instance (sender, key) must come with
+  /// increasing steps (not so for events, whose step is only informative).
+  inbox(run_context& ctx, const topic_def<T>& t, int robot, std::string name, std::size_t capacity = 64, bool ordered = true)
+      : ctx_(&ctx),
+        name_(std::move(name)),
+        topic_(t.name(robot)),
+        reader_(ctx.sub(), ctx.topic(t, robot), ctx.make_reader_qos(t, robot)),
+        buf_(capacity),
+        ordered_(ordered) {}
 
   /// Called with every valid sample and its wire bytes before any check (a recorder
   /// keeps everything, rejected samples too). Set it before the first drain.
@@ -113,6 +118,8 @@ public:
   const reject_counts& rejected() const { return rejected_; }
   std::uint64_t received() const { return received_; }
   const std::string& name() const { return name_; }
+  /// The DDS topic it reads ("JointState_3").
+  const std::string& topic() const { return topic_; }
 
 private:
   static std::uint32_t key_of(const T& s) {
@@ -133,6 +140,7 @@ private:
 
   run_context* ctx_;
   std::string name_;
+  std::string topic_;
   dds::reader<T> reader_;
   dds::sample_buffer<T> buf_;
   std::map<std::uint64_t, std::uint64_t> last_;  // (sender << 32 | key) -> last step
