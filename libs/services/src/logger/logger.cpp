@@ -228,16 +228,16 @@ bool logger::finish(steady_clock::duration waited) {
   // seconds).
   const auto limit = std::chrono::duration_cast<steady_clock::duration>(
       std::chrono::duration<double>(std::max(2.0, ctx_.sc().lockstep_timeout)));
-  auto missing = [&](const char* topic, auto&& has) {
+  auto missing = [&](const std::string& topic, auto&& has) {
     std::vector<std::string> out;
     if (const topic_entry* t = ctx_.cat().find_topic(topic))
       for (const std::string& w : t->writers)  // (a service down at the end by the schedule sends nothing)
         if (w != ctx_.name() && !ctx_.peer_lost(w) && ctx_.env().up(w, K_) && !has(w)) out.push_back(w);
     return out;
   };
-  const auto no_report = missing("ServiceReport", [&](const std::string& w) { return reports_.accounts.count(w) > 0; });
-  const auto no_timing = missing("LoopTiming", [&](const std::string& w) { return reports_.timing.count(w) > 0; });
-  const auto no_links = missing("LinkStats", [&](const std::string& w) { return reports_.link_reporters.count(w) > 0; });
+  const auto no_report = missing(topics::service_report.name(), [&](const std::string& w) { return reports_.accounts.count(w) > 0; });
+  const auto no_timing = missing(topics::loop_timing.name(), [&](const std::string& w) { return reports_.timing.count(w) > 0; });
+  const auto no_links = missing(topics::link_stats.name(), [&](const std::string& w) { return reports_.link_reporters.count(w) > 0; });
   if ((!no_report.empty() || !no_timing.empty() || !no_links.empty()) && waited < limit) return false;
   if (!no_timing.empty()) ctx_.log().warn("no loop timing from {}", fmt::join(no_timing, ", "));
   if (!no_links.empty()) ctx_.log().warn("no link statistics from {}", fmt::join(no_links, ", "));

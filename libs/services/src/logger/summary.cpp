@@ -13,7 +13,7 @@ run_info assemble_run_info(const run_facts& f) {
   info.wall_seconds = f.wall_seconds;
   info.mode = std::string("dds-") + to_string(sc.mode);
   // Paced services' loop timing and the deadline misses every service was told of.
-  if (f.ctx.cat().find_topic("LoopTiming")) {
+  if (f.ctx.cat().find_topic(topics::loop_timing.name())) {
     std::uint64_t missed = f.ctx.deadline_missed();
     for (const auto& [service, t] : r.timing) {
       missed += t.deadline_missed;
