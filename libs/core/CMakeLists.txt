@@ -7,6 +7,7 @@ add_library(armada_core STATIC
   src/leader.cpp
   src/subtask.cpp
   src/controller.cpp
+  src/law.cpp
   src/observer.cpp
   src/plant.cpp
   src/nodes.cpp

@@ -28,7 +28,7 @@ struct capture final : step_observer {
     for (std::size_t i = 0; i < f.size(); ++i) {
       e[i].push_back(f[i].out->e.norm());
       q_final[i] = *f[i].q;
-      theta_final[i] = *f[i].theta_hat;
+      theta_final[i] = *f[i].parameters;
     }
   }
 };
@@ -174,7 +174,7 @@ struct trace final : step_observer {
   std::vector<std::vector<row>> f;  // [follower][k]
   void on_step(std::int64_t, sim_time, const leader_sample& L, std::span<const follower_view> v) override {
     f.resize(v.size());
-    for (std::size_t i = 0; i < v.size(); ++i) f[i].push_back({*v[i].q, *v[i].qd, *v[i].tau, *v[i].theta_hat, *v[i].x, L.x});
+    for (std::size_t i = 0; i < v.size(); ++i) f[i].push_back({*v[i].q, *v[i].qd, *v[i].tau, *v[i].parameters, *v[i].x, L.x});
   }
 };
 

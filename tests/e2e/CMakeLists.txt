@@ -11,14 +11,14 @@ target_link_libraries(armada_forge PRIVATE armada_services CLI11::CLI11 armada_w
 
 # One driver per case in dds/ (dds/dds_common.py: the command line, armada run, services by
 # hand); the Python harness they share is tests/support/harness.py.
-foreach(case lockstep_equals_simulate observer mixed_dof topology_change two_runs late_follower killed_service bad_samples realtime forged mujoco diverged)
+foreach(case lockstep_equals_simulate observer mixed_dof mixed_laws topology_change two_runs late_follower killed_service bad_samples realtime forged mujoco diverged)
   add_test(NAME e2e.dds.${case}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds/${case}.py $<TARGET_FILE_DIR:armada>
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dds_${case})
   set_tests_properties(e2e.dds.${case} PROPERTIES LABELS e2e TIMEOUT 600)
 endforeach()
 # The same with every service in a process of its own.
-foreach(case lockstep_equals_simulate observer mixed_dof topology_change two_runs faults mujoco diverged)
+foreach(case lockstep_equals_simulate observer mixed_dof mixed_laws topology_change two_runs faults mujoco diverged)
   set(name e2e.dds.${case}.per_service)
   if(case STREQUAL "faults")
     set(name e2e.faults.lossy_lockstep.per_service)

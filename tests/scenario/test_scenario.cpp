@@ -326,7 +326,7 @@ INSTANTIATE_TEST_SUITE_P(Files, BadScenario, ::testing::ValuesIn(bad_files()),
 // Pinned on purpose: adding a malformed file raises the count, removing one lowers it; a
 // file that no test would read (another extension, a subfolder, an unreferenced model)
 // fails below.
-constexpr std::size_t kMalformedScenarios = 136;  // *.yaml, each a Files/BadScenario test
+constexpr std::size_t kMalformedScenarios = 140;  // *.yaml, each a Files/BadScenario test
 constexpr std::size_t kMalformedModels = 11;      // *.xml, each the model of some *.yaml
 
 TEST(Scenario, EveryMalformedFileIsExercised) {

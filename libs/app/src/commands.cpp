@@ -21,6 +21,12 @@ namespace armada {
 
 namespace {
 
+std::string number_text(double v) {
+  std::string t;
+  append_number(t, v);
+  return t;
+}
+
 void print_matrix(std::ostream& out, const Eigen::MatrixXd& m, const char* indent) {
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
     out << indent << '[';
@@ -93,8 +99,13 @@ int validate_command(const std::string& path, std::ostream& out) {
       << sc.sim.duration.seconds() << " s, mode " << to_string(sc.mode) << "\n";
   out << "  followers: " << g.size() << "\n";
   for (const auto& f : sc.sim.followers)
-    out << "    " << f.id << ": " << f.arm.links.size() << " links, controller " << to_string(f.controller.term)
-        << (f.controller.adapt ? ", adaptive" : ", adaptation off") << ", plant " << to_string(f.plant.engine)
+    out << "    " << f.id << ": " << f.arm.links.size() << " links, law " << to_string(f.law) << ", "
+        << (f.law == law_kind::paper ? std::string("controller ") + to_string(f.controller.term) +
+                                           (f.controller.adapt ? ", adaptive" : ", adaptation off")
+                                     : "kp " + number_text(f.pd.kp) + ", kd " + number_text(f.pd.kd) + ", joint damping " +
+                                           number_text(f.pd.joint_damping) +
+                                           (f.pd.gravity_compensation ? ", gravity compensated" : ", no gravity compensation"))
+        << ", plant " << to_string(f.plant.engine)
         << (f.plant.engine == plant_engine_kind::mujoco ? (f.plant.model.empty() ? " (generated model, " : " (" + f.plant.model + ", ") +
                                                               to_string(f.plant.integrator) + ")"
                                                         : std::string())

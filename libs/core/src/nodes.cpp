@@ -71,12 +71,12 @@ void plant_node::reset() {
 
 follower_node::follower_node(const follower_setup& s, const Eigen::Vector2d& gravity, const fault_config& faults, sim_duration step,
                              bool with_links, const std::optional<exosystem>& exo)
-    : id_(s.id), model_(link_lengths(s.arm), gravity), ctrl_(model_, s.controller, s.theta_hat0) {
+    : id_(s.id), model_(link_lengths(s.arm), gravity), law_(make_law(model_, s)) {
   if (with_links || faults.any()) links_.emplace(s.id, faults, s.missing, step);
   // What it sends without a usable joint state: zero torque (diagnostics zero).
   const auto n = model_.dof();
   idle_.tau = Eigen::VectorXd::Zero(n);
-  idle_.theta_hat_dot = Eigen::VectorXd::Zero(model_.num_params());
+  idle_.theta_hat_dot = Eigen::VectorXd::Zero(law_->last().theta_hat_dot.size());
   idle_.s = idle_.p = idle_.pd = Eigen::VectorXd::Zero(n);
   idle_.x = idle_.xdot = idle_.e = idle_.eps = Eigen::Vector2d::Zero();
   if (s.observer) {
@@ -115,7 +115,7 @@ const controller_output* follower_node::compute(std::int64_t k, const joint_samp
   ran_ = false;
   if (!own) return nullptr;  // its plant sent nothing: nor does it
   if (own->diverged) diverged_ = true;
-  if (diverged_) return &ctrl_.last();  // frozen: the last output
+  if (diverged_) return &law_->last();  // frozen: the last output
   ARMADA_INVARIANT(nbs.size() == nbs_.size());
   inbox_.clear();
   for (std::size_t m = 0; m < nbs_.size(); ++m)
@@ -145,7 +145,7 @@ const controller_output* follower_node::compute(std::int64_t k, const joint_samp
   }
   // With the observer the law gets the follower's own estimate, never the leader's sample.
   if (obs_) L = obs_->estimate();
-  const controller_output& out = ctrl_.compute({js->q, js->qd, inbox_, L, b});
+  const controller_output& out = law_->compute({js->q, js->qd, inbox_, L, b});
   ran_ = true;
   if (!out.tau.allFinite() || !out.theta_hat_dot.allFinite()) {
     diverged_ = true;
@@ -162,7 +162,7 @@ bool follower_node::fresh(std::size_t link, std::int64_t sent) {
 }
 
 void follower_node::adapt(sim_duration dt) {
-  if (ran_ && !diverged_) ctrl_.adapt(dt);
+  if (ran_ && !diverged_) law_->advance(dt);
 }
 
 void follower_node::advance_observer(std::int64_t k, std::span<const exo_vector* const> ests, const leader_sample* leader,

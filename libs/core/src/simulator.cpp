@@ -114,7 +114,7 @@ void simulator::update_views() {
     v.xdot = &f.xdot;
     v.tau = &f.tau;
     v.out = &f.ctrl->last();
-    v.theta_hat = &f.ctrl->theta_hat();
+    v.parameters = &f.ctrl->parameters();
     v.diverged = f.diverged;
     v.estimate = f.ctrl->observes() ? &f.estimate : nullptr;
   }
@@ -260,7 +260,7 @@ bool simulator::advance(step_observer* obs) {
     if (!f.diverged && (f.plant_diverged || f.tau_diverged)) f.diverged = t;
     follower_view& v = views_[i];
     v.out = &f.ctrl->last();
-    v.theta_hat = &f.ctrl->theta_hat();
+    v.parameters = &f.ctrl->parameters();
     v.estimate = f.ctrl->observes() ? &f.estimate : nullptr;
     v.diverged = f.diverged;
     if (f.computed && !f.ctrl->has_links()) {  // the law's own, of this very state

@@ -61,9 +61,37 @@ double inverse_gain(const field& f, double gamma) {
 }
 
 /// `reach`: the arm's sum of link lengths [m], which bounds sigma(J) and so the damping.
+/// controller.pd: {kp, kd, joint_damping, gravity_compensation, torque_limit} (law: pd).
+pd_config parse_pd(const field& f, double kp) {
+  f.allow_keys({"kp", "kd", "joint_damping", "gravity_compensation", "torque_limit"});
+  pd_config c;
+  c.kp = kp;
+  if (auto v = f.optional("kp")) c.kp = v->as_nonnegative();
+  if (auto v = f.optional("kd")) c.kd = v->as_nonnegative();
+  if (auto v = f.optional("joint_damping")) c.joint_damping = v->as_nonnegative();
+  if (auto v = f.optional("gravity_compensation")) c.gravity_compensation = v->as_bool();
+  if (auto v = f.optional("torque_limit")) c.torque_limit = v->as_positive();
+  return c;
+}
+
+/// controller.law: paper (the default) | pd. Each law's keys only with it, where the
+/// follower writes them (another law's keys in follower_defaults are the other followers').
+law_kind parse_law(const field& f) {
+  const law_kind law = f.has("law") ? static_cast<law_kind>(f["law"].as_choice({"paper", "pd"})) : law_kind::paper;
+  if (law == law_kind::pd) {
+    for (const char* k : {"variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask"})
+      if (f.has_own(k)) f[k].fail("is a key of law: paper (law pd takes controller.pd: {kp, kd, joint_damping, gravity_compensation, torque_limit})");
+  } else if (f.has_own("pd")) {
+    f["pd"].fail("is a key of law: pd");
+  }
+  return law;
+}
+
 controller_config parse_controller(const field& f, Eigen::Index n, int np, double kp, double reach) {
-  f.allow_keys({"variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask", "leader_observer"});
+  f.allow_keys({"law", "pd", "variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask",
+                "leader_observer"});
   controller_config c;
+  if (parse_law(f) == law_kind::pd) return c;
   c.kp = kp;
   c.term = static_cast<torque_term>(f["variant"].as_choice({"paper", "local", "none"}));
   if (auto g = f.optional("gamma")) {
@@ -231,6 +259,12 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
     if (engine && engine->check) with_field(pl->has("model") ? (*pl)["model"] : *pl, [&] { engine->check(s, model); });
   }
   s.controller = parse_controller(f["controller"], n, model.num_params(), kp, reach);
+  s.law = parse_law(f["controller"]);
+  if (s.law == law_kind::pd) {
+    s.pd = pd_config{};
+    s.pd.kp = kp;
+    if (auto pd = f["controller"].optional("pd")) s.pd = parse_pd(*pd, kp);
+  }
   if (auto o = f["controller"].optional("leader_observer")) s.observer = parse_leader_observer(*o);
 
   const field init = f["initial"];

@@ -81,7 +81,9 @@ public:
     check_keys(n_, allowed);
     if (d_) check_keys(*d_, allowed);
   }
-  bool has(const char* key) const { return (n_.IsMap() && n_[key].IsDefined()) || (d_ && (*d_)[key].IsDefined()); }
+  bool has(const char* key) const { return has_own(key) || (d_ && (*d_)[key].IsDefined()); }
+  /// Written in this node itself (not only in follower_defaults).
+  bool has_own(const char* key) const { return n_.IsMap() && n_[key].IsDefined(); }
   /// A required key. A key written with no value (`key:` or `key: ~`) is not "default": it
   /// is refused, as an empty list is where a value is required.
   field operator[](const char* key) const {

@@ -24,6 +24,7 @@
 #include "armada/controller.hpp"
 #include "armada/faults.hpp"
 #include "armada/graph.hpp"
+#include "armada/law.hpp"
 #include "armada/leader.hpp"
 #include "armada/observer.hpp"
 #include "armada/planar_arm.hpp"
@@ -149,11 +150,13 @@ public:
   bool diverged() const { return diverged_; }
   /// The step at which compute() found the output non-finite (none if it never did).
   std::optional<std::int64_t> diverged_at() const { return diverged_at_; }
-  /// Step k, part 2: Theta_hat over the step from the last compute (none once diverged,
-  /// or if the law did not run).
+  /// Step k, part 2: the law's internal state (the paper's Theta_hat) over the step from
+  /// the last compute (none once diverged, or if the law did not run).
   void adapt(sim_duration dt);
-  const controller_output& last() const { return ctrl_.last(); }
-  const Eigen::VectorXd& theta_hat() const { return ctrl_.theta_hat(); }
+  const controller_output& last() const { return law_->last(); }
+  /// The law (law.hpp) and its named parameters (the paper's: Theta_hat).
+  const controller_law& law() const { return *law_; }
+  const Eigen::VectorXd& parameters() const { return law_->parameters(); }
 
   // The distributed leader observer (follower_setup::observer).
   bool observes() const { return obs_.has_value(); }
@@ -181,7 +184,7 @@ private:
   bool fresh(std::size_t link, std::int64_t sent);
   int id_;
   planar_arm model_;
-  adaptive_controller ctrl_;
+  std::unique_ptr<controller_law> law_;
   std::optional<leader_observer> obs_;
   std::optional<follower_links> links_;
   std::vector<neighbour> nbs_;

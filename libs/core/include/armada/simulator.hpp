@@ -26,6 +26,7 @@
 #include "armada/faults.hpp"
 #include "armada/graph.hpp"
 #include "armada/leader.hpp"
+#include "armada/law.hpp"
 #include "armada/nodes.hpp"
 #include "armada/observer.hpp"
 #include "armada/planar_arm.hpp"
@@ -37,7 +38,9 @@ namespace armada {
 struct follower_setup {
   int id = 1;  ///< 1-based follower id (the leader is 0)
   arm_params arm;
+  law_kind law = law_kind::paper;  ///< which law controls it (law.hpp); `controller` configures the paper's
   controller_config controller;
+  pd_config pd;                    ///< law pd's gains
   Eigen::VectorXd q0, qd0, theta_hat0;
   missing_data missing;  ///< what the controller does when an input is missing (faults)
   /// What plant i does when its torque link delivers nothing new: hold the newest torque,
@@ -92,7 +95,7 @@ struct follower_view {
   double sigma_min = 0.0;         ///< sigma_min(J(q)) of the joint state above
   bool singular = false;          ///< sigma_min below the controller's threshold
   const controller_output* out;   ///< the controller's last output (stale once diverged or down)
-  const Eigen::VectorXd* theta_hat;
+  const Eigen::VectorXd* parameters;  ///< the law's named parameters (the paper's: Theta_hat; law.hpp)
   std::optional<sim_time> diverged;  ///< set once the follower diverged (state then frozen)
   /// With the leader observer: the estimate of the leader used at t_k (else null).
   const leader_sample* estimate = nullptr;

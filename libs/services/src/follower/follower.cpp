@@ -246,7 +246,7 @@ void follower::publish(std::int64_t k, const controller_output& out) {
   armada_ControllerDiagnostics d{};
   d.header = ctx_.header(k);
   d.id = id_;
-  borrow(d.theta_hat, node_.theta_hat());
+  borrow(d.theta_hat, node_.parameters());
   d.s_norm = out.s.norm();
   borrow(d.e, out.e);
   d.sigma_min_J = out.sigma_min;
