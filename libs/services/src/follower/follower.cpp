@@ -14,9 +14,10 @@ namespace armada::svc {
 namespace {
 
 class follower final : public component {
+  run_context& ctx_;  // its DDS side
 public:
   follower(run_context& ctx, int id)
-      : component(ctx),
+      : component(ctx), ctx_(ctx),
         id_(static_cast<std::uint32_t>(id)),
         N_(ctx.sc().sim.followers.size()),
         node_(follower_of(ctx, id), ctx.sc().sim.gravity, ctx.sc().sim.faults, ctx.sc().sim.step, true,

@@ -7,9 +7,10 @@ namespace armada::svc {
 namespace {
 
 class leader final : public component {
+  run_context& ctx_;  // its DDS side
 public:
   explicit leader(run_context& ctx)
-      : component(ctx), traj_(armada::make_leader(ctx.sc().sim.leader)), w_(ctx.pub(), ctx.leader_topic(), ctx.env().state_qos()) {}
+      : component(ctx), ctx_(ctx), traj_(armada::make_leader(ctx.sc().sim.leader)), w_(ctx.pub(), ctx.leader_topic(), ctx.env().state_qos()) {}
 
   std::optional<double> phase() const override { return 0.0; }
   std::int64_t last_step() const override { return ctx_.steps(); }

@@ -12,9 +12,10 @@ namespace armada::svc {
 namespace {
 
 class logger final : public component {
+  run_context& ctx_;  // its DDS side
 public:
   explicit logger(run_context& ctx)
-      : component(ctx),
+      : component(ctx), ctx_(ctx),
         dir_(ctx.options().out_dir),
         K_(ctx.steps()),
         all_(ctx.env().recording_qos()),

@@ -11,9 +11,10 @@ namespace armada::svc {
 namespace {
 
 class plant final : public component {
+  run_context& ctx_;  // its DDS side
 public:
   plant(run_context& ctx, int id)
-      : component(ctx),
+      : component(ctx), ctx_(ctx),
         id_(static_cast<std::uint32_t>(id)),
         // Its engine (builtin RK4 or MuJoCo) and, with faults, its torque link.
         node_(follower_of(ctx, id), ctx.sc().sim.gravity, make_plant, &ctx.sc().sim.faults, ctx.sc().sim.step),

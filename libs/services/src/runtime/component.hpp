@@ -4,6 +4,9 @@
 /// implements a lifecycle; a driver decides how it is stepped (lockstep: step k runs when
 /// its inputs for k are in or given up; realtime: at its tick) and a host decides whether
 /// it runs alone in a process or beside the others. A component never knows either.
+/// The base knows the service's DDS side only as a service_io (its events, peers, crash
+/// schedule), so that the drivers can be tested with fake components; a concrete
+/// component keeps its own run_context& for its DDS I/O.
 ///
 /// Lifecycle, all calls from one thread at a time (the host's):
 ///   prepare()       until true: create what depends on other services (a follower's
@@ -24,6 +27,7 @@
 #include <string>
 
 #include "armada/services/context.hpp"
+#include "armada/services/service_io.hpp"
 #include "runtime/inputs.hpp"
 
 namespace armada::svc {
@@ -46,13 +50,14 @@ struct join_point {
 
 class component {
 public:
-  explicit component(run_context& ctx) : ctx_(ctx), inputs_(ctx) {}
+  explicit component(service_io& io) : io_(io), inputs_(io) {}
   virtual ~component() = default;
   component(const component&) = delete;
   component& operator=(const component&) = delete;
 
-  run_context& ctx() { return ctx_; }
-  const std::string& name() const { return ctx_.name(); }
+  /// Its DDS side as the driver uses it.
+  service_io& io() { return io_; }
+  const std::string& name() const { return io_.name(); }
   /// The inputs the driver may give up on (see input_set).
   input_set& inputs() { return inputs_; }
 
@@ -89,7 +94,7 @@ public:
   virtual int exit_code() const { return 0; }
 
 protected:
-  run_context& ctx_;
+  service_io& io_;
   input_set inputs_;
 };
 

@@ -9,12 +9,12 @@
 namespace armada::svc {
 
 bool driver::lifecycle(slot& s, const std::function<join_point()>& where) {
-  const auto now = steady_clock::now();
+  const auto now = h_.clock.now();
   if (s.st == slot::state::preparing) {
     // Its writers must reach the readers of its first step (0, or where it rejoins).
-    if (const auto j = scheduled_join(s)) s.ctx->set_match_step(j->step);
+    if (const auto j = scheduled_join(s)) s.c->io().set_match_step(j->step);
     if (!s.c->prepare()) return false;
-    s.matched_at = s.ctx->match_step();
+    s.matched_at = s.c->io().match_step();
     s.st = slot::state::joining;
     s.since = now;
   }
@@ -23,7 +23,7 @@ bool driver::lifecycle(slot& s, const std::function<join_point()>& where) {
     if (at.step < 0) return false;  // where the run is is not known yet
     at.restart = s.restart;
     at.waited = now - s.since;
-    if (at.scheduled) s.ctx->set_match_step(at.step);
+    if (at.scheduled) s.c->io().set_match_step(at.step);
     const std::optional<std::int64_t> first = s.c->join(at);
     if (!first) return false;
     s.next = s.joined_at = *first;
@@ -41,7 +41,7 @@ bool driver::dies_before(slot& s, std::int64_t k) {
 
 bool driver::rejoined_readers_matched(slot& s, std::int64_t k) {
   if (k <= s.matched_at || !std::binary_search(s.rejoins.begin(), s.rejoins.end(), k)) return true;
-  s.ctx->set_match_step(k, true);  // only the readers that rejoin with what it writes at k
+  s.c->io().set_match_step(k, true);  // only the readers that rejoin with what it writes at k
   if (!s.c->prepare()) return false;
   s.matched_at = k;
   return true;
@@ -71,48 +71,45 @@ void driver::run_steps(slot& s) {
     }
     if (!may_step(s, k)) break;
     if (!c.ready(k)) {
-      const auto stalled = steady_clock::now() - s.progressed;
+      const auto stalled = h_.clock.now() - s.progressed;
       if (in.may_give_up(stalled) && in.give_up(k, stalled)) continue;
       break;
     }
     c.step(k);
     ++s.next;
     ++s.steps_run;
-    s.progressed = steady_clock::now();
+    s.progressed = h_.clock.now();
   }
   if (s.next > last) begin_finish(s);
 }
 
 void driver::begin_finish(slot& s) {
   s.st = slot::state::finishing;
-  s.since = steady_clock::now();
-  s.ctx->streams_ended();
+  s.since = h_.clock.now();
+  s.c->io().streams_ended();
   finish(s);
 }
 
 void driver::finish(slot& s) {
-  if (!s.c->finish(steady_clock::now() - s.since)) return;
+  if (!s.c->finish(h_.clock.now() - s.since)) return;
   const input_set& in = s.c->inputs();
-  s.ctx->publish_report(static_cast<std::uint64_t>(s.steps_run), in.lost_count(), in.resumed_count(), s.c->late_steps(),
+  s.c->io().publish_report(static_cast<std::uint64_t>(s.steps_run), in.lost_count(), in.resumed_count(), s.c->late_steps(),
                         s.missed);
   s.exit_code = s.c->exit_code();
   s.st = slot::state::done;
 }
 
 void driver::poll_at(slot& s, steady_clock::time_point at) {
-  if (!s.timer) s.timer = std::make_unique<boost::asio::steady_timer>(h_.io);
-  s.timer->expires_at(at);
-  s.timer->async_wait([this, &s](const boost::system::error_code& ec) {
-    if (!ec) h_.guarded(s, [this, &s] { poll(s); });
-  });
+  if (!s.timer) s.timer = h_.clock.make_timer();
+  s.timer->at(at, [this, &s] { h_.guarded(s, [this, &s] { poll(s); }); });
 }
 
 void driver::report_stall(slot& s, steady_clock::time_point now) {
-  const auto limit = h_.env.deadline();
+  const auto limit = h_.cfg.deadline;
   if (now - s.progressed <= limit || now - s.stall_reported <= limit) return;
-  s.ctx->event(armada_EVENT_DEADLINE_MISSED,
-               fmt::format("step {}: still waiting for {}", s.next, s.c->waiting_for(s.next)), 0,
-               std::chrono::duration<double>(now - s.progressed).count(), static_cast<std::uint64_t>(s.next));
+  s.c->io().event(armada_EVENT_DEADLINE_MISSED,
+                  fmt::format("step {}: still waiting for {}", s.next, s.c->waiting_for(s.next)), 0,
+                  std::chrono::duration<double>(now - s.progressed).count(), static_cast<std::uint64_t>(s.next));
   s.stall_reported = now;
 }
 

@@ -3,7 +3,11 @@
 /// (step k runs once its inputs for k are in or given up) and realtime (each paced service
 /// at its tick; one that runs on its data, the logger, as soon as a step is complete or has
 /// waited a few periods). Internal to libs/services.
-#include <boost/asio/io_context.hpp>
+///
+/// The drivers reach the outside world only through seams: time through a driver_clock,
+/// the service's DDS side through its component's service_io, where the run is through a
+/// progress_feed and a start_feed, the run's settings through a driver_config; so that
+/// tests/services/test_drivers.cpp runs them on fakes, without DDS or processes.
 #include <boost/asio/steady_timer.hpp>
 
 #include <atomic>
@@ -14,6 +18,7 @@
 #include <vector>
 
 #include "armada/histogram.hpp"
+#include "runtime/clock.hpp"
 #include "runtime/component.hpp"
 #include "runtime/progress.hpp"
 
@@ -29,8 +34,8 @@ struct slot {
   std::shared_ptr<spdlog::logger> log;
   std::unique_ptr<run_context> ctx;
   std::unique_ptr<component> c;
-  std::unique_ptr<run_progress> progress;  // lockstep pacing and restart joins
-  std::unique_ptr<inbox<armada_ServiceEvent>> start_events;  // realtime: the leader's announced start
+  std::unique_ptr<progress_feed> progress;  // lockstep pacing and restart joins
+  std::unique_ptr<start_feed> start_events;  // realtime: the leader's announced start
   std::mutex m;                            // held while the service runs (steps, takes, timers)
   std::atomic<bool> queued{false};         // a poll is posted to the executor
   std::atomic<bool> again{false};          // data came during its own poll: poll once more
@@ -49,7 +54,7 @@ struct slot {
   steady_clock::time_point stall_reported{};
   steady_clock::time_point paced_at{};     // lockstep without the logger: the last paced step
   // Realtime: the tick timer and its wake-up lateness [us]; ticks without the inputs.
-  std::unique_ptr<boost::asio::steady_timer> timer;
+  std::unique_ptr<driver_clock::timer> timer;
   std::unique_ptr<boost::asio::steady_timer> batch_timer;  // batched polls (see host.cpp)
   bool batched = false;
   bool own_thread = false;                 // batched beside paced services: on a thread of its own
@@ -60,10 +65,20 @@ struct slot {
   int exit_code = 0;
 };
 
+/// The run's settings a driver goes by (run_env's, filled by the host).
+struct driver_config {
+  double lockstep_timeout = 10.0;       // [s] time.lockstep_timeout
+  sim_duration step;                    // the simulation step
+  double realtime_factor = 1.0;
+  std::chrono::nanoseconds deadline{};  // run_env::deadline(): stall reports
+  std::optional<double> start_epoch;    // --start-epoch (a realtime restart)
+  std::optional<outage> logger_outage;  // the logger's scheduled crash, if any
+};
+
 /// What a driver needs of its host.
 struct host_view {
-  boost::asio::io_context& io;
-  run_env& env;
+  driver_clock& clock;  // now, and the timers (on the host's executor)
+  driver_config cfg;
   /// Realtime: the run's start [s since the Unix epoch] once known.
   std::optional<double>& start_epoch;
   /// Runs `fn` on service `s` under its mutex, unless it is dead; an exception marks the

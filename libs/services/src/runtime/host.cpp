@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <thread>
 
+#include "runtime/asio_clock.hpp"
 #include "runtime/driver.hpp"
 #include "runtime/protocol.hpp"
 
@@ -21,7 +22,19 @@ std::unique_ptr<component> make_component(run_context& ctx);  // services.cpp
 
 namespace {
 thread_local const slot* current_slot = nullptr;  // the service this thread runs now
+
+/// The settings the drivers go by, from the run's environment.
+driver_config driver_config_of(const run_env& env) {
+  driver_config c;
+  c.lockstep_timeout = env.sc().lockstep_timeout;
+  c.step = env.sc().sim.step;
+  c.realtime_factor = env.sc().realtime_factor;
+  c.deadline = env.deadline();
+  c.start_epoch = env.options().start_epoch;
+  c.logger_outage = env.outage_of(service_name(service_kind::logger));
+  return c;
 }
+}  // namespace
 
 struct component_host::impl {
   impl(std::unique_ptr<run_env> own, run_env& e, host_options h)
@@ -38,7 +51,7 @@ struct component_host::impl {
       s.id = *parse_service_id(name);
     }
     if (slots.empty()) throw input_error("no services to run");
-    const host_view view{io, env, start_epoch, [this](slot& s, const std::function<void()>& fn) { guarded(s, fn); },
+    const host_view view{clock, driver_config_of(env), start_epoch, [this](slot& s, const std::function<void()>& fn) { guarded(s, fn); },
                          [this](slot& s) { crash(s); }};
     drv = env.lockstep() ? make_lockstep_driver(view) : make_realtime_driver(view);
     for (slot& s : slots) create(s, env.options().restart);
@@ -138,7 +151,7 @@ struct component_host::impl {
     if (env.lockstep() && s.id.info().paced_by_progress) s.progress = std::make_unique<run_progress>(*s.ctx);
     // Realtime: where the leader's announced start comes from (when it is not in this host).
     if (!env.lockstep())
-      s.start_events = std::make_unique<inbox<armada_ServiceEvent>>(*s.ctx, s.ctx->events_topic(), env.events_qos(), "events", 64, false);
+      s.start_events = std::make_unique<start_announcements>(*s.ctx);
     s.next = 0;
     s.steps_run = 0;
     s.missed = 0;
@@ -265,6 +278,7 @@ struct component_host::impl {
   host_options hopt;
   run_env& env;
   boost::asio::io_context io{1};  // one thread runs it: posts from that thread need no lock
+  asio_clock clock{io};           // the drivers' time and timers
   boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work;
   // The thread of a service that runs on its data beside paced ones (slot::own_thread).
   boost::asio::io_context io_batched{1};

@@ -1,8 +1,8 @@
 #include "runtime/inputs.hpp"
 
-#include <algorithm>
+#include <fmt/format.h>
 
-#include "armada/services/context.hpp"
+#include <algorithm>
 
 namespace armada::svc {
 
@@ -21,7 +21,7 @@ std::size_t input_set::add(std::string what, std::string peer, std::string upstr
 }
 
 std::optional<outage> input_set::outage_of(const std::string& service) const {
-  return service.empty() ? std::nullopt : ctx_->env().outage_of(service);
+  return service.empty() ? std::nullopt : ctx_->outage_of(service);
 }
 
 bool input_set::any_lost(std::int64_t k) const {

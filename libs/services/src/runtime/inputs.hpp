@@ -24,10 +24,9 @@
 #include <vector>
 
 #include "armada/crashes.hpp"
+#include "armada/services/service_io.hpp"
 
 namespace armada::svc {
-
-class run_context;
 
 class input_set {
 public:
@@ -47,7 +46,8 @@ public:
   /// crash schedule.
   using down_fn = std::function<bool(std::int64_t)>;
 
-  explicit input_set(run_context& ctx) : ctx_(&ctx) {}
+  /// `io`: the service's DDS side (its events, its peers' liveliness, the crash schedule).
+  explicit input_set(service_io& io) : ctx_(&io) {}
   /// The crash schedule's outage of `service` (none for an empty name or no crash).
   std::optional<outage> outage_of(const std::string& service) const;
   void set_policy(policy p) { policy_ = p; }
@@ -95,7 +95,7 @@ private:
     std::optional<std::int64_t> late_at;  // non-sticky policy: given up for this step only
     std::optional<std::uint64_t> newest_seen, newest_when_lost;
   };
-  run_context* ctx_;
+  service_io* ctx_;
   policy policy_;
   std::vector<input> inputs_;
   std::size_t lost_now_ = 0;

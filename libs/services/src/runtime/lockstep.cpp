@@ -12,9 +12,9 @@ class lockstep_driver final : public driver {
 public:
   explicit lockstep_driver(host_view h)
       : driver(h),
-        timeout_(std::chrono::duration_cast<steady_clock::duration>(std::chrono::duration<double>(h.env.sc().lockstep_timeout))),
+        timeout_(std::chrono::duration_cast<steady_clock::duration>(std::chrono::duration<double>(h.cfg.lockstep_timeout))),
         paced_period_(std::chrono::duration_cast<steady_clock::duration>(
-            std::chrono::duration<double>(h.env.sc().sim.step.seconds() / protocol::pace_without_logger))) {}
+            std::chrono::duration<double>(h.cfg.step.seconds() / protocol::pace_without_logger))) {}
 
   input_set::policy policy() const override { return {timeout_, true, true}; }
 
@@ -29,7 +29,7 @@ public:
     poll(s);
     if (s.st == slot::state::dead) return;
     s.c->housekeeping();
-    if (s.st == slot::state::running) report_stall(s, steady_clock::now());
+    if (s.st == slot::state::running) report_stall(s, h_.clock.now());
     // A service without steps (the topology) dies by its schedule once the run is there.
     if (s.c->last_step() < 0 && s.st != slot::state::preparing && s.progress && s.crash && !s.restart &&
         s.progress->recorded() >= s.crash->from)
@@ -49,7 +49,7 @@ private:
     join_point at;
     if (!s.restart || !s.progress) return at;
     const std::int64_t recorded = s.progress->recorded();
-    const bool waited_enough = steady_clock::now() - s.since >= protocol::restart_patience;
+    const bool waited_enough = h_.clock.now() - s.since >= protocol::restart_patience;
     at.step = recorded >= 0 ? recorded : waited_enough ? 0 : -1;
     return at;
   }
@@ -59,8 +59,8 @@ private:
     if (k <= window_base(s, s.progress->last()) + protocol::progress_window) return true;
     if (k <= window_base(s, s.progress->recorded()) + protocol::progress_window) return true;
     // Beyond the window only while the logger is gone, at pace_without_logger x real time.
-    if (s.progress->since_news() < timeout_ && !s.ctx->peer_lost(service_name(service_kind::logger))) return false;
-    const auto now = steady_clock::now();
+    if (s.progress->since_news() < timeout_ && !s.c->io().peer_lost(service_name(service_kind::logger))) return false;
+    const auto now = h_.clock.now();
     if (now - s.paced_at >= paced_period_) {
       s.paced_at = now;
       return true;
@@ -83,7 +83,7 @@ private:
   }
 
   steady_clock::duration timeout_, paced_period_;
-  std::optional<outage> logger_down_ = h_.env.outage_of(service_name(service_kind::logger));
+  std::optional<outage> logger_down_ = h_.cfg.logger_outage;
 };
 
 }  // namespace

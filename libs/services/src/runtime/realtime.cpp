@@ -26,10 +26,10 @@ public:
   explicit realtime_driver(host_view h)
       : driver(h),
         period_(std::chrono::duration_cast<steady_clock::duration>(
-            std::chrono::duration<double>(h.env.sc().sim.step.seconds() / h.env.sc().realtime_factor))),
-        patience_(std::chrono::duration_cast<steady_clock::duration>(std::chrono::duration<double>(
-            std::max(0.2, 100 * h.env.sc().sim.step.seconds() / h.env.sc().realtime_factor)))) {
-    if (h.env.options().start_epoch) h.start_epoch = *h.env.options().start_epoch;
+            std::chrono::duration<double>(h.cfg.step.seconds() / h.cfg.realtime_factor))),
+        patience_(std::chrono::duration_cast<steady_clock::duration>(
+            std::chrono::duration<double>(std::max(0.2, 100 * h.cfg.step.seconds() / h.cfg.realtime_factor)))) {
+    if (h.cfg.start_epoch) h.start_epoch = *h.cfg.start_epoch;
   }
 
   input_set::policy policy() const override { return {patience_, false, false}; }
@@ -47,10 +47,10 @@ public:
     poll(s);
     if (s.st == slot::state::dead) return;
     s.c->housekeeping();
-    if (s.st == slot::state::running && !s.c->phase()) report_stall(s, steady_clock::now());
+    if (s.st == slot::state::running && !s.c->phase()) report_stall(s, h_.clock.now());
     // A service without steps (the topology) dies by its schedule at the tick of its step.
     if (s.c->last_step() < 0 && s.st != slot::state::preparing && s.crash && !s.restart && h_.start_epoch &&
-        steady_clock::now() >= steady_start() + period_ * s.crash->from)
+        h_.clock.now() >= steady_start() + period_ * s.crash->from)
       h_.crash(s);
   }
 
@@ -63,13 +63,10 @@ private:
     std::lock_guard lock(start_m_);  // (the logger may ask from a thread of its own)
     if (h_.start_epoch) return h_.start_epoch;
     if (s.id.kind == service_kind::leader && !s.restart) {
-      h_.start_epoch = epoch_of(sys_clock::now() + protocol::realtime_start_delay);
+      h_.start_epoch = epoch_of(h_.clock.wall_now() + protocol::realtime_start_delay);
       return h_.start_epoch;
     }
-    s.start_events->drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
-      if (e.header.sender_id == leader_sender && e.kind == armada_EVENT_STARTED && e.value > 0) h_.start_epoch = e.value;
-      return std::nullopt;
-    });
+    if (const std::optional<double> at = s.start_events->announced_start()) h_.start_epoch = at;
     return h_.start_epoch;
   }
 
@@ -79,7 +76,7 @@ private:
     if (!t0_) {
       const auto at =
           sys_clock::time_point(std::chrono::duration_cast<sys_clock::duration>(std::chrono::duration<double>(*h_.start_epoch)));
-      t0_ = steady_clock::now() + std::chrono::duration_cast<steady_clock::duration>(at - sys_clock::now());
+      t0_ = h_.clock.now() + std::chrono::duration_cast<steady_clock::duration>(at - h_.clock.wall_now());
     }
     return *t0_;
   }
@@ -94,7 +91,7 @@ private:
     if (!s.restart) return at;
     // A restart joins at the first tick that is not yet due; a scheduled one not before
     // the tick of its step (restart_after at the run's real-time factor).
-    const auto t0 = steady_start(), now = steady_clock::now();
+    const auto t0 = steady_start(), now = h_.clock.now();
     at.step = now <= t0 ? 0 : (now - t0) / period_ + 1;
     if (const auto j = scheduled_join(s)) {
       at.step = s.c->last_step() >= 0 ? std::max(at.step, j->step) : std::max(at.step, s.crash->from);  // (without steps: at once)
@@ -113,7 +110,7 @@ private:
   /// (which made the last of a period wait for the others' wake-ups too).
   struct phase_group {
     double phase = 0;
-    std::unique_ptr<boost::asio::steady_timer> timer;
+    std::unique_ptr<driver_clock::timer> timer;
     std::vector<slot*> members;          // by name: the same order in every run
     std::optional<std::int64_t> armed;   // the tick the timer waits for
   };
@@ -124,7 +121,7 @@ private:
     if (g == groups_.end()) {
       g = groups_.emplace(groups_.end());
       g->phase = phase;
-      g->timer = std::make_unique<boost::asio::steady_timer>(h_.io);
+      g->timer = h_.clock.make_timer();
     }
     if (std::find(g->members.begin(), g->members.end(), &s) == g->members.end()) {
       g->members.push_back(&s);
@@ -141,9 +138,7 @@ private:
     if (!next || g.armed == next) return;
     g.armed = next;
     const auto due = tick_time(g.phase, *next);
-    g.timer->expires_at(due);
-    g.timer->async_wait([this, &g, k = *next, due](const boost::system::error_code& ec) {
-      if (ec) return;  // re-armed for another tick, or the host stops
+    g.timer->at(due, [this, &g, k = *next, due] {  // (not if re-armed for another tick, or the host stops)
       g.armed.reset();
       for (slot* m : g.members)
         h_.guarded(*m, [this, m, k, due] {
@@ -155,7 +150,7 @@ private:
 
   void tick(slot& s, steady_clock::time_point due) {
     if (s.st != slot::state::running) return;
-    const double late_ns = std::chrono::duration<double, std::nano>(steady_clock::now() - due).count();
+    const double late_ns = std::chrono::duration<double, std::nano>(h_.clock.now() - due).count();
     s.lateness.add(late_ns);
     s.window_lateness.add(late_ns);
     s.c->drain();
@@ -176,15 +171,15 @@ private:
   /// The loop timing of the window that ends at step s.next (protocol::timing_window).
   void report_window(slot& s) {
     const duration_histogram& w = s.window_lateness;
-    const std::uint64_t late = s.missed + s.c->late_steps(), missed = s.ctx->deadline_missed();
-    const double to = sim_time::at_step(s.next, h_.env.sc().sim.step).seconds();
-    s.ctx->event(armada_EVENT_INFO,
-                 fmt::format("{} timing window {:.0f}-{:.0f} s: wake-up lateness p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us over {} "
-                             "ticks; {} late inputs, {} deadline misses",
-                             s.name, to - std::chrono::duration<double>(protocol::timing_window).count(), to, w.percentile(0.5) / 1e3,
-                             w.percentile(0.99) / 1e3, w.max() / 1e3, w.count(), late - s.window_late_base,
-                             missed - s.window_missed_base),
-                 0, w.percentile(0.99) / 1e3, static_cast<std::uint64_t>(s.next));
+    const std::uint64_t late = s.missed + s.c->late_steps(), missed = s.c->io().deadline_missed();
+    const double to = sim_time::at_step(s.next, h_.cfg.step).seconds();
+    s.c->io().event(armada_EVENT_INFO,
+                    fmt::format("{} timing window {:.0f}-{:.0f} s: wake-up lateness p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us over {} "
+                                "ticks; {} late inputs, {} deadline misses",
+                                s.name, to - std::chrono::duration<double>(protocol::timing_window).count(), to, w.percentile(0.5) / 1e3,
+                                w.percentile(0.99) / 1e3, w.max() / 1e3, w.count(), late - s.window_late_base,
+                                missed - s.window_missed_base),
+                    0, w.percentile(0.99) / 1e3, static_cast<std::uint64_t>(s.next));
     s.window_lateness = {};
     s.window_late_base = late;
     s.window_missed_base = missed;
@@ -195,20 +190,20 @@ private:
       const duration_histogram& l = s.lateness;  // (0.8 % resolution: armada/histogram.hpp)
       auto pct = [&](double p) { return l.percentile(p) / 1e3; };
       const std::uint64_t late = s.missed + s.c->late_steps();
-      s.ctx->event(armada_EVENT_INFO,
-                   fmt::format("{} wake-up lateness p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us over {} ticks; {} steps on late or "
-                               "missing inputs",
-                               s.name, pct(0.5), pct(0.99), l.max() / 1e3, l.count(), late),
-                   0, static_cast<double>(late));
-      s.ctx->streams_ended();
-      if (l.count() > 0) s.ctx->publish_timing(l.count(), pct(0.5), pct(0.99), l.max() / 1e3, late);
+      s.c->io().event(armada_EVENT_INFO,
+                      fmt::format("{} wake-up lateness p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us over {} ticks; {} steps on late or "
+                                  "missing inputs",
+                                  s.name, pct(0.5), pct(0.99), l.max() / 1e3, l.count(), late),
+                      0, static_cast<double>(late));
+      s.c->io().streams_ended();
+      if (l.count() > 0) s.c->io().publish_timing(l.count(), pct(0.5), pct(0.99), l.max() / 1e3, late);
     }
     driver::begin_finish(s);
   }
 
   steady_clock::duration period_, patience_;
   std::int64_t window_steps_ = std::max<std::int64_t>(
-      1, sim_duration::from_seconds(std::chrono::duration<double>(protocol::timing_window).count()) / h_.env.sc().sim.step);
+      1, sim_duration::from_seconds(std::chrono::duration<double>(protocol::timing_window).count()) / h_.cfg.step);
   std::optional<steady_clock::time_point> t0_;
   std::recursive_mutex start_m_;  // start() and steady_start(): the start is shared by the host's threads
   std::deque<phase_group> groups_;  // stable addresses: the timers' handlers hold them

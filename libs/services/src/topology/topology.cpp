@@ -9,8 +9,9 @@ namespace armada::svc {
 namespace {
 
 class topology final : public component {
+  run_context& ctx_;  // its DDS side
 public:
-  explicit topology(run_context& ctx) : component(ctx), w_(ctx.pub(), ctx.neighbours_topic(), ctx.env().durable_qos()) {
+  explicit topology(run_context& ctx) : component(ctx), ctx_(ctx), w_(ctx.pub(), ctx.neighbours_topic(), ctx.env().durable_qos()) {
     const simulation_config& sim = ctx.sc().sim;
     versions_.emplace_back(0, network_graph(sim.adjacency, sim.leader_weights));
     for (const graph_change& c : sim.graph_changes)

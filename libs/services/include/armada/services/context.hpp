@@ -21,6 +21,7 @@
 #include "armada/error.hpp"
 #include "armada/scenario.hpp"
 #include "armada/services/catalog.hpp"
+#include "armada/services/service_io.hpp"
 
 namespace armada::svc {
 
@@ -133,8 +134,9 @@ struct intake_counts {
 /// One service's DDS side: its own participant (so that a service can stop abruptly, as a
 /// crash does, without the others in the process), partitioned publisher and subscriber,
 /// the run's topics, its events, its peers' liveliness. Built and used on the thread the
-/// host runs the service on; `watch` handlers run on `executor`.
-class run_context {
+/// host runs the service on; `watch` handlers run on `executor`. It is the service_io the
+/// runtime (input_set, component, the drivers) uses.
+class run_context : public service_io {
   run_env* env_;
   std::string name_;
   std::uint32_t sender_;
@@ -152,7 +154,7 @@ public:
   /// carries "armada:NAME#N" as USER_DATA, so that writers know whom they are matched with.
   run_context(run_env& env, std::string name, std::shared_ptr<spdlog::logger> log, boost::asio::any_io_executor executor,
               std::function<void(bool step_input)> on_data, int incarnation = 0);
-  ~run_context();
+  ~run_context() override;
   run_context(const run_context&) = delete;
   run_context& operator=(const run_context&) = delete;
 
@@ -162,11 +164,15 @@ public:
   const service_options& options() const { return env_->options(); }
   const catalog& cat() const { return env_->cat(); }
   std::uint32_t sender() const { return sender_; }
-  const std::string& name() const { return name_; }
+  const std::string& name() const override { return name_; }
   spdlog::logger& log() { return *log_; }
   std::uint64_t run_id() const { return env_->run_id(); }
   std::int64_t steps() const { return env_->steps(); }
   bool observer() const { return env_->observer(); }
+  /// The crash schedule, as run_env has it.
+  std::optional<outage> outage_of(const std::string& service) const override { return env_->outage_of(service); }
+  int incarnation_at(const std::string& service, std::int64_t k) const override { return env_->incarnation_at(service, k); }
+  std::vector<std::int64_t> restart_steps(const std::string& except) const override { return env_->restart_steps(except); }
 
   int incarnation() const { return incarnation_; }
   /// The USER_DATA of this service's readers: "armada:NAME#INCARNATION".
@@ -185,12 +191,12 @@ public:
   bool readers_matched(const dds::writer_base& w, const std::string& topic, std::int64_t k, bool rejoining_only = false);
   /// What all_readers_matched (services.hpp) asks readers_matched() for: the service's
   /// first step (every reader), or a step at which a peer rejoins (only those).
-  void set_match_step(std::int64_t k, bool rejoining_only = false) {
+  void set_match_step(std::int64_t k, bool rejoining_only = false) override {
     match_step_ = k;
     match_rejoining_ = rejoining_only;
   }
-  std::int64_t match_step() const { return match_step_; }
-  bool match_rejoining() const { return match_rejoining_; }
+  std::int64_t match_step() const override { return match_step_; }
+  bool match_rejoining() const override { return match_rejoining_; }
 
   dds::participant& participant() { return pp_; }
   dds::publisher& pub() { return pub_; }
@@ -218,7 +224,7 @@ public:
 
   /// Publishes a ServiceEvent and logs it.
   void event(armada_ServiceEventKind kind, const std::string& text, std::uint32_t related = 0, double value = 0.0,
-             std::uint64_t step = 0, const std::string& peer = {});
+             std::uint64_t step = 0, const std::string& peer = {}) override;
   /// The same, for something that happened at `wall` [s since the Unix epoch], not now.
   void event_at(double wall, armada_ServiceEventKind kind, const std::string& text, std::uint32_t related = 0, double value = 0.0,
                 std::uint64_t step = 0, const std::string& peer = {});
@@ -239,24 +245,24 @@ public:
   void watch(const dds::entity& e, const std::string& what, const std::string& peer = {}, std::atomic<bool>* pending = nullptr,
              bool step_input = true);
   /// A watched reader of `peer` had live writers and has none now.
-  bool peer_lost(const std::string& peer) const;
+  bool peer_lost(const std::string& peer) const override;
   /// Rethrows the first exception a data handler threw.
   void rethrow_listener_errors() const;
 
   /// The service has run its last step: its streams end, so missed deadlines are no
   /// longer counted or reported from here on.
-  void streams_ended() { streams_ended_.store(true); }
+  void streams_ended() override { streams_ended_.store(true); }
   /// DEADLINE_MISSED (requested or offered) reported so far on watched entities.
-  std::uint64_t deadline_missed() const { return deadline_missed_.load(); }
+  std::uint64_t deadline_missed() const override { return deadline_missed_.load(); }
   /// What the service's inboxes took and refused (wire.hpp adds to it).
   intake_counts& intake() { return intake_; }
 
   /// Publishes the loop timing of a paced service (durable, for the logger's summary),
   /// with the deadline misses its watched entities reported.
-  void publish_timing(std::uint64_t ticks, double p50_us, double p99_us, double max_us, std::uint64_t late_inputs);
+  void publish_timing(std::uint64_t ticks, double p50_us, double p99_us, double max_us, std::uint64_t late_inputs) override;
   /// Publishes this service's end-of-run report (ServiceReport, durable).
   void publish_report(std::uint64_t steps, std::uint64_t inputs_lost, std::uint64_t inputs_resumed, std::uint64_t late_steps,
-                      std::uint64_t missed_steps);
+                      std::uint64_t missed_steps) override;
 
   /// Fills a sample header for step k.
   armada_SampleHeader header(std::int64_t k) const;
