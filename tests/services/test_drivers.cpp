@@ -262,7 +262,7 @@ struct rig {
       starts[s.name] = f.get();
       s.start_events = std::move(f);
     }
-    s.next = s.steps_run = 0;
+    s.next = s.steps_run = s.matched_at = 0;
     s.missed = 0;
     s.since = s.progressed = clock.now();
     s.st = slot::state::preparing;
