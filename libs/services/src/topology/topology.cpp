@@ -9,8 +9,9 @@ namespace armada::svc {
 namespace {
 
 class topology final : public component {
+  run_context& ctx_;  // its DDS side
 public:
-  explicit topology(run_context& ctx) : component(ctx), w_(ctx, topics::neighbour_lists) {
+  explicit topology(run_context& ctx) : component(ctx), ctx_(ctx), w_(ctx, topics::neighbour_lists) {
     const simulation_config& sim = ctx.sc().sim;
     versions_.emplace_back(0, network_graph(sim.adjacency, sim.leader_weights));
     for (const graph_change& c : sim.graph_changes)
