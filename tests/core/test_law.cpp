@@ -110,3 +110,71 @@ TEST(Law, PdIsTaskSpacePdWithDampingAndGravityFromTheNominalModel) {
 }
 
 }  // namespace
+
+namespace {
+
+// The composite law's identity: over an exchange step [t_k-1, t_k] with the torque held,
+// W_k Theta = tau_k-1 with W_k = (Y_M(k) - Y_M(k-1)) / dt + (Y_R(k) + Y_R(k-1)) / 2 (law.hpp).
+// It rests on M' = C + C^T (the Christoffel form of C): checked first, by differences. The
+// trapezoid leaves an O(dt^2) error: halving dt must quarter it (the identity, not luck).
+double worst_identity_error(double dt, rng& r, int n) {
+  follower_setup s;
+  s.arm = test::random_arm(r, n);
+  s.q0 = test::random_vector(r, n, -1.5, 1.5);
+  s.qd0 = test::random_vector(r, n, -1, 1);
+  const planar_arm m(link_lengths(s.arm), {0, -9.81});
+  const VectorXd theta = m.theta(s.arm);
+  auto plant = make_builtin_plant(s, m);
+  arm_workspace ws(m);
+  const int np = m.num_params();
+  Eigen::MatrixXd YM(n, np), YR(n, np), YMp(n, np), YRp(n, np), scratch(n, np);
+  auto regressors_now = [&](Eigen::MatrixXd& a, Eigen::MatrixXd& b) {
+    ws.set_angles(plant->q());
+    dynamics_regressors(ws, plant->qd(), a, b, scratch);
+  };
+  regressors_now(YMp, YRp);
+  double worst = 0.0;
+  const sim_duration sub = sim_duration::from_seconds(dt / 50);
+  for (int k = 0; k < 40; ++k) {
+    const VectorXd tau = test::random_vector(r, n, -20, 20);
+    plant->step(tau, sim_duration::from_seconds(dt), sub);
+    regressors_now(YM, YR);
+    const Eigen::MatrixXd W = (YM - YMp) / dt + 0.5 * (YR + YRp);
+    worst = std::max(worst, (W * theta - tau).norm() / (1.0 + tau.norm()));
+    YMp = YM;
+    YRp = YR;
+  }
+  return worst;
+}
+
+TEST(Law, TheMassMatrixRateIsCPlusCTransposed) {
+  rng r(11);
+  for (int n : {2, 3, 5}) {
+    const arm_params a = test::random_arm(r, n);
+    const planar_arm m(link_lengths(a), {0, -9.81});
+    const VectorXd theta = m.theta(a);
+    arm_workspace ws(m);
+    const VectorXd q = test::random_vector(r, n, -2, 2), qd = test::random_vector(r, n, -1, 1);
+    const double h = 1e-6;
+    Eigen::MatrixXd Mp(n, n), Mm(n, n), C(n, n);
+    ws.set_angles(q + h * qd);
+    mass_matrix(ws, theta, Mp);
+    ws.set_angles(q - h * qd);
+    mass_matrix(ws, theta, Mm);
+    ws.set_angles(q);
+    coriolis_matrix(ws, qd, theta, C);
+    const Eigen::MatrixXd Mdot = (Mp - Mm) / (2 * h);
+    EXPECT_LT((Mdot - C - C.transpose()).norm(), 1e-6 * (1 + Mdot.norm())) << "n " << n;
+  }
+}
+
+TEST(Law, TheIntegratedDynamicsIdentityHoldsToSecondOrderInTheStep) {
+  for (int n : {2, 3, 4}) {
+    rng r1(5 + n), r2(5 + n);
+    const double coarse = worst_identity_error(2e-3, r1, n), fine = worst_identity_error(1e-3, r2, n);
+    EXPECT_LT(fine, 1e-3) << "n " << n;
+    EXPECT_LT(fine, 0.35 * coarse) << "n " << n << ": the error must fall as dt^2 (coarse " << coarse << ", fine " << fine << ")";
+  }
+}
+
+}  // namespace

@@ -100,8 +100,11 @@ int validate_command(const std::string& path, std::ostream& out) {
   out << "  followers: " << g.size() << "\n";
   for (const auto& f : sc.sim.followers)
     out << "    " << f.id << ": " << f.arm.links.size() << " links, law " << to_string(f.law) << ", "
-        << (f.law == law_kind::paper ? std::string("controller ") + to_string(f.controller.term) +
-                                           (f.controller.adapt ? ", adaptive" : ", adaptation off")
+        << (f.law != law_kind::pd ? std::string("controller ") + to_string(f.controller.term) +
+                                        (f.controller.adapt ? ", adaptive" : ", adaptation off") +
+                                        (f.law == law_kind::composite ? ", prediction gain " + number_text(f.composite.gain) +
+                                                                            ", filter " + number_text(f.composite.filter) + " rad/s"
+                                                                      : std::string())
                                      : "kp " + number_text(f.pd.kp) + ", kd " + number_text(f.pd.kd) + ", joint damping " +
                                            number_text(f.pd.joint_damping) +
                                            (f.pd.gravity_compensation ? ", gravity compensated" : ", no gravity compensation"))

@@ -5,11 +5,43 @@
 #include <cmath>
 
 #include "armada/error.hpp"
+#include "armada/limits.hpp"
 #include "armada/simulator.hpp"
 
 namespace armada {
 
-const char* to_string(law_kind k) { return k == law_kind::paper ? "paper" : "pd"; }
+const char* to_string(law_kind k) {
+  switch (k) {
+    case law_kind::paper: return "paper";
+    case law_kind::pd: return "pd";
+    case law_kind::composite: return "composite";
+  }
+  return "?";
+}
+
+void dynamics_regressors(arm_workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::MatrixXd> YM,
+                         Eigen::Ref<Eigen::MatrixXd> YR, Eigen::Ref<Eigen::MatrixXd> scratch) {
+  const planar_arm& m = *ws.model;
+  const int n = m.dof();
+  // Vectors of the arm's dimension on the stack (at most max_joints): no allocation.
+  using small = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, limits::max_joints, 1>;
+  const small zero = small::Zero(n);
+  small e = zero;
+  regressor(ws, zero, zero, zero, YM);  // G (YM holds it until the end)
+  YR = YM;
+  for (int a = 0; a < n; ++a) {
+    YR(a, m.index_friction(a)) += qd[a];  // + F qd
+    // - C^T qd: its row a is qd^T (C e_a); C e_a's regressor is Y(q, qd, e_a, 0) - G - F e_a.
+    e.setZero();
+    e[a] = 1.0;
+    regressor(ws, qd, e, zero, scratch);
+    scratch -= YM;
+    scratch(a, m.index_friction(a)) -= 1.0;
+    YR.row(a).noalias() -= qd.transpose() * scratch;
+  }
+  regressor(ws, zero, zero, qd, scratch);  // M qd + G
+  YM = scratch - YM;
+}
 
 namespace {
 
@@ -31,6 +63,81 @@ public:
 private:
   adaptive_controller ctrl_;
   Eigen::VectorXd theta_hat0_;
+  std::vector<std::string> names_;
+};
+
+/// The paper's law plus the prediction error of the integrated dynamics (law.hpp,
+/// composite_config; derivation in docs/laws.md).
+class composite_law final : public controller_law {
+public:
+  composite_law(const planar_arm& model, const controller_config& c, const composite_config& cc, const Eigen::VectorXd& theta_hat0)
+      : model_(&model), ctrl_(model, c, theta_hat0), cc_(cc), theta_hat0_(theta_hat0), ws_(model) {
+    if (!std::isfinite(cc_.gain) || cc_.gain < 0.0) throw input_error("controller.composite: gain must be finite and >= 0");
+    if (!std::isfinite(cc_.filter) || cc_.filter <= 0.0) throw input_error("controller.composite: filter must be finite and > 0");
+    const int n = model.dof(), np = model.num_params();
+    for (int k = 0; k < np; ++k) names_.push_back("theta_hat[" + std::to_string(k) + "]");
+    gamma_inv_ = ctrl_.config().adaptation_gain.size() == np ? ctrl_.config().adaptation_gain : Eigen::VectorXd::Constant(np, 1.0 / 8.5);
+    for (Eigen::MatrixXd* m : {&YM_, &YR_, &YM_prev_, &YR_prev_, &W_, &Wf_, &Y_, &Yc_}) m->setZero(n, np);
+    tau_prev_.setZero(n);
+    tauf_.setZero(n);
+    err_.setZero(n);
+    zero_.setZero(n);
+    e_.setZero(n);
+    dtheta_.setZero(np);
+  }
+  law_kind kind() const override { return law_kind::composite; }
+
+  const controller_output& compute(const controller_input& in) override {
+    const controller_output& o = ctrl_.compute(in);
+    ws_.set_angles(in.q);
+    dynamics_regressors(ws_, in.qd, YM_, YR_, Yc_);  // for advance()
+    computed_ = true;
+    return o;
+  }
+
+  void advance(sim_duration dt) override {
+    if (!computed_) return;
+    computed_ = false;
+    const double h = dt.seconds();
+    dtheta_ = ctrl_.last().theta_hat_dot;  // the paper's gradient (zero with adapt: false)
+    if (have_prev_ && ctrl_.config().adapt) {
+      W_ = (YM_ - YM_prev_) / h;
+      W_.noalias() += 0.5 * (YR_ + YR_prev_);
+      const double a = std::exp(-cc_.filter * h);
+      Wf_ = a * Wf_ + (1.0 - a) * W_;
+      tauf_ = a * tauf_ + (1.0 - a) * tau_prev_;
+      err_.noalias() = Wf_ * ctrl_.theta_hat();
+      err_ -= tauf_;
+      const double norm = 1.0 + Wf_.squaredNorm();
+      dtheta_.noalias() -= (cc_.gain / norm) * (gamma_inv_.array() * (Wf_.transpose() * err_).array()).matrix();
+    }
+    ctrl_.set_theta_hat(ctrl_.theta_hat() + h * dtheta_);
+    YM_prev_.swap(YM_);
+    YR_prev_.swap(YR_);
+    tau_prev_ = ctrl_.last().tau;  // what the plant holds over the next step
+    have_prev_ = true;
+  }
+  void reset() override {
+    ctrl_.set_theta_hat(theta_hat0_);
+    have_prev_ = computed_ = false;
+    Wf_.setZero();
+    tauf_.setZero();
+  }
+  const std::vector<std::string>& parameter_names() const override { return names_; }
+  const Eigen::VectorXd& parameters() const override { return ctrl_.theta_hat(); }
+  const controller_output& last() const override { return ctrl_.last(); }
+  /// The filtered prediction error W_f Theta_hat - tau_f of the last step [N m].
+  const Eigen::VectorXd& prediction_error() const { return err_; }
+
+private:
+  const planar_arm* model_;
+  adaptive_controller ctrl_;
+  composite_config cc_;
+  Eigen::VectorXd theta_hat0_, gamma_inv_;
+  arm_workspace ws_;
+  Eigen::MatrixXd YM_, YR_, YM_prev_, YR_prev_, W_, Wf_, Y_, Yc_;
+  Eigen::VectorXd tau_prev_, tauf_, err_, zero_, e_, dtheta_;
+  bool have_prev_ = false, computed_ = false;
   std::vector<std::string> names_;
 };
 
@@ -120,6 +227,7 @@ std::unique_ptr<controller_law> make_law(const planar_arm& model, const follower
   switch (s.law) {
     case law_kind::paper: return std::make_unique<paper_law>(model, s.controller, s.theta_hat0);
     case law_kind::pd: return std::make_unique<pd_law>(model, s.pd, s.theta_hat0);
+    case law_kind::composite: return std::make_unique<composite_law>(model, s.controller, s.composite, s.theta_hat0);
   }
   throw input_error("unknown controller law");
 }

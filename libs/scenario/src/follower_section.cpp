@@ -74,21 +74,32 @@ pd_config parse_pd(const field& f, double kp) {
   return c;
 }
 
-/// controller.law: paper (the default) | pd. Each law's keys only with it, where the
-/// follower writes them (another law's keys in follower_defaults are the other followers').
+/// controller.composite: {gain, filter} (law: composite).
+composite_config parse_composite(const field& f) {
+  f.allow_keys({"gain", "filter"});
+  composite_config c;
+  if (auto v = f.optional("gain")) c.gain = v->as_nonnegative();
+  if (auto v = f.optional("filter")) c.filter = v->as_positive();
+  return c;
+}
+
+/// controller.law: paper (the default) | pd | composite. Each law's keys only with it (the
+/// composite law takes the paper's too), where the follower writes them (another law's
+/// keys in follower_defaults are the other followers').
 law_kind parse_law(const field& f) {
-  const law_kind law = f.has("law") ? static_cast<law_kind>(f["law"].as_choice({"paper", "pd"})) : law_kind::paper;
+  const law_kind law = f.has("law") ? static_cast<law_kind>(f["law"].as_choice({"paper", "pd", "composite"})) : law_kind::paper;
   if (law == law_kind::pd) {
     for (const char* k : {"variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask"})
       if (f.has_own(k)) f[k].fail("is a key of law: paper (law pd takes controller.pd: {kp, kd, joint_damping, gravity_compensation, torque_limit})");
   } else if (f.has_own("pd")) {
     f["pd"].fail("is a key of law: pd");
   }
+  if (law != law_kind::composite && f.has_own("composite")) f["composite"].fail("is a key of law: composite");
   return law;
 }
 
 controller_config parse_controller(const field& f, Eigen::Index n, int np, double kp, double reach) {
-  f.allow_keys({"law", "pd", "variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask",
+  f.allow_keys({"law", "pd", "composite", "variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask",
                 "leader_observer"});
   controller_config c;
   if (parse_law(f) == law_kind::pd) return c;
@@ -260,6 +271,8 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
   }
   s.controller = parse_controller(f["controller"], n, model.num_params(), kp, reach);
   s.law = parse_law(f["controller"]);
+  if (s.law == law_kind::composite)
+    if (auto c = f["controller"].optional("composite")) s.composite = parse_composite(*c);
   if (s.law == law_kind::pd) {
     s.pd = pd_config{};
     s.pd.kp = kp;

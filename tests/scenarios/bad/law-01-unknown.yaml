@@ -1,4 +1,4 @@
-# expect: 16:23: followers[0].controller.law: must be one of: paper, pd (got 'composite')
+# expect: 16:23: followers[0].controller.law: must be one of: paper, pd, composite (got 'gradient')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}
@@ -13,7 +13,7 @@ follower_defaults:
   initial: {q: [0.3, 0.2], qd: [0, 0], theta_hat: true_parameters}
 followers:
   - id: 1
-    controller: {law: composite}
+    controller: {law: gradient}
     links:
       - {mass: 1.0, length: 1.5, inertia: uniform_rod}
       - {mass: 0.8, length: 1.5, com: 0.7, inertia: 0.1}

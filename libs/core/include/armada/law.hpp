@@ -18,8 +18,8 @@ namespace armada {
 
 struct follower_setup;  // simulator.hpp
 
-enum class law_kind { paper, pd };
-/// "paper", "pd" (the scenario's spelling).
+enum class law_kind { paper, pd, composite };
+/// "paper", "pd", "composite" (the scenario's spelling).
 const char* to_string(law_kind k);
 
 /// `law: pd`: tau = -J^T (kp eps + kd epsdot) - joint_damping qd [+ g_hat(q)], with eps the
@@ -32,6 +32,25 @@ struct pd_config {
   bool gravity_compensation = true;
   double torque_limit = std::numeric_limits<double>::infinity();  ///< |tau_k| clamp [N m]
 };
+
+/// `law: composite`: the paper's law (its `controller` keys) with a prediction-error term in
+/// the adaptation (docs/laws.md). Over each exchange step [t_k-1, t_k] the arm's dynamics
+/// integrate to W_k Theta = tau_k-1 (the torque it applied then), with
+///   W_k = (Y_M(q_k, qd_k) - Y_M(q_k-1, qd_k-1)) / dt + (Y_R(k) + Y_R(k-1)) / 2,
+///   Y_M Theta = M(q) qd,   Y_R Theta = -C(q, qd)^T qd + G(q) + F qd   (M' = C + C^T),
+/// so no joint acceleration is needed. W and tau are low-passed alike (bandwidth `filter`),
+/// and the law adds the normalised prediction error to the paper's gradient:
+///   Theta_hat' = -Gamma^-1 (Y^T s + gain W_f^T (W_f Theta_hat - tau_f) / (1 + |W_f|^2)).
+struct composite_config {
+  double gain = 1.0;     ///< weight of the prediction-error term
+  double filter = 10.0;  ///< low-pass bandwidth lambda [rad/s] of W and tau
+};
+
+/// The regressors the composite law integrates the dynamics with, at the workspace's
+/// angles (arm_workspace::set_angles done) and joint velocity qd: YM Theta = M(q) qd and
+/// YR Theta = -C(q, qd)^T qd + G(q) + F qd (all n x num_params; `scratch` too). No allocation.
+void dynamics_regressors(arm_workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::MatrixXd> YM,
+                         Eigen::Ref<Eigen::MatrixXd> YR, Eigen::Ref<Eigen::MatrixXd> scratch);
 
 class controller_law {
 public:

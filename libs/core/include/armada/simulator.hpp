@@ -41,6 +41,7 @@ struct follower_setup {
   law_kind law = law_kind::paper;  ///< which law controls it (law.hpp); `controller` configures the paper's
   controller_config controller;
   pd_config pd;                    ///< law pd's gains
+  composite_config composite;      ///< law composite's prediction-error term
   Eigen::VectorXd q0, qd0, theta_hat0;
   missing_data missing;  ///< what the controller does when an input is missing (faults)
   /// What plant i does when its torque link delivers nothing new: hold the newest torque,
