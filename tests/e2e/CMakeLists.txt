@@ -107,3 +107,8 @@ add_test(NAME e2e.force
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/force.py $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/force)
 set_tests_properties(e2e.force PROPERTIES LABELS e2e TIMEOUT 300)
+# Composite adaptation reaches its target on a few seeds (docs/laws.md has the 20-seed table).
+add_test(NAME e2e.laws.composite_target
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/composite_target.py $<TARGET_FILE_DIR:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/composite_target)
+set_tests_properties(e2e.laws.composite_target PROPERTIES LABELS e2e TIMEOUT 600)

@@ -1,11 +1,11 @@
-# Two laws in one network (issue #22): e2e.dds.mixed_laws runs it over DDS in both layouts.
+# Three laws in one network (issue #22): e2e.dds.mixed_laws runs it over DDS in both layouts.
 # Example 4.1 of the paper, every value as printed.
 # Four nonidentical 3-link planar arms, directed graph of Fig. 1(b) (H below), leader of
 # eq. (21), sub-task of eq. (22), Gamma_i = 8.5 I (12 x 12, docs/paper-errata.md E4), P = 9.5 I.
 # The initial q, qd and Theta_hat are drawn uniformly in (-pi, pi) from `seed`; the
 # values actually used are written to summary.json ("initial").
 name: mixed-laws
-description: Example 4.1 with two laws in one network - followers 1 and 3 the paper's adaptive law, 2 and 4 the PD baseline (4 with gravity compensation from the true parameters).
+description: Example 4.1 with three laws in one network - follower 1 the paper's adaptive law, 3 composite adaptation, 2 and 4 the PD baseline (4 with gravity compensation from the true parameters).
 seed: 3
 time:
   step: 0.001       # exchange period [s]
@@ -54,6 +54,7 @@ followers:
       - {mass: 0.79, length: 2.42, com: 1.21, inertia: uniform_rod}
       - {mass: 0.78, length: 3.56, com: 1.78, inertia: uniform_rod}
     friction: [5.87, 5.873, 5.879]
+    controller: {law: composite, composite: {gain: 200, filter: 20}}
   - id: 4
     links:   # m_i{1,2,3}, l_i{1,2,3}; l_ci = l_i / 2, I_i = m_i l_ci^2 / 3 (a uniform rod)
       - {mass: 0.92, length: 3.52, com: 1.76, inertia: uniform_rod}

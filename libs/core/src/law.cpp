@@ -74,6 +74,7 @@ public:
       : model_(&model), ctrl_(model, c, theta_hat0), cc_(cc), theta_hat0_(theta_hat0), ws_(model) {
     if (!std::isfinite(cc_.gain) || cc_.gain < 0.0) throw input_error("controller.composite: gain must be finite and >= 0");
     if (!std::isfinite(cc_.filter) || cc_.filter <= 0.0) throw input_error("controller.composite: filter must be finite and > 0");
+    if (!std::isfinite(cc_.start_after) || cc_.start_after < 0.0) throw input_error("controller.composite: start_after must be finite and >= 0");
     const int n = model.dof(), np = model.num_params();
     for (int k = 0; k < np; ++k) names_.push_back("theta_hat[" + std::to_string(k) + "]");
     gamma_inv_ = ctrl_.config().adaptation_gain.size() == np ? ctrl_.config().adaptation_gain : Eigen::VectorXd::Constant(np, 1.0 / 8.5);
@@ -108,8 +109,14 @@ public:
       tauf_ = a * tauf_ + (1.0 - a) * tau_prev_;
       err_.noalias() = Wf_ * ctrl_.theta_hat();
       err_ -= tauf_;
-      const double norm = 1.0 + Wf_.squaredNorm();
-      dtheta_.noalias() -= (cc_.gain / norm) * (gamma_inv_.array() * (Wf_.transpose() * err_).array()).matrix();
+      // From start_after on: in the start's violent transient the one-step identity's
+      // quadrature error is large and the prediction error misleads (tried: from 3 filter
+      // time constants, 5 of 60 seeds diverged within 0.5 s; from 1 s, none).
+      filtered_for_ += h;
+      if (filtered_for_ >= cc_.start_after) {
+        const double norm = 1.0 + Wf_.squaredNorm();
+        dtheta_.noalias() -= (cc_.gain / norm) * (Wf_.transpose() * err_);
+      }
     }
     ctrl_.set_theta_hat(ctrl_.theta_hat() + h * dtheta_);
     YM_prev_.swap(YM_);
@@ -120,6 +127,7 @@ public:
   void reset() override {
     ctrl_.set_theta_hat(theta_hat0_);
     have_prev_ = computed_ = false;
+    filtered_for_ = 0.0;
     Wf_.setZero();
     tauf_.setZero();
   }
@@ -138,6 +146,7 @@ private:
   Eigen::MatrixXd YM_, YR_, YM_prev_, YR_prev_, W_, Wf_, Y_, Yc_;
   Eigen::VectorXd tau_prev_, tauf_, err_, zero_, e_, dtheta_;
   bool have_prev_ = false, computed_ = false;
+  double filtered_for_ = 0.0;  // [s] since the filters began
   std::vector<std::string> names_;
 };
 

@@ -74,12 +74,13 @@ pd_config parse_pd(const field& f, double kp) {
   return c;
 }
 
-/// controller.composite: {gain, filter} (law: composite).
+/// controller.composite: {gain, filter, start_after} (law: composite).
 composite_config parse_composite(const field& f) {
-  f.allow_keys({"gain", "filter"});
+  f.allow_keys({"gain", "filter", "start_after"});
   composite_config c;
   if (auto v = f.optional("gain")) c.gain = v->as_nonnegative();
   if (auto v = f.optional("filter")) c.filter = v->as_positive();
+  if (auto v = f.optional("start_after")) c.start_after = v->as_nonnegative();
   return c;
 }
 

@@ -44,6 +44,7 @@ struct pd_config {
 struct composite_config {
   double gain = 1.0;     ///< weight of the prediction-error term
   double filter = 10.0;  ///< low-pass bandwidth lambda [rad/s] of W and tau
+  double start_after = 1.0;  ///< [s] of the law's running before the term is added (the start's transient)
 };
 
 /// The regressors the composite law integrates the dynamics with, at the workspace's
