@@ -727,6 +727,29 @@ TEST(Report, NaNInputProducesNoNaNText) {
   EXPECT_NE(html.find("no finite samples"), std::string::npos);
 }
 
+// The parameter error |Theta_hat - Theta| / |Theta| is plotted only where it is known (the
+// replay fills it from the recording's scenario for an arm its links describe).
+TEST(Report, ParameterErrorIsPlottedOnlyWhereKnown) {
+  rep::report_data d;
+  d.title = "parameter error";
+  for (int id : {1, 2}) {
+    rep::follower_data f;
+    f.id = id;
+    for (int i = 0; i < 50; ++i) {
+      f.t.push_back(i * 0.1);
+      f.e_norm.push_back(1.0 / (1 + i));
+      f.t_diag.push_back(i * 0.1);
+    }
+    f.theta_hat = {f.e_norm};
+    if (id == 1) f.theta_error = f.e_norm;
+    d.followers.push_back(f);
+  }
+  const std::string html = render(d);
+  EXPECT_NE(html.find("aria-label=\"Follower 1 \xC2\xB7 parameter error\""), std::string::npos);
+  EXPECT_EQ(html.find("aria-label=\"Follower 2 \xC2\xB7 parameter error\""), std::string::npos);
+  for (const auto& svg : svg_fragments(html)) EXPECT_EQ(check_xml(svg), "") << svg.substr(0, 300);
+}
+
 TEST(Report, EmptyAndMismatchedData) {
   rep::report_data empty;
   std::string html = render(empty);

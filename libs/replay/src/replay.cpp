@@ -20,8 +20,35 @@
 #include "armada/record/mcap.hpp"
 #include "armada/recorder.hpp"
 #include "armada/report/report.hpp"
+#include "armada/scenario.hpp"
 
 namespace armada {
+
+namespace {
+
+/// The true dynamic parameters Theta of each follower whose plant is the arm its `links`
+/// describe (a builtin plant, or MuJoCo's model generated from them), from the recording's
+/// scenario.yaml attachment; none where a model file makes the plant (its parameters are
+/// not the scenario's) or the scenario cannot be read. Only the engines' rules are needed
+/// (no engine is built or checked here).
+std::map<std::uint32_t, Eigen::VectorXd> true_parameters(const std::vector<std::pair<std::string, std::string>>& attachments) {
+  std::map<std::uint32_t, Eigen::VectorXd> out;
+  for (const auto& [name, text] : attachments) {
+    if (name != "scenario.yaml") continue;
+    plant_registry rules = builtin_plant_registry();
+    rules.add({plant_engine_kind::mujoco, "mujoco", {plant_integrator::rk4, plant_integrator::euler, plant_integrator::implicit}, true, {}, {}});
+    try {
+      const scenario sc = parse_scenario(text, "scenario.yaml", std::nullopt, rules);
+      for (const follower_setup& f : sc.sim.followers)
+        if (f.plant.model.empty()) out[static_cast<std::uint32_t>(f.id)] = planar_arm(link_lengths(f.arm), sc.sim.gravity).theta(f.arm);
+    } catch (const std::exception&) {
+      // a scenario this program cannot read: the report shows no parameter error
+    }
+  }
+  return out;
+}
+
+}  // namespace
 
 namespace {
 
@@ -438,9 +465,20 @@ int report_command(const std::string& mcap_path, const std::string& html_path, s
   d.facts.emplace_back("file", std::filesystem::path(mcap_path).filename().string());
   if (!res.complete) d.notes.push_back("The recording ends early (" + res.stopped_because + "): the figures stop there.");
   if (r.undecodable() > 0) d.notes.push_back(std::to_string(r.undecodable()) + " messages could not be decoded.");
+  const std::map<std::uint32_t, Eigen::VectorXd> truth = true_parameters(r.reader().attachments());
   for (auto& [id, rb] : robots) {
     report::follower_data& f = rb.f;
     f.id = static_cast<int>(id);
+    if (const auto th = truth.find(id); th != truth.end() && th->second.norm() > 0 &&
+                                        f.theta_hat.size() == static_cast<std::size_t>(th->second.size()))
+      for (std::size_t s = 0; s < f.t_diag.size(); ++s) {
+        double e2 = 0;
+        for (std::size_t c = 0; c < f.theta_hat.size(); ++c) {
+          const double d_c = (s < f.theta_hat[c].size() ? f.theta_hat[c][s] : std::nan("")) - th->second[static_cast<Eigen::Index>(c)];
+          e2 += d_c * d_c;
+        }
+        f.theta_error.push_back(std::sqrt(e2) / th->second.norm());
+      }
     for (const auto& [k, e] : rb.ee) {
       const auto L = leader.find(k);
       if (L == leader.end()) continue;

@@ -297,6 +297,7 @@ void check_lengths(const follower_data& f, std::vector<std::string>& notes) {
     std::string name = "theta_hat[" + std::to_string(k) + "]";
     chk(f.theta_hat[k], name.c_str(), f.t_diag.size(), "t_diag");
   }
+  if (!f.theta_error.empty()) chk(f.theta_error, "theta_error", f.t_diag.size(), "t_diag");
 }
 
 series make(const std::string& label, const std::vector<double>& t, const std::vector<double>& y) {
@@ -355,6 +356,12 @@ void follower_section(page& pg, const follower_data& f, const std::vector<event_
     time_plot p = base("parameter estimates \xCE\x98\xCC\x82", "\xCE\x98\xCC\x82 (mixed units)");
     for (std::size_t k = 0; k < f.theta_hat.size(); ++k)
       p.lines.push_back(make("\xCE\x98\xCC\x82" + sub_digits(k + 1), f.t_diag, f.theta_hat[k]));
+    emit(p);
+  }
+  if (!f.theta_error.empty()) {  // where the true parameters are known (the recording's scenario)
+    time_plot p = base("parameter error", "|\xCE\x98\xCC\x82 \xE2\x88\x92 \xCE\x98| / |\xCE\x98|");
+    p.lines = {make("relative error", f.t_diag, f.theta_error)};
+    p.styles = {{"#D55E00", "", 1.3}};
     emit(p);
   }
   {

@@ -7,6 +7,7 @@ usage: mixed_laws.py BIN_DIR SOURCE_DIR WORK_DIR [--processes single|per-service
 """
 import json
 import os
+import re
 
 from dds_common import src, work, check, finish, simulate, run_armada, export_csv
 
@@ -19,6 +20,11 @@ check(open(os.path.join(out, "trajectory.csv")).read() == ref, "mixed-law lockst
 fol = json.load(open(os.path.join(out, "summary.json")))["followers"]
 check(len(fol) == 4 and all(not f["diverged"] for f in fol), "four followers, none diverges")
 check(os.path.exists(os.path.join(out, "report.html")), "the report is written for a network of mixed laws")
+html = open(os.path.join(out, "report.html"), encoding="utf-8").read()
+# The true Theta is known to the scenario (builtin plants): the adaptive followers (1: paper,
+# 3: composite) get a parameter-error plot; the PD followers, which estimate nothing, none.
+plots = sorted(set(re.findall(r'aria-label="Follower (\d) · parameter error"', html)))
+check(plots == ["1", "3"], f"parameter-error plots for followers 1 and 3 only, found {plots}")
 # The recorded diagnostics: Theta_hat of the paper's followers, none for the PD's.
 x = export_csv(os.path.join(out, "run.mcap"), os.path.join(work, "csv"))
 check(x.returncode == 0, "export exits 0: " + x.stderr[-300:])

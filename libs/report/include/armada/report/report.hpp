@@ -40,6 +40,7 @@ struct follower_data {
   std::vector<double> e_norm;                  // |x_i - x_d| [m], plotted on a log scale
   std::vector<double> t_diag;                  // times of the diagnostics samples [s]
   std::vector<std::vector<double>> theta_hat;  // [component][sample], parameter estimates at t_diag
+  std::vector<double> theta_error;             // |Theta_hat - Theta| / |Theta| at t_diag, where the true Theta is known (else empty)
   std::vector<std::vector<double>> tau;        // [joint][sample at t], torques [N m]
   std::vector<double> sigma_min;               // smallest singular value of J at t_sigma (or t)
   std::vector<double> t_sigma;                 // times of sigma_min [s]; empty: sigma_min is at t
