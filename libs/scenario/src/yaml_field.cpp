@@ -22,38 +22,49 @@ void check_expansion(const YAML::Node& root, const std::string& text, const std:
     std::string label;
   };
   // Visits the tree under `top` (path `top_path`); returns the visits left, or fails at
-  // the node where the budget ran out.
+  // the node where the budget ran out. Each node is charged when it is put on the stack,
+  // not when it is visited: so the stack itself never holds more than the budget (a
+  // self-referencing alias, `m: &m {a: *m, ...}`, made it grow by the node's width per
+  // level before: 17 entries per level, seconds under a sanitizer).
   auto walk = [&](const YAML::Node& top, const std::string& top_path, std::int64_t left, std::int64_t cost) {
-    std::vector<entry> todo{{top, 0, top_path}};
     std::vector<std::string> path;
+    auto over = [&](const YAML::Node& n, const std::string& label) {
+      std::string p;
+      for (const std::string& x : path) p += x;
+      p += label;
+      if (p.size() > 160) p = p.substr(0, 100) + " ... " + p.substr(p.size() - 50);  // (a cycle's path is endless)
+      field(n, p, &file)
+          .fail("the document expands to more than " + std::to_string(budget) +
+                " YAML nodes (aliases followed, follower_defaults counted once per follower); at most " +
+                std::to_string(limits::yaml_node_budget_floor) + " + " + std::to_string(limits::yaml_nodes_per_byte) +
+                " per byte of the file are allowed");
+    };
+    left -= cost;
+    if (left < 0) over(top, top_path);
+    std::vector<entry> todo{{top, 0, top_path}};
+    auto push = [&](entry e) {
+      left -= cost;
+      if (left < 0) over(e.node, e.label);
+      todo.push_back(std::move(e));
+    };
     while (!todo.empty()) {
       entry e = std::move(todo.back());
       todo.pop_back();
       path.resize(e.depth);
       path.push_back(std::move(e.label));
-      left -= cost;
-      if (left < 0) {
-        std::string p;
-        for (const std::string& s : path) p += s;
-        field(e.node, p, &file)
-            .fail("the document expands to more than " + std::to_string(budget) +
-                  " YAML nodes (aliases followed, follower_defaults counted once per follower); at most " +
-                  std::to_string(limits::yaml_node_budget_floor) + " + " + std::to_string(limits::yaml_nodes_per_byte) +
-                  " per byte of the file are allowed");
-      }
       if (e.node.IsMap()) {
         for (const auto& kv : e.node) {
           std::string label = path.size() == 1 && path[0].empty() ? "" : ".";
           label.append(kv.first.IsScalar() ? kv.first.Scalar() : std::string("?"));
-          todo.push_back({kv.first, e.depth + 1, label});
-          todo.push_back({kv.second, e.depth + 1, std::move(label)});
+          push({kv.first, e.depth + 1, label});
+          push({kv.second, e.depth + 1, std::move(label)});
         }
       } else if (e.node.IsSequence()) {
         for (std::size_t i = 0; i < e.node.size(); ++i) {
           std::string label = std::to_string(i);  // (not "[" + ... + "]": GCC 12's -Wrestrict false positive)
           label.insert(label.begin(), '[');
           label.push_back(']');
-          todo.push_back({e.node[i], e.depth + 1, std::move(label)});
+          push({e.node[i], e.depth + 1, std::move(label)});
         }
       }
     }

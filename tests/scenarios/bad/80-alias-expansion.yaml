@@ -1,4 +1,4 @@
-# expect: 13:63: the document expands to more than
+# expect: 13:51: the document expands to more than
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}
