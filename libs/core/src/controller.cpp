@@ -34,6 +34,40 @@ void pseudo_inverse_and_rate(const Eigen::Ref<const Eigen::MatrixXd>& J, const E
   Jpd.noalias() = scratch * Ainv;
 }
 
+void controller_output::set_zero(int n, int np) {
+  tau.setZero(n);
+  theta_hat_dot.setZero(np);
+  s.setZero(n);
+  p.setZero(n);
+  pd.setZero(n);
+  x.setZero();
+  xdot.setZero();
+  e.setZero();
+  eps.setZero();
+}
+
+Eigen::Vector2d neighbourhood_error(const controller_input& in, controller_output& o) {
+  const leader_sample& L = in.leader;
+  o.e = o.x - L.x;
+  o.eps = in.leader_weight * o.e;
+  Eigen::Vector2d epsd = in.leader_weight * (o.xdot - L.xd);
+  for (const neighbour_state& nb : in.neighbours) {
+    o.eps += nb.weight * (o.x - nb.x);
+    epsd += nb.weight * (o.xdot - nb.xd);
+  }
+  return epsd;
+}
+
+bool clamp_torque(Eigen::Ref<Eigen::VectorXd> tau, double limit) {
+  bool clamped = false;
+  for (Eigen::Index k = 0; k < tau.size(); ++k) {
+    const double c = std::clamp(tau[k], -limit, limit);
+    clamped = clamped || c != tau[k];
+    tau[k] = c;
+  }
+  return clamped;
+}
+
 adaptive_controller::adaptive_controller(const planar_arm& model, controller_config config, Eigen::VectorXd theta_hat0)
     : model_(&model), cfg_(std::move(config)), theta_hat_(std::move(theta_hat0)), ws_(model) {
   const int n = model.dof();
@@ -58,15 +92,7 @@ adaptive_controller::adaptive_controller(const planar_arm& model, controller_con
   gamma_inv_ = cfg_.adaptation_gain;
   subtask_ = make_subtask(cfg_.subtask, n);
 
-  out_.tau.setZero(n);
-  out_.theta_hat_dot.setZero(np);
-  out_.s.setZero(n);
-  out_.p.setZero(n);
-  out_.pd.setZero(n);
-  out_.x.setZero();
-  out_.xdot.setZero();
-  out_.e.setZero();
-  out_.eps.setZero();
+  out_.set_zero(n, np);
   J_.setZero(2, n);
   Jd_.setZero(2, n);
   Jp_.setZero(n, 2);
@@ -92,13 +118,7 @@ const controller_output& adaptive_controller::compute(const controller_input& in
 
   // Neighbourhood error and its rate (eq. 6).
   const leader_sample& L = in.leader;
-  o.e = o.x - L.x;
-  o.eps = in.leader_weight * o.e;
-  Eigen::Vector2d epsd = in.leader_weight * (o.xdot - L.xd);
-  for (const neighbour_state& nb : in.neighbours) {
-    o.eps += nb.weight * (o.x - nb.x);
-    epsd += nb.weight * (o.xdot - nb.xd);
-  }
+  const Eigen::Vector2d epsd = neighbourhood_error(in, o);
   const Eigen::Vector2d v = L.xd - o.eps;
   const Eigen::Vector2d vd = L.xdd - epsd;
 
@@ -136,12 +156,7 @@ const controller_output& adaptive_controller::compute(const controller_input& in
     case torque_term::none: break;
   }
   if (cfg_.ks != 0.0) o.tau -= cfg_.ks * o.s;
-  o.saturated = false;
-  for (int k = 0; k < n; ++k) {
-    const double c = std::clamp(o.tau[k], -cfg_.torque_limit, cfg_.torque_limit);
-    o.saturated = o.saturated || c != o.tau[k];
-    o.tau[k] = c;
-  }
+  o.saturated = clamp_torque(o.tau, cfg_.torque_limit);
   if (cfg_.adapt) {
     o.theta_hat_dot = Y_.transpose().lazyProduct(o.s);
     o.theta_hat_dot = -(gamma_inv_.array() * o.theta_hat_dot.array()).matrix();

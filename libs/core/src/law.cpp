@@ -45,13 +45,18 @@ void dynamics_regressors(arm_workspace& ws, const Eigen::Ref<const Eigen::Vector
 
 namespace {
 
+/// "theta_hat[0]" .. "theta_hat[np-1]": the names of Theta_hat's entries.
+std::vector<std::string> theta_hat_names(const planar_arm& model) {
+  std::vector<std::string> names;
+  for (int k = 0; k < model.num_params(); ++k) names.push_back("theta_hat[" + std::to_string(k) + "]");
+  return names;
+}
+
 /// The paper's law: adaptive_controller (eqs. 6, 9, 10) and its Theta_hat.
 class paper_law final : public controller_law {
 public:
   paper_law(const planar_arm& model, const controller_config& c, const Eigen::VectorXd& theta_hat0)
-      : ctrl_(model, c, theta_hat0), theta_hat0_(theta_hat0) {
-    for (int k = 0; k < model.num_params(); ++k) names_.push_back("theta_hat[" + std::to_string(k) + "]");
-  }
+      : ctrl_(model, c, theta_hat0), theta_hat0_(theta_hat0), names_(theta_hat_names(model)) {}
   law_kind kind() const override { return law_kind::paper; }
   const controller_output& compute(const controller_input& in) override { return ctrl_.compute(in); }
   void advance(sim_duration dt) override { ctrl_.adapt(dt); }
@@ -71,19 +76,15 @@ private:
 class composite_law final : public controller_law {
 public:
   composite_law(const planar_arm& model, const controller_config& c, const composite_config& cc, const Eigen::VectorXd& theta_hat0)
-      : model_(&model), ctrl_(model, c, theta_hat0), cc_(cc), theta_hat0_(theta_hat0), ws_(model) {
+      : ctrl_(model, c, theta_hat0), cc_(cc), theta_hat0_(theta_hat0), names_(theta_hat_names(model)), ws_(model) {
     if (!std::isfinite(cc_.gain) || cc_.gain < 0.0) throw input_error("controller.composite: gain must be finite and >= 0");
     if (!std::isfinite(cc_.filter) || cc_.filter <= 0.0) throw input_error("controller.composite: filter must be finite and > 0");
     if (!std::isfinite(cc_.start_after) || cc_.start_after < 0.0) throw input_error("controller.composite: start_after must be finite and >= 0");
     const int n = model.dof(), np = model.num_params();
-    for (int k = 0; k < np; ++k) names_.push_back("theta_hat[" + std::to_string(k) + "]");
-    gamma_inv_ = ctrl_.config().adaptation_gain.size() == np ? ctrl_.config().adaptation_gain : Eigen::VectorXd::Constant(np, 1.0 / 8.5);
-    for (Eigen::MatrixXd* m : {&YM_, &YR_, &YM_prev_, &YR_prev_, &W_, &Wf_, &Y_, &Yc_}) m->setZero(n, np);
+    for (Eigen::MatrixXd* m : {&YM_, &YR_, &YM_prev_, &YR_prev_, &W_, &Wf_, &scratch_}) m->setZero(n, np);
     tau_prev_.setZero(n);
     tauf_.setZero(n);
     err_.setZero(n);
-    zero_.setZero(n);
-    e_.setZero(n);
     dtheta_.setZero(np);
   }
   law_kind kind() const override { return law_kind::composite; }
@@ -91,7 +92,7 @@ public:
   const controller_output& compute(const controller_input& in) override {
     const controller_output& o = ctrl_.compute(in);
     ws_.set_angles(in.q);
-    dynamics_regressors(ws_, in.qd, YM_, YR_, Yc_);  // for advance()
+    dynamics_regressors(ws_, in.qd, YM_, YR_, scratch_);  // for advance()
     computed_ = true;
     return o;
   }
@@ -134,20 +135,17 @@ public:
   const std::vector<std::string>& parameter_names() const override { return names_; }
   const Eigen::VectorXd& parameters() const override { return ctrl_.theta_hat(); }
   const controller_output& last() const override { return ctrl_.last(); }
-  /// The filtered prediction error W_f Theta_hat - tau_f of the last step [N m].
-  const Eigen::VectorXd& prediction_error() const { return err_; }
 
 private:
-  const planar_arm* model_;
   adaptive_controller ctrl_;
   composite_config cc_;
-  Eigen::VectorXd theta_hat0_, gamma_inv_;
+  Eigen::VectorXd theta_hat0_;
+  std::vector<std::string> names_;
   arm_workspace ws_;
-  Eigen::MatrixXd YM_, YR_, YM_prev_, YR_prev_, W_, Wf_, Y_, Yc_;
-  Eigen::VectorXd tau_prev_, tauf_, err_, zero_, e_, dtheta_;
+  Eigen::MatrixXd YM_, YR_, YM_prev_, YR_prev_, W_, Wf_, scratch_;
+  Eigen::VectorXd tau_prev_, tauf_, err_, dtheta_;
   bool have_prev_ = false, computed_ = false;
   double filtered_for_ = 0.0;  // [s] since the filters began
-  std::vector<std::string> names_;
 };
 
 /// A task-space PD on the neighbourhood error with joint damping and, optionally, gravity
@@ -167,15 +165,7 @@ public:
     if (cfg_.gravity_compensation && (nominal_.size() != model.num_params() || !nominal_.allFinite()))
       throw input_error("controller.pd: gravity compensation needs finite nominal parameters (initial.theta_hat)");
     const int n = model.dof();
-    out_.tau.setZero(n);
-    out_.theta_hat_dot.resize(0);
-    out_.s.setZero(n);
-    out_.p.setZero(n);
-    out_.pd.setZero(n);
-    out_.x.setZero();
-    out_.xdot.setZero();
-    out_.e.setZero();
-    out_.eps.setZero();
+    out_.set_zero(n, 0);  // (no parameters: no Theta_hat_dot)
     J_.setZero(2, n);
     g_.setZero(n);
   }
@@ -187,14 +177,7 @@ public:
     forward_kinematics(ws_, o.x);
     jacobian(ws_, J_);
     o.xdot = J_.lazyProduct(in.qd);
-    const leader_sample& L = in.leader;
-    o.e = o.x - L.x;
-    o.eps = in.leader_weight * o.e;
-    Eigen::Vector2d epsd = in.leader_weight * (o.xdot - L.xd);
-    for (const neighbour_state& nb : in.neighbours) {
-      o.eps += nb.weight * (o.x - nb.x);
-      epsd += nb.weight * (o.xdot - nb.xd);
-    }
+    const Eigen::Vector2d epsd = neighbourhood_error(in, o);
     o.sigma_min = sigma_min_2xn(J_);
     o.singular = false;
     const Eigen::Vector2d f = -(cfg_.kp * o.eps + cfg_.kd * epsd);
@@ -204,12 +187,7 @@ public:
       gravity_vector(ws_, nominal_, g_);
       o.tau += g_;
     }
-    o.saturated = false;
-    for (Eigen::Index k = 0; k < o.tau.size(); ++k) {
-      const double c = std::clamp(o.tau[k], -cfg_.torque_limit, cfg_.torque_limit);
-      o.saturated = o.saturated || c != o.tau[k];
-      o.tau[k] = c;
-    }
+    o.saturated = clamp_torque(o.tau, cfg_.torque_limit);
     o.s = in.qd;  // (no reference velocity: s is the joint velocity)
     o.subtask_error = 0.0;
     return o;

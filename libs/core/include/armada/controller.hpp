@@ -79,7 +79,17 @@ struct controller_output {
   double subtask_error = 0.0;     ///< |(I - J+ J)(qd - phi)|
   bool singular = false;          ///< sigma_min < singular_threshold at this step
   bool saturated = false;         ///< a torque was clamped
+
+  /// Everything zero, for an arm of n joints and a law of np parameters (its Theta_hat_dot).
+  void set_zero(int n, int np);
 };
+
+/// The neighbourhood error of eq. (6) at the own end-effector state o.x, o.xdot:
+/// o.e = x - x_d, o.eps = sum_j a_ij (x - x_j) + b_i (x - x_d); returns its rate epsdot.
+Eigen::Vector2d neighbourhood_error(const controller_input& in, controller_output& o);
+
+/// Clamps each entry of tau to [-limit, limit]; true if one was clamped.
+bool clamp_torque(Eigen::Ref<Eigen::VectorXd> tau, double limit);
 
 class adaptive_controller {
 public:
