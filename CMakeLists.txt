@@ -40,6 +40,7 @@ target_compile_definitions(armada_asio INTERFACE BOOST_ASIO_DISABLE_CO_AWAIT BOO
 add_subdirectory(idl)
 add_subdirectory(libs)
 add_subdirectory(services)
+add_subdirectory(examples/laws)  # the example law plugin (the tests load it)
 
 if(ARMADA_BUILD_TESTS)
   enable_testing()

@@ -1,5 +1,6 @@
 add_subdirectory(core)
 add_subdirectory(mujoco)
+add_subdirectory(laws)
 add_subdirectory(plants)
 add_subdirectory(scenario)
 add_subdirectory(output)

@@ -53,11 +53,23 @@ std::pair<std::uint64_t, std::uint64_t> parse_seed_range(const std::string& seed
 
 }  // namespace
 
+/// --set PATH=VALUE (repeatable) on a command that reads a scenario.
+void add_set_option(CLI::App* c, std::vector<std::string>& overrides) {
+  c->add_option("--set", overrides,
+                "Override a scenario key: PATH=VALUE, e.g. follower_defaults.controller.law=pd or followers[1].controller.law=pd "
+                "(repeatable; docs/scenarios.md)");
+}
+
 command add_validate(CLI::App& app) {
-  auto path = std::make_shared<std::string>();
+  struct state {
+    std::string path;
+    std::vector<std::string> overrides;
+  };
+  auto s = std::make_shared<state>();
   auto* c = app.add_subcommand("validate", "Check a scenario: graph, H, eigenvalues of PH + H^T P, spanning tree");
-  c->add_option("scenario", *path, "Scenario file (YAML)")->required();
-  return {c, [path] { return validate_command(*path, std::cout); }};
+  c->add_option("scenario", s->path, "Scenario file (YAML)")->required();
+  add_set_option(c, s->overrides);
+  return {c, [s] { return validate_command(s->path, std::cout, s->overrides); }};
 }
 
 command add_simulate(CLI::App& app) {
@@ -74,6 +86,7 @@ command add_simulate(CLI::App& app) {
   s->seed_opt = c->add_option("--seed", s->seed, "Override the scenario's seed (changes the random initial values)")
                     ->check(svc::uint64_digits());
   c->add_flag("--force", s->sim.force, force_help);
+  add_set_option(c, s->sim.overrides);
   return {c, [s] {
             if (*s->seed_opt) s->sim.seed = s->seed;
             return simulate_command(s->sim, std::cout);
@@ -89,6 +102,10 @@ command add_compare(CLI::App& app) {
   auto* c = app.add_subcommand("compare", "Run scenarios over many seeds and print a Markdown table");
   c->add_option("scenarios", s->cmp.scenario_paths, "Scenario files (YAML)")->required();
   c->add_option("--seeds", s->seeds, "Seed range A-B")->capture_default_str();
+  add_set_option(c, s->cmp.overrides);
+  c->add_option("--variant", s->cmp.variants,
+                "A column of the table: the scenarios with PATH=VALUE[;PATH=VALUE...] too, e.g. "
+                "follower_defaults.controller.law=composite (repeatable)");
   return {c, [s] {
             std::tie(s->cmp.first_seed, s->cmp.last_seed) = parse_seed_range(s->seeds);
             return compare_command(s->cmp, std::cout);
@@ -113,6 +130,7 @@ command add_sweep(CLI::App& app) {
       ->check(CLI::IsMember({"neighbour", "plant", "observer", "all"}))
       ->capture_default_str();
   c->add_flag("--dds", s->dds, "Run each cell over DDS (armada run, lockstep), one after another");
+  add_set_option(c, s->sw.overrides);
   c->add_flag("--force", s->sw.force, force_help);
   return {c, [s] {
             sweep_options& sw = s->sw;

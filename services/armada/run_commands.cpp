@@ -26,6 +26,7 @@ void add_run_options(CLI::App& c, svc::run_command_options& r, bool across) {
       ->check(svc::finite_in(limits::min_realtime_factor, limits::max_realtime_factor));
   c.add_option("--duration", r.duration, "Override time.duration [s]")->check(svc::finite_positive(" [s]"));
   c.add_option("--seed", r.seed, "Override the scenario's seed")->check(svc::uint64_digits());
+  c.add_option("--set", r.overrides, "Override a scenario key: PATH=VALUE, e.g. follower_defaults.controller.law=pd (repeatable)");
   c.add_option("--lease", r.lease, "DDS participant lease [s]")->check(CLI::PositiveNumber);
   c.add_option("--dds-config", r.dds_config,
                across ? "Your own Cyclone DDS XML or file (replaces the generated one)"

@@ -106,10 +106,10 @@ def node_major(minimum=18):
     return int(m.group(1))
 
 
-def simulate(armada, scenario, out, duration=None):
-    """`armada simulate SCENARIO --out OUT [--duration S]`; dies if it fails. Returns
-    trajectory.csv's text (the reference every DDS run is compared with)."""
-    extra = [] if duration is None else ["--duration", duration]
+def simulate(armada, scenario, out, duration=None, extra=()):
+    """`armada simulate SCENARIO --out OUT [--duration S] [EXTRA...]`; dies if it fails.
+    Returns trajectory.csv's text (the reference every DDS run is compared with)."""
+    extra = ([] if duration is None else ["--duration", duration]) + list(extra)
     r = run(armada, "simulate", "--force", scenario, *extra, "--out", out)
     if r.returncode != 0:
         die(f"armada simulate {scenario} exits {r.returncode}: {r.stderr.strip()[-500:]}")

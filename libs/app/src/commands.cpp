@@ -27,6 +27,26 @@ std::string number_text(double v) {
   return t;
 }
 
+/// "paper, controller paper, adaptive", "pd, kp 20, ...", "plugin task-pid (FILE), ...".
+std::string law_text(const simulation_config& sim, const follower_setup& f) {
+  std::string t = to_string(f.law);
+  if (f.law == law_kind::pd)
+    return t + ", kp " + number_text(f.pd.kp) + ", kd " + number_text(f.pd.kd) + ", joint damping " + number_text(f.pd.joint_damping) +
+           (f.pd.gravity_compensation ? ", gravity compensated" : ", no gravity compensation");
+  if (f.law == law_kind::plugin) {
+    const planar_arm model(link_lengths(f.arm), sim.gravity);
+    const auto law = sim.make_law ? sim.make_law(model, f) : make_law(model, f);
+    t.append(" ").append(law->name()).append(" (").append(f.plugin.library).append(")");
+    std::string names;
+    for (const auto& n : law->parameter_names()) names.append(names.empty() ? "" : " ").append(n);
+    return t + (names.empty() ? ", no parameters" : ", parameters " + names);
+  }
+  t += std::string(", controller ") + to_string(f.controller.term) + (f.controller.adapt ? ", adaptive" : ", adaptation off");
+  if (f.law == law_kind::composite)
+    t += ", prediction gain " + number_text(f.composite.gain) + ", filter " + number_text(f.composite.filter) + " rad/s";
+  return t;
+}
+
 void print_matrix(std::ostream& out, const Eigen::MatrixXd& m, const char* indent) {
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
     out << indent << '[';
@@ -76,9 +96,9 @@ void print_spanning_tree(std::ostream& out, const std::vector<int>& unreachable,
         << " cannot be reached)\n";
 }
 
-scenario load_for_validate(const std::string& path, std::ostream& out) {
+scenario load_for_validate(const std::string& path, std::ostream& out, const std::vector<std::string>& overrides) {
   try {
-    return load_scenario(path, std::nullopt, plant_engines());
+    return load_scenario(path, std::nullopt, plant_engines(), overrides);
   } catch (const scenario_error& e) {
     // The loader refuses a graph without a spanning tree: say "no" before the error (exit 2).
     if (e.no_spanning_tree) print_spanning_tree(out, e.no_spanning_tree->followers, e.no_spanning_tree->graph);
@@ -88,27 +108,19 @@ scenario load_for_validate(const std::string& path, std::ostream& out) {
 
 }  // namespace
 
-int validate_command(const std::string& path, std::ostream& out) {
-  const scenario sc = load_for_validate(path, out);
+int validate_command(const std::string& path, std::ostream& out, const std::vector<std::string>& overrides) {
+  const scenario sc = load_for_validate(path, out, overrides);
   // What simulate constructs, built and dropped: whatever it would refuse, validate
   // refuses with the same message.
   { const simulator check(sc.sim); }
   const network_graph g(sc.sim.adjacency, sc.sim.leader_weights);
   out << "scenario " << sc.name << " (" << path << ")\n";
+  for (const std::string& s : sc.overrides) out << "  --set " << s << "\n";
   out << "  time: step " << sc.sim.step.seconds() << " s, RK4 sub-step " << sc.sim.substep.seconds() << " s, duration "
       << sc.sim.duration.seconds() << " s, mode " << to_string(sc.mode) << "\n";
   out << "  followers: " << g.size() << "\n";
   for (const auto& f : sc.sim.followers)
-    out << "    " << f.id << ": " << f.arm.links.size() << " links, law " << to_string(f.law) << ", "
-        << (f.law != law_kind::pd ? std::string("controller ") + to_string(f.controller.term) +
-                                        (f.controller.adapt ? ", adaptive" : ", adaptation off") +
-                                        (f.law == law_kind::composite ? ", prediction gain " + number_text(f.composite.gain) +
-                                                                            ", filter " + number_text(f.composite.filter) + " rad/s"
-                                                                      : std::string())
-                                     : "kp " + number_text(f.pd.kp) + ", kd " + number_text(f.pd.kd) + ", joint damping " +
-                                           number_text(f.pd.joint_damping) +
-                                           (f.pd.gravity_compensation ? ", gravity compensated" : ", no gravity compensation"))
-        << ", plant " << to_string(f.plant.engine)
+    out << "    " << f.id << ": " << f.arm.links.size() << " links, law " << law_text(sc.sim, f)        << ", plant " << to_string(f.plant.engine)
         << (f.plant.engine == plant_engine_kind::mujoco ? (f.plant.model.empty() ? " (generated model, " : " (" + f.plant.model + ", ") +
                                                               to_string(f.plant.integrator) + ")"
                                                         : std::string())
@@ -156,7 +168,7 @@ int validate_command(const std::string& path, std::ostream& out) {
 }
 
 int simulate_command(const simulate_options& o, std::ostream& out) {
-  scenario sc = load_scenario(o.scenario_path, o.seed, plant_engines());
+  scenario sc = load_scenario(o.scenario_path, o.seed, plant_engines(), o.overrides);
   if (o.duration != 0.0) override_duration(sc, o.duration);  // 0: not given (the CLI refuses nan and <= 0)
   simulator sim(sc.sim);  // refuses what validate refuses, before any output exists
   prepare_out_dir(o.out_dir, o.force, [](const std::string& name) { return name == "summary.json" || name == "trajectory.csv"; });
@@ -171,6 +183,7 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
   info.steps = sim.steps();
   info.wall_seconds = wall;
   info.links = sim.link_statistics();
+  info.laws = rec.laws();
   write_summary((dir / "summary.json").string(), sc, rec.statistics(), info);
   out << "simulated " << sc.sim.duration.seconds() << " s in " << std::setprecision(3) << wall << " s wall ("
       << sc.sim.duration.seconds() / wall << "x real time)\n";
@@ -209,44 +222,104 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
   return code(diverged.empty() ? exit_status::ok : exit_status::diverged);
 }
 
+namespace {
+
+/// One scenario (with overrides) over the seeds: per follower its RMS values of the runs
+/// that did not diverge (sorted) and its count of diverged runs.
+struct seed_study {
+  std::string name;
+  std::vector<std::vector<double>> rms;
+  std::vector<int> diverged;
+};
+
+seed_study run_seeds(const std::string& path, const std::vector<std::string>& overrides, const compare_options& o) {
+  seed_study st;
+  for (std::uint64_t seed = o.first_seed; seed <= o.last_seed; ++seed) {
+    scenario sc = load_scenario(path, seed, plant_engines(), overrides);
+    st.name = sc.name;
+    simulator sim(sc.sim);
+    run_recorder rec(sc, "");
+    sim.run(&rec);
+    st.rms.resize(rec.statistics().size());
+    st.diverged.resize(rec.statistics().size());
+    for (std::size_t i = 0; i < rec.statistics().size(); ++i) {
+      const auto& s = rec.statistics()[i];
+      if (s.diverged()) ++st.diverged[i];
+      else st.rms[i].push_back(s.rms_tail());
+    }
+  }
+  for (auto& v : st.rms) std::sort(v.begin(), v.end());
+  return st;
+}
+
+/// The median and the worst of sorted values ("-" for none).
+std::pair<std::string, std::string> median_worst(const std::vector<double>& v) {
+  if (v.empty()) return {"-", "-"};
+  std::ostringstream med, worst;
+  med << std::setprecision(3);
+  worst << std::setprecision(3);
+  const std::size_t h = v.size() / 2;
+  med << (v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]));
+  worst << v.back();
+  return {med.str(), worst.str()};
+}
+
+/// "PATH=VALUE;PATH=VALUE" -> its overrides.
+std::vector<std::string> variant_overrides(const std::string& variant) {
+  std::vector<std::string> v;
+  std::stringstream ss(variant);
+  for (std::string item; std::getline(ss, item, ';');)
+    if (!item.empty()) v.push_back(item);
+  if (v.empty()) throw input_error("--variant '" + variant + "': expected PATH=VALUE[;PATH=VALUE...]");
+  return v;
+}
+
+}  // namespace
+
 int compare_command(const compare_options& o, std::ostream& out) {
   if (o.first_seed > o.last_seed) throw input_error("--seeds: the first seed must not exceed the last");
   const std::uint64_t runs = o.last_seed - o.first_seed + 1;
-  out << "| scenario | follower | median RMS \\|e\\| last 10 s [m] | worst [m] | diverged runs |\n";
-  out << "|---|---|---|---|---|\n";
-  for (const std::string& path : o.scenario_paths) {
-    std::vector<std::vector<double>> rms;
-    std::vector<int> diverged;
-    std::string name;
-    for (std::uint64_t seed = o.first_seed; seed <= o.last_seed; ++seed) {
-      scenario sc = load_scenario(path, seed, plant_engines());
-      name = sc.name;
-      simulator sim(sc.sim);
-      run_recorder rec(sc, "");
-      sim.run(&rec);
-      rms.resize(rec.statistics().size());
-      diverged.resize(rec.statistics().size());
-      for (std::size_t i = 0; i < rec.statistics().size(); ++i) {
-        const auto& st = rec.statistics()[i];
-        if (st.diverged()) ++diverged[i];
-        else rms[i].push_back(st.rms_tail());
+  if (o.variants.empty()) {
+    out << "| scenario | follower | median RMS \\|e\\| last 10 s [m] | worst [m] | diverged runs |\n";
+    out << "|---|---|---|---|---|\n";
+    for (const std::string& path : o.scenario_paths) {
+      const seed_study st = run_seeds(path, o.overrides, o);
+      for (std::size_t i = 0; i < st.rms.size(); ++i) {
+        const auto [med, worst] = median_worst(st.rms[i]);
+        out << "| " << st.name << " | " << i + 1 << " | " << med << " | " << worst << " | " << st.diverged[i] << "/" << runs << " |\n";
       }
     }
-    for (std::size_t i = 0; i < rms.size(); ++i) {
-      auto& v = rms[i];
-      std::sort(v.begin(), v.end());
-      std::ostringstream med, worst;
-      med << std::setprecision(3);
-      worst << std::setprecision(3);
-      if (v.empty()) { med << "-"; worst << "-"; }
-      else {
-        const std::size_t h = v.size() / 2;
-        med << (v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]));
-        worst << v.back();
-      }
-      out << "| " << name << " | " << i + 1 << " | " << med.str() << " | " << worst.str() << " | " << diverged[i] << "/" << runs
-          << " |\n";
+  } else {
+    // Every variant is checked before the first run (a typo in the last one costs nothing).
+    std::vector<std::vector<std::string>> sets;
+    for (const std::string& v : o.variants) {
+      std::vector<std::string> all = o.overrides;
+      for (std::string& x : variant_overrides(v)) all.push_back(std::move(x));
+      for (const std::string& path : o.scenario_paths) static_cast<void>(load_scenario(path, o.first_seed, plant_engines(), all));
+      sets.push_back(std::move(all));
     }
+    out << "| scenario | follower |";
+    for (const std::string& v : o.variants) out << " " << v << " |";
+    out << "\n|---|---|";
+    for (std::size_t k = 0; k < o.variants.size(); ++k) out << "---|";
+    out << "\n";
+    for (const std::string& path : o.scenario_paths) {
+      std::vector<seed_study> cols;
+      for (const auto& all : sets) cols.push_back(run_seeds(path, all, o));
+      for (std::size_t i = 0; i < cols.front().rms.size(); ++i) {
+        out << "| " << cols.front().name << " | " << i + 1 << " |";
+        for (const seed_study& st : cols) {
+          if (i >= st.rms.size()) {  // (a variant with fewer followers)
+            out << " - |";
+            continue;
+          }
+          const auto [med, worst] = median_worst(st.rms[i]);
+          out << " " << med << " / " << worst << ", " << st.diverged[i] << "/" << runs << " diverged |";
+        }
+        out << "\n";
+      }
+    }
+    out << "\ncells: median / worst RMS |e| over the last 10 s [m] of the runs that did not diverge, and the diverged runs\n";
   }
   out << "\nseeds " << o.first_seed << "-" << o.last_seed << "; median and worst over the runs that did not diverge\n";
   return 0;

@@ -100,7 +100,7 @@ scenario sweep_base(const sweep_options& o) {
   for (double l : o.losses)
     if (!(l >= 0 && l <= 1)) throw input_error("--loss: losses are fractions in [0, 1], got " + num(l));
   if (o.jobs < 1) throw input_error("--jobs must be >= 1");
-  scenario base = load_scenario(o.scenario_path, std::nullopt, plant_engines());
+  scenario base = load_scenario(o.scenario_path, std::nullopt, plant_engines(), o.overrides);
   if (o.duration > 0) override_duration(base, o.duration);
   if (o.links == sweep_links::observer && (base.sim.followers.empty() || !base.sim.followers.front().observer))
     throw input_error("--links observer: " + o.scenario_path + " has no leader observer (controller.leader_observer): no estimates travel");
@@ -131,12 +131,18 @@ void run_dds_cell(const scenario& base, const sweep_options& o, cell_result& res
   rule["delay"] = res.delay;
   rule["loss"] = res.loss;
   root["faults"]["links"].push_back(rule);
-  // The cell's file lives in another folder: relative model files must still be found.
+  // The cell's file lives in another folder: relative model files and law plugins must
+  // still be found.
   auto absolute_model = [&](YAML::Node follower) {
-    if (!follower.IsMap() || !follower["plant"].IsMap() || !follower["plant"]["model"].IsScalar()) return;
-    const std::filesystem::path m(follower["plant"]["model"].as<std::string>());
-    if (m.is_relative())
-      follower["plant"]["model"] = std::filesystem::absolute(std::filesystem::path(o.scenario_path).parent_path() / m).lexically_normal().string();
+    auto absolute = [&](YAML::Node parent, const char* key) {
+      if (!parent.IsMap() || !parent[key].IsScalar()) return;
+      const std::filesystem::path m(parent[key].as<std::string>());
+      if (m.is_relative())
+        parent[key] = std::filesystem::absolute(std::filesystem::path(o.scenario_path).parent_path() / m).lexically_normal().string();
+    };
+    if (!follower.IsMap()) return;
+    absolute(follower["plant"], "model");
+    absolute(follower["controller"], "library");
   };
   absolute_model(root["follower_defaults"]);
   for (YAML::Node f : root["followers"]) absolute_model(f);

@@ -15,6 +15,7 @@ const char* to_string(law_kind k) {
     case law_kind::paper: return "paper";
     case law_kind::pd: return "pd";
     case law_kind::composite: return "composite";
+    case law_kind::plugin: return "plugin";
   }
   return "?";
 }
@@ -215,6 +216,9 @@ std::unique_ptr<controller_law> make_law(const planar_arm& model, const follower
     case law_kind::paper: return std::make_unique<paper_law>(model, s.controller, s.theta_hat0);
     case law_kind::pd: return std::make_unique<pd_law>(model, s.pd, s.theta_hat0);
     case law_kind::composite: return std::make_unique<composite_law>(model, s.controller, s.composite, s.theta_hat0);
+    case law_kind::plugin:
+      throw input_error("follower " + std::to_string(s.id) + ": law plugin (" + s.plugin.library +
+                        ") needs a program that loads plugins (libs/laws)");
   }
   throw input_error("unknown controller law");
 }

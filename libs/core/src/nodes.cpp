@@ -70,8 +70,8 @@ void plant_node::reset() {
 }
 
 follower_node::follower_node(const follower_setup& s, const Eigen::Vector2d& gravity, const fault_config& faults, sim_duration step,
-                             bool with_links, const std::optional<exosystem>& exo)
-    : id_(s.id), model_(link_lengths(s.arm), gravity), law_(make_law(model_, s)) {
+                             bool with_links, const std::optional<exosystem>& exo, const law_factory& make)
+    : id_(s.id), model_(link_lengths(s.arm), gravity), law_(make ? make(model_, s) : make_law(model_, s)) {
   if (with_links || faults.any()) links_.emplace(s.id, faults, s.missing, step);
   // What it sends without a usable joint state: zero torque (diagnostics zero).
   idle_.set_zero(model_.dof(), static_cast<int>(law_->last().theta_hat_dot.size()));

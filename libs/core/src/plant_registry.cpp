@@ -49,6 +49,13 @@ plant_factory plant_registry::factory() const {
   };
 }
 
+law_factory plant_registry::laws() const {
+  return [make = plugins_.make](const planar_arm& model, const follower_setup& s) -> std::unique_ptr<controller_law> {
+    if (s.law == law_kind::plugin && make) return make(model, s);
+    return make_law(model, s);  // (refuses a plugin without a loader, naming it)
+  };
+}
+
 const plant_registry& builtin_plant_registry() {
   static const plant_registry r = [] {
     plant_registry x;

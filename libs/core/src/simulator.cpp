@@ -40,7 +40,7 @@ struct simulator::follower {
       : id(s.id),
         setup(&s),
         plant(s, cfg.gravity, cfg.make_plant, &cfg.faults, cfg.step),
-        ctrl(std::make_unique<follower_node>(s, cfg.gravity, cfg.faults, cfg.step, cfg.crashes.any(), exo)),
+        ctrl(std::make_unique<follower_node>(s, cfg.gravity, cfg.faults, cfg.step, cfg.crashes.any(), exo, cfg.make_law)),
         ws(plant.model()),
         J(2, plant.dof()),
         q(plant.q()),
@@ -115,6 +115,7 @@ void simulator::update_views() {
     v.tau = &f.tau;
     v.out = &f.ctrl->last();
     v.parameters = &f.ctrl->parameters();
+    v.law = &f.ctrl->law();
     v.diverged = f.diverged;
     v.estimate = f.ctrl->observes() ? &f.estimate : nullptr;
   }
@@ -261,6 +262,7 @@ bool simulator::advance(step_observer* obs) {
     follower_view& v = views_[i];
     v.out = &f.ctrl->last();
     v.parameters = &f.ctrl->parameters();
+    v.law = &f.ctrl->law();
     v.estimate = f.ctrl->observes() ? &f.estimate : nullptr;
     v.diverged = f.diverged;
     if (f.computed && !f.ctrl->has_links()) {  // the law's own, of this very state

@@ -98,6 +98,7 @@ void run_recorder::on_step(std::int64_t k, sim_time t, const leader_sample& lead
     r.sigma_min = f.sigma_min;
     r.singular = f.singular;
     r.diverged = f.diverged;
+    if (f.law && f.parameters) set_parameters(i, f.law->name(), f.law->parameter_names(), {f.parameters->data(), static_cast<std::size_t>(f.parameters->size())});
   }
   add(k, t, leader.x, scratch_);
 }
@@ -114,6 +115,14 @@ void run_recorder::add(std::int64_t k, sim_time t, const Eigen::Vector2d& x_d, s
   }
 }
 
+void run_recorder::set_parameters(std::size_t i, std::string_view law, const std::vector<std::string>& names, std::span<const double> values) {
+  if (laws_.size() <= i) laws_.resize(stats_.size() > i ? stats_.size() : i + 1);
+  law_parameters& p = laws_[i];
+  if (p.law != law) p.law.assign(law);
+  if (p.names.size() != names.size()) p.names = names;
+  p.values.assign(values.begin(), values.end());  // (no allocation once sized)
+}
+
 void run_recorder::finish() {
   if (csv_) csv_->flush();
 }
@@ -126,7 +135,8 @@ nlohmann::json opt(const std::optional<double>& v) { return v ? nlohmann::json(*
 nlohmann::json figure(bool measured, double v) { return measured && std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 /// summary.json's followers (figures) and initial (the drawn initial values).
-std::pair<nlohmann::json, nlohmann::json> followers_json(const scenario& sc, const std::vector<tracking_statistics>& stats) {
+std::pair<nlohmann::json, nlohmann::json> followers_json(const scenario& sc, const std::vector<tracking_statistics>& stats,
+                                                        const std::vector<law_parameters>& laws) {
   using nlohmann::json;
   json followers = json::array(), initial = json::array();
   for (std::size_t i = 0; i < stats.size(); ++i) {
@@ -148,6 +158,14 @@ std::pair<nlohmann::json, nlohmann::json> followers_json(const scenario& sc, con
                          {"singular_steps", s.singular_steps()},
                          {"measured_steps", s.measured_steps()},
                          {"diverged", s.diverged() ? json(s.diverged()->seconds()) : json(false)}});
+    // Its law and the law's own parameters by name at the end (the paper's: Theta_hat).
+    if (i < laws.size() && !laws[i].law.empty()) {
+      json params = json::array();
+      for (std::size_t k = 0; k < laws[i].names.size() && k < laws[i].values.size(); ++k)
+        params.push_back({{"name", laws[i].names[k]}, {"value", figure(true, laws[i].values[k])}});
+      followers.back()["law"] = laws[i].law;
+      followers.back()["parameters"] = params;
+    }
     initial.push_back({{"id", f.id}, {"q", vec(f.q0)}, {"qd", vec(f.qd0)}, {"theta_hat", vec(f.theta_hat0)}});
   }
   return {followers, initial};
@@ -217,7 +235,7 @@ nlohmann::json services_json(const run_info& run) {
 void write_summary(const std::string& path, const scenario& sc, const std::vector<tracking_statistics>& stats,
                    const run_info& run) {
   using nlohmann::json;
-  auto [followers, initial] = followers_json(sc, stats);
+  auto [followers, initial] = followers_json(sc, stats, run.laws);
   const double sim_s = sc.sim.duration.seconds();
   json doc = {{"scenario", {{"name", sc.name}, {"file", sc.file}, {"seed", sc.seed}, {"duration", sim_s},
                             {"step", sc.sim.step.seconds()}, {"substep", sc.sim.substep.seconds()},

@@ -3,6 +3,7 @@
 #include "armada/error.hpp"
 #include "armada/mujoco/model.hpp"
 #include "armada/mujoco/plant.hpp"
+#include "armada/plugin_law.hpp"
 
 namespace armada {
 
@@ -56,6 +57,7 @@ const plant_registry& plant_engines() {
     mj.check = check_plant;
     mj.make = make_plant;
     x.add(std::move(mj));
+    x.set_law_plugins(plugin_law_loader());  // law: plugin (libs/laws, dlopen)
     return x;
   }();
   return r;

@@ -188,10 +188,18 @@ struct csv_builder {
   void col(const char* name) {
     if (names) names->emplace_back(name);
   }
-  void vec(const char* name, std::span<const double> v) {
+  void vec(const char* name, std::span<const double> v) { named_vec(name, "", v, {}); }
+  /// vec(), its columns named `prefix` + the names where the first sample names them other
+  /// than "NAME[k]" (else NAME_1, NAME_2, ...).
+  void named_vec(const char* name, const char* prefix, std::span<const double> v, const std::vector<std::string>& labels) {
     if (names) {
       t.widths.push_back(v.size());
-      for (std::size_t i = 1; i <= v.size(); ++i) names->push_back(std::string(name) + "_" + std::to_string(i));
+      bool own = labels.size() == v.size();
+      bool plain = true;
+      for (std::size_t i = 0; own && i < labels.size(); ++i) plain = plain && labels[i] == std::string(name) + "[" + std::to_string(i) + "]";
+      own = own && !plain;
+      for (std::size_t i = 1; i <= v.size(); ++i)
+        names->push_back(own ? std::string(prefix) + labels[i - 1] : std::string(name) + "_" + std::to_string(i));
     }
     const std::size_t w = t.widths.at(vec_index++);
     if (v.size() != w) ++t.reshaped;
@@ -258,7 +266,12 @@ void fields(csv_builder& b, const armada_ControllerDiagnostics& s) {
   b.col("subtask_error_norm"), b.row.num(s.subtask_error_norm);
   b.col("singular"), b.row.integer(s.singular ? 1 : 0);
   b.vec("e", dds::view(s.e));
-  b.vec("theta_hat", dds::view(s.theta_hat));
+  // The law's parameters: Theta_hat's as theta_hat_1.. (as always); another law's by its
+  // names, param_NAME; then the law's name.
+  std::vector<std::string> names;
+  for (std::uint32_t i = 0; i < s.parameter_names._length; ++i) names.emplace_back(s.parameter_names._buffer[i]);
+  b.named_vec("theta_hat", "param_", dds::view(s.theta_hat), names);
+  b.col("law"), b.row.text(s.law);
 }
 const char* kind_name(armada_ServiceEventKind k) {
   switch (k) {
@@ -444,6 +457,9 @@ int report_command(const std::string& mcap_path, const std::string& html_path, s
       report::follower_data& f = robots[s.id].f;
       f.t_diag.push_back(seconds(s.header.t_ns));
       const auto th = dds::view(s.theta_hat);
+      if (f.law.empty()) f.law = s.law;
+      if (f.parameter_names.empty())
+        for (std::uint32_t i = 0; i < s.parameter_names._length; ++i) f.parameter_names.emplace_back(s.parameter_names._buffer[i]);
       if (f.theta_hat.size() < th.size()) f.theta_hat.resize(th.size());
       for (std::size_t i = 0; i < th.size(); ++i) f.theta_hat[i].push_back(th[i]);
       f.sigma_min.push_back(s.sigma_min_J);
@@ -469,7 +485,7 @@ int report_command(const std::string& mcap_path, const std::string& html_path, s
   for (auto& [id, rb] : robots) {
     report::follower_data& f = rb.f;
     f.id = static_cast<int>(id);
-    if (const auto th = truth.find(id); th != truth.end() && th->second.norm() > 0 &&
+    if (const auto th = truth.find(id); th != truth.end() && th->second.norm() > 0 && f.estimates_theta() &&
                                         f.theta_hat.size() == static_cast<std::size_t>(th->second.size()))
       for (std::size_t s = 0; s < f.t_diag.size(); ++s) {
         double e2 = 0;

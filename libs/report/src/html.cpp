@@ -352,10 +352,16 @@ void follower_section(page& pg, const follower_data& f, const std::vector<event_
     p.styles = {{"#0072B2", "", 1.3}};
     emit(p);
   }
-  {
+  if (f.estimates_theta()) {
     time_plot p = base("parameter estimates \xCE\x98\xCC\x82", "\xCE\x98\xCC\x82 (mixed units)");
     for (std::size_t k = 0; k < f.theta_hat.size(); ++k)
       p.lines.push_back(make("\xCE\x98\xCC\x82" + sub_digits(k + 1), f.t_diag, f.theta_hat[k]));
+    emit(p);
+  } else if (!f.theta_hat.empty()) {  // another law's own parameters, by their names
+    time_plot p = base("estimated parameters (law " + f.law + ")", "parameters (the law's units)");
+    for (std::size_t k = 0; k < f.theta_hat.size(); ++k)
+      p.lines.push_back(make(k < f.parameter_names.size() ? f.parameter_names[k] : "parameter " + std::to_string(k + 1), f.t_diag,
+                             f.theta_hat[k]));
     emit(p);
   }
   if (!f.theta_error.empty()) {  // where the true parameters are known (the recording's scenario)

@@ -88,22 +88,46 @@ composite_config parse_composite(const field& f) {
 /// composite law takes the paper's too), where the follower writes them (another law's
 /// keys in follower_defaults are the other followers').
 law_kind parse_law(const field& f) {
-  const law_kind law = f.has("law") ? static_cast<law_kind>(f["law"].as_choice({"paper", "pd", "composite"})) : law_kind::paper;
-  if (law == law_kind::pd) {
+  const law_kind law =
+      f.has("law") ? static_cast<law_kind>(f["law"].as_choice({"paper", "pd", "composite", "plugin"})) : law_kind::paper;
+  if (law == law_kind::pd || law == law_kind::plugin) {
+    const char* takes = law == law_kind::pd ? "law pd takes controller.pd: {kp, kd, joint_damping, gravity_compensation, torque_limit}"
+                                            : "law plugin takes controller.library and controller.config";
     for (const char* k : {"variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask"})
-      if (f.has_own(k)) f[k].fail("is a key of law: paper (law pd takes controller.pd: {kp, kd, joint_damping, gravity_compensation, torque_limit})");
-  } else if (f.has_own("pd")) {
-    f["pd"].fail("is a key of law: pd");
+      if (f.has_own(k)) f[k].fail(std::string("is a key of law: paper (") + takes + ")");
   }
+  if (law != law_kind::pd && f.has_own("pd")) f["pd"].fail("is a key of law: pd");
   if (law != law_kind::composite && f.has_own("composite")) f["composite"].fail("is a key of law: composite");
+  if (law != law_kind::plugin)
+    for (const char* k : {"library", "config"})
+      if (f.has_own(k)) f[k].fail("is a key of law: plugin");
   return law;
 }
 
+/// controller: {law: plugin, library: FILE.so, config: {...}} (a relative library path is
+/// resolved against the scenario file's folder; config goes to the plugin as YAML text).
+plugin_config parse_plugin(const field& f) {
+  plugin_config p;
+  const field lib = f["library"];
+  const std::filesystem::path given(lib.as_string());
+  if (given.empty()) lib.fail_value("must be a shared library's file name");
+  p.library = (given.is_absolute() ? given : (std::filesystem::path(lib.file()).parent_path() / given).lexically_normal()).string();
+  if (auto c = f.optional("config")) {
+    if (!c->is_map()) c->fail_value("must be a mapping (the plugin's own keys)");
+    YAML::Node n = YAML::Clone(c->node());
+    n.SetStyle(YAML::EmitterStyle::Block);  // one "key: value" per line, however it was written
+    YAML::Emitter out;
+    out << n;
+    p.config = out.c_str();
+  }
+  return p;
+}
+
 controller_config parse_controller(const field& f, Eigen::Index n, int np, double kp, double reach) {
-  f.allow_keys({"law", "pd", "composite", "variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask",
+  f.allow_keys({"law", "pd", "composite", "library", "config", "variant", "gamma", "adapt", "ks", "damping", "singular_threshold", "torque_limit", "subtask",
                 "leader_observer"});
   controller_config c;
-  if (parse_law(f) == law_kind::pd) return c;
+  if (const law_kind law = parse_law(f); law == law_kind::pd || law == law_kind::plugin) return c;
   c.kp = kp;
   c.term = static_cast<torque_term>(f["variant"].as_choice({"paper", "local", "none"}));
   if (auto g = f.optional("gamma")) {
@@ -299,6 +323,13 @@ follower_setup parse_follower(const field& f, std::uint64_t seed, const Eigen::V
   };
   if (auto m = f.optional("missing_data")) s.missing = missing(*m);
   if (auto m = f.optional("missing_torque")) s.missing_torque = missing(*m);
+  if (s.law == law_kind::plugin) {
+    const field c = f["controller"];
+    s.plugin = parse_plugin(c);
+    // The library loads, is of this ABI and accepts its config for this arm (where this
+    // program loads plugins; replay's rules-only parse does not).
+    if (const auto& check = engines.law_plugins().check) with_field(c["library"], [&] { check(s, model); });
+  }
   return s;
 }
 

@@ -90,7 +90,7 @@ void check_observer_placement(const scenario& sc, const field& fl, const std::op
     std::size_t at = 0;
     while (at < sc.sim.followers.size() && sc.sim.followers[at].observer.has_value() != all) ++at;
     field one = fl.at(at);
-    if (defaults) one = field(one.node(), one.path(), &sc.file, defaults->node());
+    if (defaults) one = field(one.node(), one.path(), &sc.file, defaults->node(), fl.sets());
     auto written = [](const field& f) -> std::optional<field> {
       if (!f.has("controller")) return std::nullopt;
       const field c = f["controller"];
@@ -104,9 +104,10 @@ void check_observer_placement(const scenario& sc, const field& fl, const std::op
 }
 
 /// The whole scenario from its document (sc.file and sc.text set). Throws scenario_error.
-void parse_document(const YAML::Node& root, scenario& sc, std::optional<std::uint64_t> seed, const plant_registry& engines) {
+void parse_document(const YAML::Node& root, scenario& sc, std::optional<std::uint64_t> seed, const plant_registry& engines,
+                    const override_list& sets) {
   check_expansion(root, sc.text, sc.file);  // first: every later walk is then bounded
-  const field top(root, "", &sc.file);
+  const field top(root, "", &sc.file, std::nullopt, &sets);
   if (!root.IsMap()) top.fail("the scenario must be a YAML mapping");
   top.allow_keys({"name", "description", "seed", "time", "gravity", "leader", "graph", "follower_defaults", "followers", "output",
                   "faults", "hosts", "dds", "security"});
@@ -139,7 +140,7 @@ void parse_document(const YAML::Node& root, scenario& sc, std::optional<std::uin
   for (std::size_t i = 0; i < fl.size(); ++i) {
     field one = fl.at(i);
     one.expect_map();
-    if (defaults) one = field(one.node(), one.path(), &sc.file, defaults->node());
+    if (defaults) one = field(one.node(), one.path(), &sc.file, defaults->node(), fl.sets());
     sc.sim.followers.push_back(parse_follower(one, sc.seed, sc.sim.gravity, sc.P(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i)),
                                               static_cast<int>(i) + 1, engines));
   }
@@ -175,12 +176,111 @@ void parse_document(const YAML::Node& root, scenario& sc, std::optional<std::uin
 using scenario_parse::location;
 using scenario_parse::num;
 using scenario_parse::parse_document;
+using scenario_parse::override_list;
+using scenario_parse::check_expansion;
+
+namespace {
+
+/// "followers[2].controller.law" -> {followers, [2], controller, law}: a key, or an index
+/// (`key` empty) into the list before it.
+struct path_step {
+  std::string key;
+  std::size_t index = 0;
+};
+
+std::vector<path_step> parse_path(const std::string& spec, const std::string& path) {
+  auto bad = [&](const std::string& why) -> std::vector<path_step> {
+    throw scenario_error("--set " + spec + ": " + why + " (a path is keys joined by '.', with [N] for the N-th entry of a list, from 0: "
+                         "e.g. follower_defaults.controller.law or followers[1].controller.law)");
+  };
+  std::vector<path_step> steps;
+  std::size_t i = 0;
+  while (i < path.size()) {
+    if (path[i] == '[') {
+      const std::size_t close = path.find(']', i);
+      if (steps.empty() || close == std::string::npos || close == i + 1) return bad("'[' without a key before it or an index and ']' after");
+      std::size_t v = 0;
+      for (std::size_t k = i + 1; k < close; ++k) {
+        if (path[k] < '0' || path[k] > '9' || v > 1'000'000) return bad("'" + path.substr(i, close - i + 1) + "' is not a list index");
+        v = v * 10 + static_cast<std::size_t>(path[k] - '0');
+      }
+      steps.push_back({"", v});
+      i = close + 1;
+      if (i < path.size() && path[i] == '.') {
+        ++i;
+        if (i == path.size()) return bad("the path ends with '.'");
+      }
+      continue;
+    }
+    std::size_t end = i;
+    while (end < path.size() && path[end] != '.' && path[end] != '[') ++end;
+    if (end == i) return bad("an empty key");
+    steps.push_back({path.substr(i, end - i), 0});
+    i = end;
+    if (i < path.size() && path[i] == '.') {
+      ++i;
+      if (i == path.size()) return bad("the path ends with '.'");
+    }
+  }
+  if (steps.empty()) return bad("no path");
+  return steps;
+}
+
+/// Puts `--set PATH=VALUE` into the document: VALUE is YAML (a number, a word, a flow
+/// list or mapping); maps on the path are made where missing; a list entry must exist.
+void apply_override(YAML::Node& root, const std::string& spec, override_list& applied) {
+  const std::size_t eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw scenario_error("--set " + spec + ": expected PATH=VALUE (e.g. --set follower_defaults.controller.law=composite)");
+  const std::string path = spec.substr(0, eq);
+  const std::vector<path_step> steps = parse_path(spec, path);
+  YAML::Node value;
+  try {
+    value = YAML::Load(spec.substr(eq + 1));
+  } catch (const YAML::Exception& e) {
+    throw scenario_error("--set " + spec + ": the value is not YAML (" + e.msg + ")");
+  }
+  if (!root.IsMap() && !root.IsNull()) throw scenario_error("--set " + spec + ": the scenario is not a YAML mapping");
+  YAML::Node at = root;
+  std::string reached;
+  std::optional<YAML::Node> made;  // the outermost map this override made (messages about it name the override)
+  for (std::size_t k = 0; k < steps.size(); ++k) {
+    const path_step& st = steps[k];
+    const bool last = k + 1 == steps.size();
+    if (st.key.empty()) {
+      if (!at.IsSequence())
+        throw scenario_error("--set " + spec + ": " + reached + " is not a list");
+      if (st.index >= at.size())
+        throw scenario_error("--set " + spec + ": " + reached + " has " + std::to_string(at.size()) + " entries (indices from 0)");
+      reached.append("[").append(std::to_string(st.index)).append("]");
+      if (last) at[st.index] = value;
+      else at.reset(at[st.index]);
+    } else {
+      if (!at.IsMap() && !at.IsNull())
+        throw scenario_error("--set " + spec + ": " + (reached.empty() ? std::string("the document") : reached) + " is not a mapping");
+      reached.append(reached.empty() ? "" : ".").append(st.key);
+      if (last) {
+        at[st.key] = value;
+      } else {
+        if (!at[st.key].IsDefined() || at[st.key].IsNull()) {
+          at[st.key] = YAML::Node(YAML::NodeType::Map);
+          if (!made) made = at[st.key];
+        }
+        at.reset(at[st.key]);
+      }
+    }
+  }
+  applied.push_back({made ? *made : value, spec});
+}
+
+}  // namespace
 
 scenario parse_scenario(const std::string& text, const std::string& file, std::optional<std::uint64_t> seed,
-                        const plant_registry& engines) {
+                        const plant_registry& engines, const std::vector<std::string>& overrides) {
   scenario sc;
   sc.file = file;
   sc.text = text;
+  sc.overrides = overrides;
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -189,9 +289,20 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
   } catch (const YAML::Exception& e) {
     throw scenario_error(location(file, e.mark) + ": YAML syntax error: " + e.msg);
   }
+  override_list applied;
+  if (!overrides.empty()) {
+    check_expansion(root, text, file);  // (before the overrides walk it)
+    for (const std::string& o : overrides) apply_override(root, o, applied);
+    // What the run was: the file with the overrides in (recorded, and what sweep --dds and
+    // a reproduction read), parsed as from the file (its folder resolves relative paths).
+    std::string header = "# " + file;
+    for (const std::string& o : overrides) header += " --set " + o;
+    sc.text = header + "\n" + YAML::Dump(root) + "\n";
+  }
   try {
-    parse_document(root, sc, seed, engines);
+    parse_document(root, sc, seed, engines, applied);
     sc.sim.make_plant = engines.factory();  // every engine the scenario may name
+    sc.sim.make_law = engines.laws();       // and its law plugins
     return sc;
   } catch (const YAML::Exception& e) {
     // A yaml-cpp lookup no field guarded: never let it out without a location.
@@ -228,12 +339,13 @@ void override_duration(scenario& sc, double seconds) {
   }
 }
 
-scenario load_scenario(const std::string& path, std::optional<std::uint64_t> seed, const plant_registry& engines) {
+scenario load_scenario(const std::string& path, std::optional<std::uint64_t> seed, const plant_registry& engines,
+                       const std::vector<std::string>& overrides) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw scenario_error(path + ": cannot open scenario file");
   std::ostringstream ss;
   ss << in.rdbuf();
-  return parse_scenario(ss.str(), path, seed, engines);
+  return parse_scenario(ss.str(), path, seed, engines, overrides);
 }
 
 const crash_spec* crash_of(const std::vector<crash_spec>& crashes, const std::string& service) {

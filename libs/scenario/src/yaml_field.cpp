@@ -78,4 +78,21 @@ void check_expansion(const YAML::Node& root, const std::string& text, const std:
   }
 }
 
+bool within(const YAML::Node& root, const YAML::Node& n) {
+  std::vector<YAML::Node> todo{root};
+  for (std::size_t visited = 0; !todo.empty() && visited < 100000; ++visited) {
+    const YAML::Node x = todo.back();
+    todo.pop_back();
+    if (x.is(n)) return true;
+    if (x.IsSequence())
+      for (const auto& e : x) todo.push_back(e);
+    else if (x.IsMap())
+      for (const auto& kv : x) {
+        todo.push_back(kv.first);
+        todo.push_back(kv.second);
+      }
+  }
+  return false;
+}
+
 }  // namespace armada::scenario_parse

@@ -34,14 +34,26 @@ std::string location(const std::string& file, const YAML::Mark& m);
 /// A number as the messages print it: shortest form that reads back the same.
 std::string num(double v);
 
+/// A command-line override (`--set PATH=VALUE`) put into the document: its value's node, so
+/// that a message about a value inside it names the override, not a place in the file.
+struct applied_override {
+  YAML::Node value;
+  std::string text;  ///< "PATH=VALUE"
+};
+using override_list = std::vector<applied_override>;
+
+/// True if `n` is `root` or a node within it (bounded: override values are small).
+bool within(const YAML::Node& root, const YAML::Node& n);
+
 /// A YAML node with the path that reached it, for error messages. A follower's node
 /// carries follower_defaults' node of the same path (`defaults`): keys missing from the
 /// node are looked up there, maps present in both merge recursively (the follower's keys
 /// win). Nothing is copied: every value keeps the mark of the text it was read from.
 class field {
 public:
-  field(YAML::Node node, std::string path, const std::string* file, std::optional<YAML::Node> defaults = std::nullopt)
-      : n_(std::move(node)), d_(std::move(defaults)), path_(std::move(path)), file_(file) {}
+  field(YAML::Node node, std::string path, const std::string* file, std::optional<YAML::Node> defaults = std::nullopt,
+        const override_list* sets = nullptr)
+      : n_(std::move(node)), d_(std::move(defaults)), path_(std::move(path)), file_(file), sets_(sets) {}
 
   [[noreturn]] void fail(const std::string& problem) const { throw scenario_error(located(problem)); }
   /// fail() for a graph without a spanning tree: the error also carries what was computed.
@@ -53,7 +65,11 @@ public:
   [[noreturn]] void fail_value(const std::string& problem) const { fail(problem + " (got '" + text() + "')"); }
 
   std::string located(const std::string& problem) const {
-    return location(*file_, n_.Mark()) + ": " + (path_.empty() ? "(top level)" : path_) + ": " + problem;
+    const std::string where = (path_.empty() ? "(top level)" : path_) + ": " + problem;
+    if (sets_)
+      for (const applied_override& o : *sets_)
+        if (within(o.value, n_)) return "--set " + o.text + ": " + where;
+    return location(*file_, n_.Mark()) + ": " + where;
   }
 
   std::string text() const {
@@ -66,6 +82,7 @@ public:
   }
   const std::string& path() const { return path_; }
   const std::string& file() const { return *file_; }
+  const override_list* sets() const { return sets_; }
   const YAML::Node& node() const { return n_; }
   bool is_map() const { return n_.IsMap(); }
   bool is_seq() const { return n_.IsSequence(); }
@@ -101,7 +118,7 @@ public:
   /// Entry i of a sequence (the caller checked is_seq() and i < size()).
   field at(std::size_t i) const {
     if (!n_.IsSequence() || i >= n_.size()) fail_value("must be a list");
-    return field(n_[i], path_ + "[" + std::to_string(i) + "]", file_);
+    return field(n_[i], path_ + "[" + std::to_string(i) + "]", file_, std::nullopt, sets_);
   }
 
   double as_double() const {
@@ -255,18 +272,18 @@ private:
   /// the same key when both are maps.
   field child(const char* key) const {
     const YAML::Node own = n_.IsMap() ? n_[key] : YAML::Node(YAML::NodeType::Undefined);
-    if (!own.IsDefined()) return field((*d_)[key], join(key), file_);
+    if (!own.IsDefined()) return field((*d_)[key], join(key), file_, std::nullopt, sets_);
     if (d_ && own.IsMap()) {
       const YAML::Node def = (*d_)[key];
-      if (def.IsDefined() && def.IsMap()) return field(own, join(key), file_, def);
+      if (def.IsDefined() && def.IsMap()) return field(own, join(key), file_, def, sets_);
     }
-    return field(own, join(key), file_);
+    return field(own, join(key), file_, std::nullopt, sets_);
   }
   void check_keys(const YAML::Node& map, std::initializer_list<const char*> allowed) const {
     std::set<std::string> seen;
     for (const auto& kv : map) {
       const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : field(kv.first, "", file_).text();
-      field k(kv.first, join(key), file_);
+      field k(kv.first, join(key), file_, std::nullopt, sets_);
       if (!kv.first.IsScalar()) k.fail("a key must be a plain name");
       if (!seen.insert(key).second) k.fail("duplicate key");
       bool ok = false;
@@ -282,6 +299,7 @@ private:
   std::optional<YAML::Node> d_;
   std::string path_;
   const std::string* file_;
+  const override_list* sets_ = nullptr;
 };
 
 /// Refuses a document whose walk would visit more nodes than the budget: aliases are

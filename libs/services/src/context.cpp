@@ -30,7 +30,7 @@ scenario load_for_service(const service_options& o) {
   // taken for dead at once and a run never gets going); above an hour a crash goes unnoticed.
   if (!(o.lease >= min_lease_s && o.lease <= max_lease_s))
     throw input_error(fmt::format("--lease {}: must be between {} and {} s", o.lease, min_lease_s, max_lease_s));
-  scenario sc = load_scenario(o.scenario_path, o.seed, plant_engines());
+  scenario sc = load_scenario(o.scenario_path, o.seed, plant_engines(), o.overrides);
   if (o.mode) sc.mode = *o.mode;
   if (o.rtf) {
     if (!(*o.rtf > 0)) throw input_error("--rtf must be > 0");

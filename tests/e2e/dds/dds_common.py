@@ -30,9 +30,9 @@ paper = os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml")
 os.makedirs(work, exist_ok=True)
 
 
-def simulate(duration, out, scenario=paper):
+def simulate(duration, out, scenario=paper, extra=()):
     """trajectory.csv of `armada simulate` over `duration` s (the reference)."""
-    return harness.simulate(armada, scenario, out, duration)
+    return harness.simulate(armada, scenario, out, duration, extra)
 
 
 def run_armada(out, *extra, timeout=300, scenario=paper):

@@ -1,4 +1,4 @@
-# expect: 16:23: followers[0].controller.law: must be one of: paper, pd, composite (got 'gradient')
+# expect: 16:23: followers[0].controller.law: must be one of: paper, pd, composite, plugin (got 'gradient')
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

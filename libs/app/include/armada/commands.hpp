@@ -10,8 +10,9 @@
 namespace armada {
 
 /// `armada validate SCENARIO`: prints the graph, H, the eigenvalues of P H + H^T P and
-/// the spanning-tree check. Returns the process exit code.
-int validate_command(const std::string& scenario_path, std::ostream& out);
+/// the spanning-tree check, each follower's law. `overrides`: --set PATH=VALUE.
+/// Returns the process exit code.
+int validate_command(const std::string& scenario_path, std::ostream& out, const std::vector<std::string>& overrides = {});
 
 struct simulate_options {
   std::string scenario_path;
@@ -19,6 +20,7 @@ struct simulate_options {
   double duration = 0.0;  ///< > 0 overrides time.duration [s]
   std::optional<std::uint64_t> seed;  ///< overrides the scenario's seed (random draws change)
   bool force = false;                 ///< replace summary.json and trajectory.csv of an earlier run in out_dir
+  std::vector<std::string> overrides; ///< --set PATH=VALUE (load_scenario)
 };
 
 /// `armada simulate SCENARIO --out DIR`: runs in-process and writes DIR/summary.json and
@@ -29,11 +31,16 @@ struct compare_options {
   std::vector<std::string> scenario_paths;
   std::uint64_t first_seed = 1;
   std::uint64_t last_seed = 20;
+  std::vector<std::string> overrides;  ///< --set PATH=VALUE, for every run
+  /// --variant "PATH=VALUE[;PATH=VALUE...]": each a column, the scenario with those
+  /// overrides too (none given: one column per scenario as before).
+  std::vector<std::string> variants;
 };
 
 /// `armada compare SCENARIO... --seeds A-B`: runs every scenario in-process once per seed
 /// and prints a Markdown table: per follower the median and worst RMS of |e| over the
-/// last 10 s among runs that did not diverge, and how many runs diverged.
+/// last 10 s among runs that did not diverge, and how many runs diverged. With variants:
+/// one row per scenario and follower, one column per variant ("median / worst, d/N diverged").
 int compare_command(const compare_options& o, std::ostream& out);
 
 /// Which links a sweep's delay x loss grid applies to (`armada sweep --links`).
@@ -55,6 +62,7 @@ struct sweep_options {
   std::string out_dir;
   int jobs = 1;
   double duration = 0.0;  ///< > 0 overrides time.duration [s]
+  std::vector<std::string> overrides;  ///< --set PATH=VALUE (in every cell, over DDS too)
   bool force = false;     ///< replace sweep.csv, sweep.html and cells/ of an earlier sweep in out_dir
   /// Over DDS (`--dds`): runs one cell's scenario file as `armada run` does (lockstep),
   /// writing summary.json into the given folder; returns the exit code. Cells

@@ -5,7 +5,10 @@
 /// state over the step, resets on a restart, and exposes its internal parameters by name.
 /// `follower_node` holds a law through this interface; the simulator and the follower
 /// service never know which law it is. The paper's adaptive law (controller.hpp) is one
-/// (`law: paper`, the default); `law: pd` is a non-adaptive task-space PD baseline.
+/// (`law: paper`, the default); `law: pd` is a non-adaptive task-space PD baseline;
+/// `law: composite` adds prediction-error adaptation; `law: plugin` is a user's shared
+/// library behind the C ABI of include/armada/law_plugin.h (loaded by libs/laws).
+#include <functional>
 #include <limits>
 #include <memory>
 #include <string>
@@ -18,8 +21,8 @@ namespace armada {
 
 struct follower_setup;  // simulator.hpp
 
-enum class law_kind { paper, pd, composite };
-/// "paper", "pd", "composite" (the scenario's spelling).
+enum class law_kind { paper, pd, composite, plugin };
+/// "paper", "pd", "composite", "plugin" (the scenario's spelling).
 const char* to_string(law_kind k);
 
 /// `law: pd`: tau = -J^T (kp eps + kd epsdot) - joint_damping qd [+ g_hat(q)], with eps the
@@ -53,10 +56,18 @@ struct composite_config {
 void dynamics_regressors(arm_workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::MatrixXd> YM,
                          Eigen::Ref<Eigen::MatrixXd> YR, Eigen::Ref<Eigen::MatrixXd> scratch);
 
+/// `law: plugin`: a shared library with the C ABI of include/armada/law_plugin.h.
+struct plugin_config {
+  std::string library;  ///< its path (resolved against the scenario file's folder)
+  std::string config;   ///< the scenario's `config` mapping as YAML text ("" if none)
+};
+
 class controller_law {
 public:
   virtual ~controller_law() = default;
   virtual law_kind kind() const = 0;
+  /// Its name: "paper", "pd", "composite", or a plugin's own.
+  virtual std::string_view name() const { return to_string(kind()); }
   /// Evaluates the law at the inputs; does not change its internal state. No allocation.
   virtual const controller_output& compute(const controller_input& in) = 0;
   /// Integrates its internal state over `dt` from the last compute (a no-op for a law without).
@@ -72,7 +83,11 @@ public:
 };
 
 /// The law follower `s` asks for (s.law) on `model` (its geometry; must outlive the law).
-/// Throws input_error if its config does not fit the model.
+/// Throws input_error if its config does not fit the model, and for `law: plugin`, which
+/// needs a loader (libs/laws' make_any_law).
 std::unique_ptr<controller_law> make_law(const planar_arm& model, const follower_setup& s);
+
+/// Builds a follower's law (simulation_config::make_law; empty: make_law).
+using law_factory = std::function<std::unique_ptr<controller_law>(const planar_arm& model, const follower_setup& s)>;
 
 }  // namespace armada

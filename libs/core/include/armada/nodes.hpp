@@ -119,8 +119,9 @@ public:
   /// the inputs go through the fault model's links (always with faults; the services also
   /// without, so that a lost peer's term drops out under the follower's missing-data rule:
   /// without faults the links pass every sample through unchanged). Throws input_error.
+  /// The law is built by `make` (empty: make_law, no plugins).
   follower_node(const follower_setup& s, const Eigen::Vector2d& gravity, const fault_config& faults, sim_duration step,
-                bool with_links, const std::optional<exosystem>& exo);
+                bool with_links, const std::optional<exosystem>& exo, const law_factory& make = {});
   follower_node(const follower_node&) = delete;
   follower_node& operator=(const follower_node&) = delete;
 

@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "armada/law.hpp"
 #include "armada/plant.hpp"
 
 namespace armada {
@@ -25,8 +26,23 @@ struct plant_engine_entry {
   plant_factory make;                          ///< builds it (throws input_error)
 };
 
+/// How `law: plugin` laws are checked without running and built (libs/laws' dlopen loader,
+/// which libs/plants' plant_engines() holds). Unset: a scenario naming one is refused.
+struct law_plugin_loader {
+  std::function<void(const follower_setup& s, const planar_arm& model)> check;  ///< throws input_error
+  law_factory make;
+};
+
 class plant_registry {
 public:
+  /// The plugin loader this program has (the registry holds what the program can build).
+  plant_registry& set_law_plugins(law_plugin_loader l) {
+    plugins_ = std::move(l);
+    return *this;
+  }
+  const law_plugin_loader& law_plugins() const { return plugins_; }
+  /// A factory for simulation_config::make_law: make_law, and plugins by the loader.
+  law_factory laws() const;
   /// Adds an engine (a second entry of the same kind or name replaces the first).
   plant_registry& add(plant_engine_entry e);
   const plant_engine_entry* find(std::string_view name) const;
@@ -41,6 +57,7 @@ public:
 
 private:
   std::vector<plant_engine_entry> entries_;
+  law_plugin_loader plugins_;
 };
 
 /// The engines of libs/core alone: builtin (RK4, no model file).

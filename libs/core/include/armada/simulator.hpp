@@ -42,6 +42,7 @@ struct follower_setup {
   controller_config controller;
   pd_config pd;                    ///< law pd's gains
   composite_config composite;      ///< law composite's prediction-error term
+  plugin_config plugin;            ///< law plugin's library and config
   Eigen::VectorXd q0, qd0, theta_hat0;
   missing_data missing;  ///< what the controller does when an input is missing (faults)
   /// What plant i does when its torque link delivers nothing new: hold the newest torque,
@@ -75,6 +76,8 @@ struct simulation_config {
   crash_schedule crashes;                   ///< scheduled crashes of the leader, plants, followers (crashes.hpp)
   /// Builds each follower's plant; empty: make_builtin_plant (engine builtin only).
   plant_factory make_plant;
+  /// Builds each follower's law; empty: make_law (no plugins).
+  law_factory make_law;
 };
 
 /// x = f(q), xdot = J(q) qd. The one function every transport uses for the end-effector
@@ -97,6 +100,7 @@ struct follower_view {
   bool singular = false;          ///< sigma_min below the controller's threshold
   const controller_output* out;   ///< the controller's last output (stale once diverged or down)
   const Eigen::VectorXd* parameters;  ///< the law's named parameters (the paper's: Theta_hat; law.hpp)
+  const controller_law* law = nullptr;  ///< the law (its name and parameter names)
   std::optional<sim_time> diverged;  ///< set once the follower diverged (state then frozen)
   /// With the leader observer: the estimate of the leader used at t_k (else null).
   const leader_sample* estimate = nullptr;

@@ -6,7 +6,9 @@
 #include <Eigen/Core>
 #include <cstdio>
 #include <memory>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "armada/faults.hpp"
@@ -116,6 +118,14 @@ struct exactness {
   std::uint64_t services_unreported = 0;  ///< services whose end-of-run report never came
 };
 
+/// A follower's law and its named parameters at the end of the run (summary.json
+/// followers[].law and .parameters).
+struct law_parameters {
+  std::string law;
+  std::vector<std::string> names;
+  std::vector<double> values;
+};
+
 struct run_info {
   std::int64_t steps = 0;
   double wall_seconds = 0.0;
@@ -144,6 +154,8 @@ struct run_info {
   /// With --live: the live server's counters per client (summary.json "live"), as the JSON
   /// object libs/live writes.
   std::optional<std::string> live;
+  /// Per follower: its law and final parameters (summary.json followers[].law, .parameters).
+  std::vector<law_parameters> laws;
 };
 
 /// One follower at one exchange step, as any transport delivers it.
@@ -174,6 +186,11 @@ public:
     if (csv_) csv_->flush();
   }
   const std::vector<tracking_statistics>& statistics() const { return stats_; }
+  /// Follower i's law and its parameters now (on_step sets them from the views; the
+  /// logger from the diagnostics it receives). The names are taken once.
+  void set_parameters(std::size_t i, std::string_view law, const std::vector<std::string>& names, std::span<const double> values);
+  /// Per follower (empty entries: none was set).
+  const std::vector<law_parameters>& laws() const { return laws_; }
   /// Whether any follower diverged (summary.json run.diverged is not empty).
   bool any_diverged() const {
     for (const tracking_statistics& s : stats_)
@@ -186,6 +203,7 @@ private:
   std::vector<tracking_statistics> stats_;
   std::unique_ptr<trajectory_csv> csv_;
   std::vector<step_record> scratch_;
+  std::vector<law_parameters> laws_;
 };
 
 /// Writes summary.json: followers (id, t_below, rms_e_last10, max_abs_tau, min_sigma_J,

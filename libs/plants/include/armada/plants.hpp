@@ -12,7 +12,8 @@
 namespace armada {
 
 /// Every plant engine armada has (builtin RK4; MuJoCo with RK4, Euler, implicit and model
-/// files), for the scenario parser and simulation_config::make_plant.
+/// files) and its law-plugin loader (libs/laws), for the scenario parser,
+/// simulation_config::make_plant and simulation_config::make_law.
 const plant_registry& plant_engines();
 
 /// The plant of follower `s` (engine, model, integrator from s.plant; true parameters from

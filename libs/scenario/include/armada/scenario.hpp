@@ -56,7 +56,7 @@ struct output_config {
 
 struct scenario {
   std::string file;        ///< where it was read from
-  std::string text;        ///< the file's text, verbatim (for recordings)
+  std::string text;        ///< the file's text, verbatim (for recordings); with overrides, the document with them
   std::string name;
   std::string description;
   std::uint64_t seed = 1;  ///< seeds every random draw
@@ -74,18 +74,22 @@ struct scenario {
   bool P_given = false;
   output_config output;
   deployment deploy;       ///< hosts, dds, security (armada/hosts.hpp); empty: localhost only
+  std::vector<std::string> overrides;  ///< the `--set PATH=VALUE` it was read with (in `text` too)
 };
 
 /// Reads and validates a scenario file; `seed`, if given, replaces the file's seed before
 /// any value is drawn. `engines`: the plant engines `plant.engine` may name, with their
 /// rules and checks (libs/plants' plant_engines() has every engine armada has; the default
 /// knows builtin only, and refuses another engine by name). sim.make_plant builds with
-/// them. Throws scenario_error.
+/// them, sim.make_law with its law plugins. `overrides`: `--set PATH=VALUE` of the command
+/// line, put into the document before it is read (VALUE is YAML; PATH is keys joined by
+/// '.', [N] the N-th entry of a list), validated like the file, a refusal naming the
+/// override; then `text` is the document with them. Throws scenario_error.
 scenario load_scenario(const std::string& path, std::optional<std::uint64_t> seed = std::nullopt,
-                       const plant_registry& engines = builtin_plant_registry());
+                       const plant_registry& engines = builtin_plant_registry(), const std::vector<std::string>& overrides = {});
 /// Parses scenario text; `file` names it in errors. Throws scenario_error.
 scenario parse_scenario(const std::string& text, const std::string& file, std::optional<std::uint64_t> seed = std::nullopt,
-                        const plant_registry& engines = builtin_plant_registry());
+                        const plant_registry& engines = builtin_plant_registry(), const std::vector<std::string>& overrides = {});
 
 /// Replaces time.duration (a command-line override) and checks it against the step.
 /// Throws input_error.

@@ -21,7 +21,7 @@ public:
         id_(static_cast<std::uint32_t>(id)),
         N_(ctx.sc().sim.followers.size()),
         node_(follower_of(ctx, id), ctx.sc().sim.gravity, ctx.sc().sim.faults, ctx.sc().sim.step, true,
-              armada::make_leader(ctx.sc().sim.leader)->exosystem()),
+              armada::make_leader(ctx.sc().sim.leader)->exosystem(), ctx.sc().sim.make_law),
         lists_(ctx, id_),
         joints_(ctx, topics::joint_state, id, "joint"),
         own_(inputs_, "the joint state of plant " + std::to_string(id), service_name(service_kind::plant, id)),
@@ -30,6 +30,7 @@ public:
         faults_(ctx, id_, ctx.sc().sim.faults.any()),
         sample_every_(ctx.sc().output.sample_period / ctx.sc().sim.step) {
     joints_.watch("joint state of plant " + std::to_string(id), service_name(service_kind::plant, id));
+    copy_name(law_name_, node_.law().name());
     // With the distributed leader observer a follower with b_i = 0 (in every topology
     // version) never subscribes to the leader: it estimates it from its neighbours.
     if (ctx.cat().reads(ctx.name(), topics::leader.name())) {
@@ -186,6 +187,8 @@ private:
   std::int64_t sample_every_;
   std::vector<neighbour_sample> samples_;
   std::vector<const exo_vector*> ests_;  // per listed neighbour: its estimate for the step (null: none)
+  armada_ParamName law_name_{};                // its law's name and parameter names (ControllerDiagnostics)
+  param_name_storage param_names_;
 };
 
 void follower::step(std::int64_t k) {
@@ -248,6 +251,8 @@ void follower::publish(std::int64_t k, const controller_output& out) {
   d.header = ctx_.header(k);
   d.id = id_;
   borrow(d.theta_hat, node_.parameters());
+  std::memcpy(d.law, law_name_, sizeof d.law);
+  borrow(d.parameter_names, param_names_, node_.law().parameter_names());
   d.s_norm = out.s.norm();
   borrow(d.e, out.e);
   d.sigma_min_J = out.sigma_min;

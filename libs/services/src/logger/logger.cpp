@@ -258,6 +258,7 @@ void logger::write_outputs() {
       {ctx_, reports_, mcap_ ? std::optional<recording_info>(mcap_->info()) : std::nullopt, first_step_, next_, held_, wall,
        inputs_.lost_count(), inputs_.resumed_count()});
   if (live_) info.live = live_->stats_json();
+  for (const auto& r : robots_) info.laws.push_back(r->params);
   if (restarted_) {
     info.resumed_at_step = first_step_;
     info.previous_files = previous_files_;

@@ -31,6 +31,8 @@ struct logged_robot {
   std::optional<ee_payload> last_ee;
   std::optional<torque_payload> last_torque;
   std::optional<sim_time> diverged;
+  law_parameters params;          // its law's, from the newest diagnostics (summary.json)
+  std::int64_t params_step = -1;  // that sample's step
   planar_arm model;  // sigma_min(J) of the recorded joint states, with the controller's functions
   arm_workspace ws;
   Eigen::MatrixXd J;

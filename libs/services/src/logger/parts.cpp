@@ -37,7 +37,16 @@ void logged_robot::drain() {
   if (estimate) estimate->drain([&](const armada_LeaderState& s) { return check_leader(s, id); });
   // Checked and counted; the statistics recompute sigma_min from the joint state.
   diag.drain([&](const armada_ControllerDiagnostics& s) -> std::optional<reject> {
-    return s.id != id || s.header.sender_id != id ? std::optional<reject>(reject::unknown_sender) : std::nullopt;
+    if (s.id != id || s.header.sender_id != id) return reject::unknown_sender;
+    if (static_cast<std::int64_t>(s.header.step) >= params_step) {  // the law's parameters at the newest step
+      params_step = static_cast<std::int64_t>(s.header.step);
+      params.law = std::string(s.law, strnlen(s.law, sizeof s.law));
+      params.names.resize(s.parameter_names._length);
+      for (std::uint32_t i = 0; i < s.parameter_names._length; ++i)
+        params.names[i].assign(s.parameter_names._buffer[i], strnlen(s.parameter_names._buffer[i], sizeof(armada_ParamName)));
+      params.values.assign(s.theta_hat._buffer, s.theta_hat._buffer + s.theta_hat._length);
+    }
+    return std::nullopt;
   });
 }
 

@@ -87,6 +87,7 @@ service_options service_options_of(const run_command_options& o) {
   so.rtf = o.rtf;
   so.duration = o.duration;
   so.seed = o.seed;
+  so.overrides = o.overrides;
   so.lease = o.lease;
   so.live = o.live;
   so.live_rate = o.live_rate;

@@ -79,6 +79,7 @@ public:
     if (so.rtf) common.insert(common.end(), {"--rtf", fmt::format("{}", *so.rtf)});
     if (so.duration) common.insert(common.end(), {"--duration", fmt::format("{}", *so.duration)});
     if (so.seed) common.insert(common.end(), {"--seed", std::to_string(*so.seed)});
+    for (const std::string& set : so.overrides) common.insert(common.end(), {"--set", set});
     for (const std::string& name : o.services) {
       child c;
       c.name = name;

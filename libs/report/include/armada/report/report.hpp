@@ -39,7 +39,16 @@ struct follower_data {
   std::vector<double> v1, v2, vd1, vd2;        // actual and desired task-space velocity [m/s]
   std::vector<double> e_norm;                  // |x_i - x_d| [m], plotted on a log scale
   std::vector<double> t_diag;                  // times of the diagnostics samples [s]
-  std::vector<std::vector<double>> theta_hat;  // [component][sample], parameter estimates at t_diag
+  std::vector<std::vector<double>> theta_hat;  // [component][sample], the law's parameters at t_diag
+  std::string law;                             // its law's name ("paper", "pd", a plugin's; empty: not recorded)
+  std::vector<std::string> parameter_names;    // theta_hat[k]'s names (empty: not recorded, taken as Theta_hat's)
+  /// Whether the parameters are the paper's estimate Theta_hat (its names "theta_hat[k]",
+  /// or none recorded, as before the names were sent).
+  bool estimates_theta() const {
+    for (std::size_t k = 0; k < parameter_names.size(); ++k)
+      if (parameter_names[k] != "theta_hat[" + std::to_string(k) + "]") return false;
+    return true;
+  }
   std::vector<double> theta_error;             // |Theta_hat - Theta| / |Theta| at t_diag, where the true Theta is known (else empty)
   std::vector<std::vector<double>> tau;        // [joint][sample at t], torques [N m]
   std::vector<double> sigma_min;               // smallest singular value of J at t_sigma (or t)

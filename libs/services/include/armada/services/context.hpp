@@ -38,6 +38,7 @@ struct service_options {
   std::optional<double> rtf;         ///< overrides time.realtime_factor
   std::optional<std::uint64_t> seed; ///< overrides the scenario's seed
   std::optional<double> duration;    ///< overrides time.duration [s]
+  std::vector<std::string> overrides; ///< --set PATH=VALUE (load_scenario)
   int id = 0;                        ///< follower/plant id (1..N)
   std::string out_dir;               ///< logger: where outputs go
   bool record = true;                ///< logger: write DIR/run.mcap

@@ -27,6 +27,7 @@ struct run_command_options {
   std::optional<double> rtf;
   std::optional<double> duration;
   std::optional<std::uint64_t> seed;
+  std::vector<std::string> overrides;  ///< --set PATH=VALUE, given to every service
   std::string bin_dir;        ///< where the armada-* executables are (default: next to this one)
   bool progress = true;       ///< print progress on stderr
   double lease = 2.0;         ///< participant lease [s]

@@ -3,6 +3,10 @@
 /// keep bad data off the controller (wrong run, unknown sender, wrong dimension, NaN or
 /// Inf, a step that goes backwards). Rejected samples are counted per reason.
 #include <Eigen/Core>
+#include <algorithm>
+#include <cstring>
+#include <string_view>
+#include <vector>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -31,6 +35,23 @@ template <class V>
 void borrow(armada_Vector& seq, const V& v) { borrow(seq, v.data(), v.size()); }
 inline void borrow(armada_ParamVector& seq, const Eigen::VectorXd& v) {
   dds::borrow(seq, std::span<const double>(v.data(), static_cast<std::size_t>(v.size())));
+}
+/// A name into an IDL ParamName (string<64>): at most 64 bytes, NUL-terminated.
+inline void copy_name(armada_ParamName& dst, std::string_view name) {
+  const std::size_t n = std::min(name.size(), sizeof(armada_ParamName) - 1);
+  std::memcpy(dst, name.data(), n);
+  dst[n] = '\0';
+}
+/// Storage for ParamNames (a vector of C arrays is not a thing).
+using param_name_storage = std::vector<std::array<char, sizeof(armada_ParamName)>>;
+static_assert(sizeof(param_name_storage::value_type) == sizeof(armada_ParamName));
+/// The names as an IDL ParamNames sequence borrowing `storage` (filled here).
+inline void borrow(armada_ParamNames& seq, param_name_storage& storage, const std::vector<std::string>& names) {
+  storage.resize(names.size());
+  for (std::size_t i = 0; i < names.size(); ++i) copy_name(*reinterpret_cast<armada_ParamName*>(storage[i].data()), names[i]);
+  seq._buffer = reinterpret_cast<armada_ParamName*>(storage.data());
+  seq._length = seq._maximum = static_cast<std::uint32_t>(storage.size());
+  seq._release = false;
 }
 inline Eigen::Map<const Eigen::VectorXd> as_eigen(const armada_Vector& s) {
   return {s._buffer, static_cast<Eigen::Index>(s._length)};
