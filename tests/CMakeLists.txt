@@ -9,6 +9,7 @@ target_link_libraries(armada_test_alloc PRIVATE armada_warnings)
 # One folder per library (tests/<lib> tests libs/<lib>), each its own GoogleTest binary
 # (label unit); then the end-to-end drivers of the real binaries.
 add_subdirectory(core)
+add_subdirectory(laws)
 add_subdirectory(scenario)
 add_subdirectory(mujoco)
 add_subdirectory(dds)

@@ -68,7 +68,7 @@ public:
     const std::string where = (path_.empty() ? "(top level)" : path_) + ": " + problem;
     if (sets_)
       for (const applied_override& o : *sets_)
-        if (within(o.value, n_)) return "--set " + o.text + ": " + where;
+        if (within(o.value, n_) || at_or_below(o.text.substr(0, o.text.find('=')))) return "--set " + o.text + ": " + where;
     return location(*file_, n_.Mark()) + ": " + where;
   }
 
@@ -267,6 +267,10 @@ public:
   }
 
 private:
+  /// This field's path is `p` or within it ("a.b" is within "a", "a[1]" too).
+  bool at_or_below(const std::string& p) const {
+    return path_.compare(0, p.size(), p) == 0 && (path_.size() == p.size() || path_[p.size()] == '.' || path_[p.size()] == '[');
+  }
   std::string join(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
   /// The node of `key` (the caller checked has(key)), paired with the defaults' node of
   /// the same key when both are maps.
