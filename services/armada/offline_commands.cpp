@@ -104,8 +104,8 @@ command add_compare(CLI::App& app) {
   c->add_option("--seeds", s->seeds, "Seed range A-B")->capture_default_str();
   add_set_option(c, s->cmp.overrides);
   c->add_option("--variant", s->cmp.variants,
-                "A column of the table: the scenarios with PATH=VALUE[;PATH=VALUE...] too, e.g. "
-                "follower_defaults.controller.law=composite (repeatable)");
+                "A column of the table: the scenarios with PATH=VALUE[;PATH=VALUE...] too, headed LABEL if it starts 'LABEL: ', "
+                "e.g. 'composite: follower_defaults.controller.law=composite' (repeatable)");
   return {c, [s] {
             std::tie(s->cmp.first_seed, s->cmp.last_seed) = parse_seed_range(s->seeds);
             return compare_command(s->cmp, std::cout);

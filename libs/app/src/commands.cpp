@@ -264,14 +264,17 @@ std::pair<std::string, std::string> median_worst(const std::vector<double>& v) {
   return {med.str(), worst.str()};
 }
 
-/// "PATH=VALUE;PATH=VALUE" -> its overrides.
-std::vector<std::string> variant_overrides(const std::string& variant) {
+/// "[LABEL: ]PATH=VALUE;PATH=VALUE" -> its label (the text itself without one) and overrides.
+std::pair<std::string, std::vector<std::string>> parse_variant(const std::string& variant) {
+  const std::size_t eq = variant.find('='), colon = variant.find(": ");
+  const bool labelled = colon != std::string::npos && colon < eq && colon > 0;
+  const std::string label = labelled ? variant.substr(0, colon) : variant;
   std::vector<std::string> v;
-  std::stringstream ss(variant);
+  std::stringstream ss(labelled ? variant.substr(colon + 2) : variant);
   for (std::string item; std::getline(ss, item, ';');)
     if (!item.empty()) v.push_back(item);
-  if (v.empty()) throw input_error("--variant '" + variant + "': expected PATH=VALUE[;PATH=VALUE...]");
-  return v;
+  if (v.empty()) throw input_error("--variant '" + variant + "': expected [LABEL: ]PATH=VALUE[;PATH=VALUE...]");
+  return {label, v};
 }
 
 }  // namespace
@@ -292,14 +295,17 @@ int compare_command(const compare_options& o, std::ostream& out) {
   } else {
     // Every variant is checked before the first run (a typo in the last one costs nothing).
     std::vector<std::vector<std::string>> sets;
+    std::vector<std::string> labels;
     for (const std::string& v : o.variants) {
       std::vector<std::string> all = o.overrides;
-      for (std::string& x : variant_overrides(v)) all.push_back(std::move(x));
+      auto [label, mine] = parse_variant(v);
+      labels.push_back(std::move(label));
+      for (std::string& x : mine) all.push_back(std::move(x));
       for (const std::string& path : o.scenario_paths) static_cast<void>(load_scenario(path, o.first_seed, plant_engines(), all));
       sets.push_back(std::move(all));
     }
     out << "| scenario | follower |";
-    for (const std::string& v : o.variants) out << " " << v << " |";
+    for (const std::string& v : labels) out << " " << v << " |";
     out << "\n|---|---|";
     for (std::size_t k = 0; k < o.variants.size(); ++k) out << "---|";
     out << "\n";

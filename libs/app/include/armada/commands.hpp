@@ -32,8 +32,8 @@ struct compare_options {
   std::uint64_t first_seed = 1;
   std::uint64_t last_seed = 20;
   std::vector<std::string> overrides;  ///< --set PATH=VALUE, for every run
-  /// --variant "PATH=VALUE[;PATH=VALUE...]": each a column, the scenario with those
-  /// overrides too (none given: one column per scenario as before).
+  /// --variant "[LABEL: ]PATH=VALUE[;PATH=VALUE...]": each a column (headed LABEL, else
+  /// the text), the scenario with those overrides too (none given: the table as before).
   std::vector<std::string> variants;
 };
 
