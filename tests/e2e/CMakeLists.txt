@@ -116,3 +116,7 @@ add_test(NAME e2e.laws.plugin_errors
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/plugin_errors.py $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/plugin_errors)
 set_tests_properties(e2e.laws.plugin_errors PROPERTIES LABELS e2e TIMEOUT 600)
+add_test(NAME e2e.laws.compare_variants
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/compare_variants.py $<TARGET_FILE_DIR:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/compare_variants)
+set_tests_properties(e2e.laws.compare_variants PROPERTIES LABELS e2e TIMEOUT 600)
