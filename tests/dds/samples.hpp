@@ -141,7 +141,7 @@ struct example<armada_NeighbourList> {
 template <>
 struct example<armada_ControllerDiagnostics> {
   std::vector<double> theta = std::vector<double>(100, 0.0), e{0.01, -0.02};
-  std::vector<std::array<char, sizeof(armada_ParamName)>> names = std::vector<std::array<char, sizeof(armada_ParamName)>>(100);
+  std::string names;
   armada_ControllerDiagnostics make(std::uint32_t id, std::uint64_t step) {
     for (std::size_t i = 0; i < theta.size(); ++i)
       theta[i] = 0.5 * static_cast<double>(i);
@@ -154,9 +154,9 @@ struct example<armada_ControllerDiagnostics> {
     s.sigma_min_J = 0.03;
     s.subtask_error_norm = 1.25;
     std::strcpy(s.law, "a-law-with-a-name");
-    for (std::size_t i = 0; i < names.size(); ++i) std::snprintf(names[i].data(), names[i].size(), "parameter %zu of a law", i);
-    s.parameter_names._buffer = reinterpret_cast<armada_ParamName*>(names.data());
-    s.parameter_names._length = s.parameter_names._maximum = static_cast<std::uint32_t>(names.size());
+    names.clear();
+    for (std::size_t i = 0; i < 100; ++i) names += (i ? ",parameter " : "parameter ") + std::to_string(i) + " of a law";
+    s.parameter_names = names.data();
     return s;
   }
   static void expect_same(const armada_ControllerDiagnostics& p, const armada_ControllerDiagnostics& q) {
@@ -168,8 +168,7 @@ struct example<armada_ControllerDiagnostics> {
     EXPECT_EQ(p.sigma_min_J, q.sigma_min_J);
     EXPECT_EQ(p.subtask_error_norm, q.subtask_error_norm);
     EXPECT_STREQ(p.law, q.law);
-    ASSERT_EQ(p.parameter_names._length, q.parameter_names._length);
-    for (std::uint32_t i = 0; i < p.parameter_names._length; ++i) EXPECT_STREQ(p.parameter_names._buffer[i], q.parameter_names._buffer[i]);
+    EXPECT_STREQ(p.parameter_names, q.parameter_names);
   }
 };
 

@@ -64,10 +64,8 @@ void walk(const armada_ControllerDiagnostics& s) {
   walk_seq(s.theta_hat, armada_MAX_PARAMS);
   walk_seq(s.e, armada_MAX_VECTOR);
   walk_str(s.law);
-  const armada_ParamNames& n = s.parameter_names;
-  if (n._length > armada_MAX_PARAMS || n._length > n._maximum) finding("sequence length beyond its bound");
-  if (n._length > 0 && n._buffer == nullptr) finding("sequence with a length and no buffer");
-  for (std::uint32_t i = 0; i < n._length; ++i) walk_str(n._buffer[i]);
+  if (s.parameter_names == nullptr) finding("a string member decoded to no string");
+  sink += static_cast<double>(std::strlen(s.parameter_names));
 }
 void walk(const armada_ServiceEvent& s) {
   walk_header(s.header);

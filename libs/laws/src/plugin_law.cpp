@@ -87,11 +87,14 @@ public:
       const char* nm = api_.parameter_name(law_, k);
       names_.emplace_back(nm && nm[0] ? nm : "parameter[" + std::to_string(k) + "]");
     }
-    // Names travel as IDL string<64> (ControllerDiagnostics): refuse what would be cut.
-    auto too_long = [&](const std::string& nm) { return nm.size() > 64; };
-    if (name_.size() > 64 || std::any_of(names_.begin(), names_.end(), too_long)) {
+    // The law's name travels as IDL string<64>, the parameter names joined by commas
+    // (ControllerDiagnostics): refuse what would be cut or split.
+    auto bad_name = [](const std::string& nm) {
+      return nm.size() > 64 || std::any_of(nm.begin(), nm.end(), [](char c) { return c == ',' || static_cast<unsigned char>(c) < 0x20; });
+    };
+    if (bad_name(name_) || std::any_of(names_.begin(), names_.end(), bad_name)) {
       api_.destroy(law_);
-      throw input_error(who_ + "its name and parameter names must be at most 64 bytes");
+      throw input_error(who_ + "its name and parameter names must be at most 64 bytes, without commas or control characters");
     }
     values_.setZero(static_cast<Eigen::Index>(np));
     out_.set_zero(n, 0);

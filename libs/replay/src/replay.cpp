@@ -268,8 +268,7 @@ void fields(csv_builder& b, const armada_ControllerDiagnostics& s) {
   b.vec("e", dds::view(s.e));
   // The law's parameters: Theta_hat's as theta_hat_1.. (as always); another law's by its
   // names, param_NAME; then the law's name.
-  std::vector<std::string> names;
-  for (std::uint32_t i = 0; i < s.parameter_names._length; ++i) names.emplace_back(s.parameter_names._buffer[i]);
+  const std::vector<std::string> names = dds::split_parameter_names(s.parameter_names);
   b.named_vec("theta_hat", "param_", dds::view(s.theta_hat), names);
   b.col("law"), b.row.text(s.law);
 }
@@ -458,8 +457,7 @@ int report_command(const std::string& mcap_path, const std::string& html_path, s
       f.t_diag.push_back(seconds(s.header.t_ns));
       const auto th = dds::view(s.theta_hat);
       if (f.law.empty()) f.law = s.law;
-      if (f.parameter_names.empty())
-        for (std::uint32_t i = 0; i < s.parameter_names._length; ++i) f.parameter_names.emplace_back(s.parameter_names._buffer[i]);
+      if (f.parameter_names.empty()) f.parameter_names = dds::split_parameter_names(s.parameter_names);
       if (f.theta_hat.size() < th.size()) f.theta_hat.resize(th.size());
       for (std::size_t i = 0; i < th.size(); ++i) f.theta_hat[i].push_back(th[i]);
       f.sigma_min.push_back(s.sigma_min_J);

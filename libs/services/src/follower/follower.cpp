@@ -31,6 +31,7 @@ public:
         sample_every_(ctx.sc().output.sample_period / ctx.sc().sim.step) {
     joints_.watch("joint state of plant " + std::to_string(id), service_name(service_kind::plant, id));
     copy_name(law_name_, node_.law().name());
+    param_names_ = dds::join_parameter_names(node_.law().parameter_names());
     // With the distributed leader observer a follower with b_i = 0 (in every topology
     // version) never subscribes to the leader: it estimates it from its neighbours.
     if (ctx.cat().reads(ctx.name(), topics::leader.name())) {
@@ -188,7 +189,7 @@ private:
   std::vector<neighbour_sample> samples_;
   std::vector<const exo_vector*> ests_;  // per listed neighbour: its estimate for the step (null: none)
   armada_ParamName law_name_{};                // its law's name and parameter names (ControllerDiagnostics)
-  param_name_storage param_names_;
+  std::string param_names_;
 };
 
 void follower::step(std::int64_t k) {
@@ -252,7 +253,7 @@ void follower::publish(std::int64_t k, const controller_output& out) {
   d.id = id_;
   borrow(d.theta_hat, node_.parameters());
   std::memcpy(d.law, law_name_, sizeof d.law);
-  borrow(d.parameter_names, param_names_, node_.law().parameter_names());
+  d.parameter_names = param_names_.data();  // (borrowed: written, not kept)
   d.s_norm = out.s.norm();
   borrow(d.e, out.e);
   d.sigma_min_J = out.sigma_min;

@@ -41,9 +41,7 @@ void logged_robot::drain() {
     if (static_cast<std::int64_t>(s.header.step) >= params_step) {  // the law's parameters at the newest step
       params_step = static_cast<std::int64_t>(s.header.step);
       params.law = std::string(s.law, strnlen(s.law, sizeof s.law));
-      params.names.resize(s.parameter_names._length);
-      for (std::uint32_t i = 0; i < s.parameter_names._length; ++i)
-        params.names[i].assign(s.parameter_names._buffer[i], strnlen(s.parameter_names._buffer[i], sizeof(armada_ParamName)));
+      if (params.names.empty()) params.names = dds::split_parameter_names(s.parameter_names);  // (fixed per law)
       params.values.assign(s.theta_hat._buffer, s.theta_hat._buffer + s.theta_hat._length);
     }
     return std::nullopt;

@@ -4,7 +4,9 @@
 #include "armada.h"
 #include "armada/dds/topic.hpp"
 
+#include <string>
 #include <string_view>
+#include <vector>
 
 #define ARMADA_DDS_TOPIC_TRAITS(T)                                          \
   template <>                                                               \
@@ -26,6 +28,25 @@ ARMADA_DDS_TOPIC_TRAITS(LoopTiming);
 ARMADA_DDS_TOPIC_TRAITS(LinkStats);
 ARMADA_DDS_TOPIC_TRAITS(LinkFaultLog);
 ARMADA_DDS_TOPIC_TRAITS(ServiceReport);
+
+/// ControllerDiagnostics.parameter_names: a law's parameter names joined by commas (a law's
+/// names have none: controller_law's contract, checked for plugins). Empty: no names.
+inline std::string join_parameter_names(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out.append(out.empty() ? "" : ",").append(n);
+  return out;
+}
+inline std::vector<std::string> split_parameter_names(const char* joined) {
+  std::vector<std::string> out;
+  if (!joined || !*joined) return out;
+  const std::string_view s(joined);
+  for (std::size_t at = 0;;) {
+    const std::size_t comma = s.find(',', at);
+    out.emplace_back(s.substr(at, comma == std::string_view::npos ? std::string_view::npos : comma - at));
+    if (comma == std::string_view::npos) return out;
+    at = comma + 1;
+  }
+}
 
 }  // namespace armada::dds
 

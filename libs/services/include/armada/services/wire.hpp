@@ -42,17 +42,6 @@ inline void copy_name(armada_ParamName& dst, std::string_view name) {
   std::memcpy(dst, name.data(), n);
   dst[n] = '\0';
 }
-/// Storage for ParamNames (a vector of C arrays is not a thing).
-using param_name_storage = std::vector<std::array<char, sizeof(armada_ParamName)>>;
-static_assert(sizeof(param_name_storage::value_type) == sizeof(armada_ParamName));
-/// The names as an IDL ParamNames sequence borrowing `storage` (filled here).
-inline void borrow(armada_ParamNames& seq, param_name_storage& storage, const std::vector<std::string>& names) {
-  storage.resize(names.size());
-  for (std::size_t i = 0; i < names.size(); ++i) copy_name(*reinterpret_cast<armada_ParamName*>(storage[i].data()), names[i]);
-  seq._buffer = reinterpret_cast<armada_ParamName*>(storage.data());
-  seq._length = seq._maximum = static_cast<std::uint32_t>(storage.size());
-  seq._release = false;
-}
 inline Eigen::Map<const Eigen::VectorXd> as_eigen(const armada_Vector& s) {
   return {s._buffer, static_cast<Eigen::Index>(s._length)};
 }
