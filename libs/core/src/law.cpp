@@ -44,6 +44,16 @@ void dynamics_regressors(arm_workspace& ws, const Eigen::Ref<const Eigen::Vector
   YM = scratch - YM;
 }
 
+Eigen::Vector2d task_space_terms(arm_workspace& ws, const controller_input& in, controller_output& o, Eigen::Ref<Eigen::MatrixXd> J) {
+  ws.set_angles(in.q);
+  forward_kinematics(ws, o.x);
+  jacobian(ws, J);
+  o.xdot = J.lazyProduct(in.qd);
+  const Eigen::Vector2d epsd = neighbourhood_error(in, o);
+  o.sigma_min = sigma_min_2xn(J);
+  return epsd;
+}
+
 namespace {
 
 /// "theta_hat[0]" .. "theta_hat[np-1]": the names of Theta_hat's entries.
@@ -174,12 +184,7 @@ public:
 
   const controller_output& compute(const controller_input& in) override {
     controller_output& o = out_;
-    ws_.set_angles(in.q);
-    forward_kinematics(ws_, o.x);
-    jacobian(ws_, J_);
-    o.xdot = J_.lazyProduct(in.qd);
-    const Eigen::Vector2d epsd = neighbourhood_error(in, o);
-    o.sigma_min = sigma_min_2xn(J_);
+    const Eigen::Vector2d epsd = task_space_terms(ws_, in, o, J_);
     o.singular = false;
     const Eigen::Vector2d f = -(cfg_.kp * o.eps + cfg_.kd * epsd);
     o.tau = J_.transpose().lazyProduct(f);

@@ -110,12 +110,7 @@ public:
 
   const controller_output& compute(const controller_input& in) override {
     controller_output& o = out_;
-    ws_.set_angles(in.q);
-    forward_kinematics(ws_, o.x);
-    jacobian(ws_, J_);
-    o.xdot = J_.lazyProduct(in.qd);
-    const Eigen::Vector2d epsd = neighbourhood_error(in, o);
-    o.sigma_min = sigma_min_2xn(J_);
+    const Eigen::Vector2d epsd = task_space_terms(ws_, in, o, J_);
     armada_law_input ci{};
     ci.q = in.q.data();
     ci.qd = in.qd.data();

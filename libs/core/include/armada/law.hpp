@@ -62,6 +62,11 @@ struct plugin_config {
   std::string config;   ///< the scenario's `config` mapping as YAML text ("" if none)
 };
 
+/// What a task-space law starts from, at the inputs' joint state: o.x = f(q), J = J(q),
+/// o.xdot = J qd, o.e and o.eps (eq. 6), o.sigma_min = sigma_min(J); returns epsdot. `ws`
+/// is the arm's workspace, J 2 x n. No allocation (the PD law and plugins use it).
+Eigen::Vector2d task_space_terms(arm_workspace& ws, const controller_input& in, controller_output& o, Eigen::Ref<Eigen::MatrixXd> J);
+
 class controller_law {
 public:
   virtual ~controller_law() = default;
