@@ -208,7 +208,13 @@ public:
     if (takes.count() > 0) clock_.spend(takes);
   }
   bool finish(steady_clock::duration) override { return true; }
-  std::string waiting_for(std::int64_t k) const override { return "the test's sample of step " + std::to_string(k); }
+  std::string waiting_for(std::int64_t k) const override {
+    if (!names_peers) return "the test's sample of step " + std::to_string(k);
+    std::string text = "samples of";  // as the logger says it
+    for (const std::string& p : inputs_.missing_peers(k)) text += " " + p;
+    return text;
+  }
+  bool names_peers = false;  // waiting_for names the peers step k misses
 
   std::vector<std::unique_ptr<step_input<int>>> ins;
   bool prepare_ok = true;
@@ -463,6 +469,31 @@ TEST(LockstepDriver, TheLoggersLostLivelinessPacesAtOnce) {
   const std::int64_t at = r.at(leader_name).next;
   r.clock.advance(100ms);
   EXPECT_EQ(r.at(leader_name).next, at) << "its writer back and progress recent: held";
+}
+
+TEST(LockstepDriver, BeforeItsFirstStepAStallIsOneEventSaidAgainWhenWhomItWaitsForChanges) {
+  rig r(true);
+  r.cfg.lockstep_timeout = 60.0;  // nothing is given up here
+  scripted& l = r.add(logger_name, std::nullopt, 100);
+  l.names_peers = true;
+  step_input<int>& joint = l.add_input("the joint state of plant 1", plant1);
+  step_input<int>& torque = l.add_input("the torque of follower 1", follower1);
+  r.start();
+  const auto stalls = [&] { return r.io(logger_name).of(armada_EVENT_DEADLINE_MISSED); };
+  r.clock.advance(2030ms);
+  ASSERT_EQ(stalls().size(), 1u);
+  EXPECT_EQ(stalls()[0].text, "step 0: still waiting for samples of plant-1 follower-1");
+  r.clock.advance(9000ms);
+  EXPECT_EQ(stalls().size(), 1u) << "the same services missing: no second event (a realtime start said it 24 times)";
+  joint.queue().push(0, 0);
+  r.poll(r.at(logger_name));
+  r.clock.advance(100ms);
+  ASSERT_EQ(stalls().size(), 2u) << "whom it waits for changed";
+  EXPECT_EQ(stalls()[1].text, "step 0: still waiting for samples of follower-1");
+  torque.queue().push(0, 0);
+  r.poll(r.at(logger_name));
+  EXPECT_EQ(l.steps, range(0, 0));
+  EXPECT_EQ(stalls().size(), 2u);
 }
 
 TEST(LockstepDriver, AStalledStepIsReportedOncePerDeadline) {

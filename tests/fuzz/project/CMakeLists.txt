@@ -32,12 +32,15 @@ set(instrument -fsanitize=fuzzer-no-link)
 
 file(GLOB core_sources CONFIGURE_DEPENDS ${ARMADA_ROOT}/libs/core/src/*.cpp)
 file(GLOB scenario_sources CONFIGURE_DEPENDS ${ARMADA_ROOT}/libs/scenario/src/*.cpp)
-# The parser checks `plant:` entries (user MJCF models) through libs/plants and libs/mujoco.
-file(GLOB plant_sources CONFIGURE_DEPENDS ${ARMADA_ROOT}/libs/plants/src/*.cpp ${ARMADA_ROOT}/libs/mujoco/src/*.cpp)
+# The parser checks `plant:` entries (user MJCF models) through libs/plants and libs/mujoco,
+# and `law: plugin` entries through libs/laws (dlopen).
+file(GLOB plant_sources CONFIGURE_DEPENDS ${ARMADA_ROOT}/libs/plants/src/*.cpp ${ARMADA_ROOT}/libs/mujoco/src/*.cpp
+     ${ARMADA_ROOT}/libs/laws/src/*.cpp)
 add_library(fuzz_scenario STATIC ${core_sources} ${scenario_sources} ${plant_sources})
 target_include_directories(fuzz_scenario PUBLIC ${ARMADA_ROOT}/libs/core/include ${ARMADA_ROOT}/libs/scenario/include
-                                                ${ARMADA_ROOT}/libs/plants/include ${ARMADA_ROOT}/libs/mujoco/include)
-target_link_libraries(fuzz_scenario PUBLIC Eigen3::Eigen yaml-cpp mujoco::mujoco spdlog::spdlog)
+                                                ${ARMADA_ROOT}/libs/plants/include ${ARMADA_ROOT}/libs/mujoco/include
+                                                ${ARMADA_ROOT}/libs/laws/include ${ARMADA_ROOT}/include)
+target_link_libraries(fuzz_scenario PUBLIC Eigen3::Eigen yaml-cpp mujoco::mujoco spdlog::spdlog ${CMAKE_DL_LIBS})
 target_compile_options(fuzz_scenario PRIVATE ${instrument})
 
 file(GLOB record_sources CONFIGURE_DEPENDS ${ARMADA_ROOT}/libs/record/src/*.cpp)

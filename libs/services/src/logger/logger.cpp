@@ -33,7 +33,15 @@ public:
 
   std::optional<double> phase() const override { return std::nullopt; }
   std::int64_t last_step() const override { return K_; }
-  std::string waiting_for(std::int64_t) const override { return "samples of every service"; }
+  /// Whom step k waits for, by name ("samples of leader, plant-2, follower-3"): at a
+  /// realtime start, the services not there yet.
+  std::string waiting_for(std::int64_t k) const override {
+    const std::vector<std::string> who = inputs_.missing_peers(k);
+    if (who.empty()) return "a first value of every stream";
+    std::string text = "samples of ";
+    for (std::size_t i = 0; i < who.size(); ++i) text.append(i ? ", " : "").append(who[i]);
+    return text;
+  }
   bool prepare() override { return true; }
 
   std::optional<std::int64_t> join(const join_point& at) override {

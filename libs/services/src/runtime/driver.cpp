@@ -85,6 +85,7 @@ void driver::run_steps(slot& s) {
     ++s.next;
     ++s.steps_run;
     s.progressed = h_.clock.now();
+    s.stall_text.clear();
   }
   if (s.next > last) begin_finish(s);
 }
@@ -112,11 +113,17 @@ void driver::poll_at(slot& s, steady_clock::time_point at) {
 
 void driver::report_stall(slot& s, steady_clock::time_point now) {
   const auto limit = h_.cfg.deadline;
-  if (now - s.progressed <= limit || now - s.stall_reported <= limit) return;
-  s.c->io().event(armada_EVENT_DEADLINE_MISSED,
-                  fmt::format("step {}: still waiting for {}", s.next, s.c->waiting_for(s.next)), 0,
+  if (now - s.progressed <= limit) return;
+  // Before its first step (the run's start: services still coming) a stall is one event,
+  // said again only when whom it waits for changes; later, once per deadline.
+  const bool starting = s.steps_run == 0;
+  if (!starting && now - s.stall_reported <= limit) return;
+  std::string waits = s.c->waiting_for(s.next);
+  if (starting && waits == s.stall_text) return;
+  s.c->io().event(armada_EVENT_DEADLINE_MISSED, fmt::format("step {}: still waiting for {}", s.next, waits), 0,
                   std::chrono::duration<double>(now - s.progressed).count(), static_cast<std::uint64_t>(s.next));
   s.stall_reported = now;
+  s.stall_text = std::move(waits);
 }
 
 }  // namespace armada::svc

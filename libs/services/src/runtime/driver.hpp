@@ -52,6 +52,7 @@ struct slot {
   steady_clock::time_point since{};        // when the current state began
   steady_clock::time_point progressed{};   // when the last step ran (or the state began)
   steady_clock::time_point stall_reported{};
+  std::string stall_text;                  // what the last stall report said it waits for (cleared by a step)
   steady_clock::time_point paced_at{};     // lockstep without the logger: the last paced step
   // Realtime: the tick timer and its wake-up lateness [us]; ticks without the inputs.
   std::unique_ptr<driver_clock::timer> timer;

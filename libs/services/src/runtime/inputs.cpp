@@ -63,6 +63,16 @@ bool input_set::may_give_up(clock::duration stalled) const {
   return false;
 }
 
+std::vector<std::string> input_set::missing_peers(std::int64_t k) const {
+  std::vector<std::string> who;
+  for (const input& in : inputs_) {
+    if (in.lost || in.late_at == k || !in.missing(k)) continue;
+    const std::string& name = in.peer.empty() ? in.what : in.peer;
+    if (std::find(who.begin(), who.end(), name) == who.end()) who.push_back(name);
+  }
+  return who;
+}
+
 bool input_set::give_up(std::int64_t k, clock::duration stalled) {
   bool changed = false;
   for (input& in : inputs_) {

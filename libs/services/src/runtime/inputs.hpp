@@ -79,6 +79,9 @@ public:
   /// Whether give_up could give up anything now (a dead peer, or waited long enough):
   /// a cheap test for the step path.
   bool may_give_up(clock::duration stalled) const;
+  /// The peers (by name, in input order, each once) whose inputs step k still misses and
+  /// that are not given up: whom a stalled step waits for.
+  std::vector<std::string> missing_peers(std::int64_t k) const;
 
   /// Inputs given up (not those down by the crash schedule) and back again.
   std::uint64_t lost_count() const { return lost_events_; }
