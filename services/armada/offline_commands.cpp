@@ -1,9 +1,11 @@
 // The commands that need no DDS: validate, simulate, compare, sweep, mjcf, export, catalog,
 // report.
+#include <algorithm>
 #include <charconv>
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <thread>
 
 #include "armada/plants.hpp"
 #include "armada/commands.hpp"
@@ -103,6 +105,10 @@ command add_compare(CLI::App& app) {
   c->add_option("scenarios", s->cmp.scenario_paths, "Scenario files (YAML)")->required();
   c->add_option("--seeds", s->seeds, "Seed range A-B")->capture_default_str();
   add_set_option(c, s->cmp.overrides);
+  s->cmp.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  c->add_option("--jobs", s->cmp.jobs, "Runs in parallel (default: the cores; the table is the same for any count)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   c->add_option("--variant", s->cmp.variants,
                 "A column of the table: the scenarios with PATH=VALUE[;PATH=VALUE...] too, headed LABEL if it starts 'LABEL: ', "
                 "e.g. 'composite: follower_defaults.controller.law=composite' (repeatable)");

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""e2e.laws.compare_variants: `armada compare --variant` makes a column per variant whose cells are
+"""e2e.laws.compare_variants: `armada compare --variant` (any --jobs) makes a column per variant whose cells are
 what the same scenario, written out as a file, gives without variants (the recommended preset with
 composite adaptation put in by --variant equals deploy/scenarios/paper-example-4.1-composite.yaml;
 --set applies to every column), and a bad variant is refused before anything runs, naming it.
@@ -20,8 +20,12 @@ scen = os.path.join(src, "deploy/scenarios")
 rec, comp = os.path.join(scen, "paper-example-4.1-recommended.yaml"), os.path.join(scen, "paper-example-4.1-composite.yaml")
 common = ["--seeds", "2-3", "--set", "time.duration=12"]
 composite = "composite: follower_defaults.controller.law=composite;follower_defaults.controller.composite={gain: 1200, filter: 40}"
-v = harness.run(armada, "compare", rec, *common, "--variant", "paper: follower_defaults.controller.law=paper", "--variant", composite)
+v = harness.run(armada, "compare", rec, *common, "--variant", "paper: follower_defaults.controller.law=paper", "--variant", composite,
+                "--jobs", "2")
 check(v.returncode == 0, "compare with two variants exits 0: " + v.stderr[-300:])
+v1 = harness.run(armada, "compare", rec, *common, "--variant", "paper: follower_defaults.controller.law=paper", "--variant", composite,
+                 "--jobs", "1")
+check(v1.returncode == 0 and v1.stdout == v.stdout, "the table is the same with --jobs 1 and --jobs 2")
 check("| scenario | follower | paper | composite |" in v.stdout, "the columns are headed by the variants' labels:\n" + v.stdout[:300])
 cells = {}
 for m in re.finditer(r"^\| paper-example-4\.1-recommended \| (\d) \| ([^|]+) \| ([^|]+) \|$", v.stdout, re.M):

@@ -1,11 +1,17 @@
 #include "armada/plants.hpp"
 #include "armada/commands.hpp"
 
+#include <unistd.h>
+
+#include "parallel.hpp"
+
 #include <chrono>
 #include <filesystem>
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
+#include <iostream>
+#include <optional>
 #include <sstream>
 #include <ostream>
 
@@ -232,24 +238,54 @@ struct seed_study {
   std::vector<int> diverged;
 };
 
-seed_study run_seeds(const std::string& path, const std::vector<std::string>& overrides, const compare_options& o) {
-  seed_study st;
-  for (std::uint64_t seed = o.first_seed; seed <= o.last_seed; ++seed) {
-    scenario sc = load_scenario(path, seed, plant_engines(), overrides);
-    st.name = sc.name;
-    simulator sim(sc.sim);
-    run_recorder rec(sc, "");
-    sim.run(&rec);
-    st.rms.resize(rec.statistics().size());
-    st.diverged.resize(rec.statistics().size());
-    for (std::size_t i = 0; i < rec.statistics().size(); ++i) {
-      const auto& s = rec.statistics()[i];
-      if (s.diverged()) ++st.diverged[i];
-      else st.rms[i].push_back(s.rms_tail());
+/// One run of a study: a scenario's path, its overrides and a seed; what it measured.
+struct seed_run {
+  const std::string* path;
+  const std::vector<std::string>* overrides;
+  std::uint64_t seed;
+  std::string name;
+  std::vector<std::optional<double>> rms;  // per follower; none: diverged
+};
+
+/// Every (scenario, overrides) over the seeds, the runs on o.jobs threads, each result
+/// in its own slot: the studies, in the order given, do not depend on the job count.
+/// Progress on stderr when it is a terminal.
+std::vector<seed_study> run_studies(const std::vector<std::pair<const std::string*, const std::vector<std::string>*>>& studies,
+                                    const compare_options& o) {
+  const std::uint64_t seeds = o.last_seed - o.first_seed + 1;
+  std::vector<seed_run> runs;
+  for (const auto& [path, sets] : studies)
+    for (std::uint64_t s = o.first_seed; s <= o.last_seed; ++s) runs.push_back({path, sets, s, {}, {}});
+  const bool tty = ::isatty(2) != 0;
+  for_each_run(
+      runs.size(), o.jobs,
+      [&](std::size_t i) {
+        seed_run& r = runs[i];
+        scenario sc = load_scenario(*r.path, r.seed, plant_engines(), *r.overrides);
+        r.name = sc.name;
+        simulator sim(sc.sim);
+        run_recorder rec(sc, "");
+        sim.run(&rec);
+        for (const auto& st : rec.statistics()) r.rms.push_back(st.diverged() ? std::nullopt : std::optional<double>(st.rms_tail()));
+      },
+      [&](std::size_t, std::size_t done) {
+        if (tty) std::cerr << "\rrun " << done << "/" << runs.size() << (done == runs.size() ? "\n" : "") << std::flush;
+      });
+  std::vector<seed_study> out(studies.size());
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    seed_study& st = out[k / seeds];
+    const seed_run& r = runs[k];
+    st.name = r.name;
+    st.rms.resize(std::max(st.rms.size(), r.rms.size()));
+    st.diverged.resize(st.rms.size());
+    for (std::size_t i = 0; i < r.rms.size(); ++i) {
+      if (r.rms[i]) st.rms[i].push_back(*r.rms[i]);
+      else ++st.diverged[i];
     }
   }
-  for (auto& v : st.rms) std::sort(v.begin(), v.end());
-  return st;
+  for (seed_study& st : out)
+    for (auto& v : st.rms) std::sort(v.begin(), v.end());
+  return out;
 }
 
 /// The median and the worst of sorted values ("-" for none).
@@ -285,8 +321,9 @@ int compare_command(const compare_options& o, std::ostream& out) {
   if (o.variants.empty()) {
     out << "| scenario | follower | median RMS \\|e\\| last 10 s [m] | worst [m] | diverged runs |\n";
     out << "|---|---|---|---|---|\n";
-    for (const std::string& path : o.scenario_paths) {
-      const seed_study st = run_seeds(path, o.overrides, o);
+    std::vector<std::pair<const std::string*, const std::vector<std::string>*>> studies;
+    for (const std::string& path : o.scenario_paths) studies.emplace_back(&path, &o.overrides);
+    for (const seed_study& st : run_studies(studies, o)) {
       for (std::size_t i = 0; i < st.rms.size(); ++i) {
         const auto [med, worst] = median_worst(st.rms[i]);
         out << "| " << st.name << " | " << i + 1 << " | " << med << " | " << worst << " | " << st.diverged[i] << "/" << runs << " |\n";
@@ -309,9 +346,13 @@ int compare_command(const compare_options& o, std::ostream& out) {
     out << "\n|---|---|";
     for (std::size_t k = 0; k < o.variants.size(); ++k) out << "---|";
     out << "\n";
-    for (const std::string& path : o.scenario_paths) {
-      std::vector<seed_study> cols;
-      for (const auto& all : sets) cols.push_back(run_seeds(path, all, o));
+    std::vector<std::pair<const std::string*, const std::vector<std::string>*>> studies;
+    for (const std::string& path : o.scenario_paths)
+      for (const auto& all : sets) studies.emplace_back(&path, &all);
+    const std::vector<seed_study> all_studies = run_studies(studies, o);
+    for (std::size_t p = 0; p < o.scenario_paths.size(); ++p) {
+      const std::vector<seed_study> cols(all_studies.begin() + static_cast<std::ptrdiff_t>(p * sets.size()),
+                                         all_studies.begin() + static_cast<std::ptrdiff_t>((p + 1) * sets.size()));
       for (std::size_t i = 0; i < cols.front().rms.size(); ++i) {
         out << "| " << cols.front().name << " | " << i + 1 << " |";
         for (const seed_study& st : cols) {

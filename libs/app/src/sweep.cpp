@@ -12,6 +12,8 @@
 
 #include "armada/plants.hpp"
 #include "armada/commands.hpp"
+
+#include "parallel.hpp"
 #include "armada/error.hpp"
 #include "armada/exit_status.hpp"
 #include "armada/out_dir.hpp"
@@ -282,39 +284,16 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
   // Each cell is one run of the scenario with `delay` and `loss` on the swept links. Cells
   // run on `jobs` threads (over DDS one after another: a DDS run is a dozen processes
   // already); each run is deterministic, so the table does not depend on jobs.
-  std::mutex m;
-  std::size_t next = 0, done = 0;
-  std::exception_ptr failure;
-  auto run_cells = [&] {
-    while (true) {
-      std::size_t c;
-      {
-        std::lock_guard lock(m);
-        if (next == cells.size() || failure) return;
-        c = next++;
-      }
-      if (o.dds_run) run_dds_cell(base, o, cells[c]);
-      else run_in_process_cell(base, o, cells[c]);
-      std::lock_guard lock(m);
-      ++done;
-      out << "cell " << done << "/" << cells.size() << (o.dds_run ? " (over DDS)" : "") << ": delay " << num(cells[c].delay)
-          << " s, loss " << num(cells[c].loss) << "\n" << std::flush;
-    }
-  };
-  // An exception must not leave a thread (std::terminate): keep the first, rethrow here.
-  auto worker = [&] {
-    try {
-      run_cells();
-    } catch (...) {
-      std::lock_guard lock(m);
-      if (!failure) failure = std::current_exception();
-    }
-  };
-  std::vector<std::thread> pool;
-  const int jobs = o.dds_run ? 1 : o.jobs;
-  for (int j = 0; j < std::min<int>(jobs, static_cast<int>(cells.size())); ++j) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+  for_each_run(
+      cells.size(), o.dds_run ? 1 : o.jobs,
+      [&](std::size_t c) {
+        if (o.dds_run) run_dds_cell(base, o, cells[c]);
+        else run_in_process_cell(base, o, cells[c]);
+      },
+      [&](std::size_t c, std::size_t done) {
+        out << "cell " << done << "/" << cells.size() << (o.dds_run ? " (over DDS)" : "") << ": delay " << num(cells[c].delay)
+            << " s, loss " << num(cells[c].loss) << "\n" << std::flush;
+      });
 
   const std::filesystem::path dir(o.out_dir);
   write_sweep_csv(dir, o, cells, base.sim.followers.size());

@@ -35,6 +35,7 @@ struct compare_options {
   /// --variant "[LABEL: ]PATH=VALUE[;PATH=VALUE...]": each a column (headed LABEL, else
   /// the text), the scenario with those overrides too (none given: the table as before).
   std::vector<std::string> variants;
+  int jobs = 1;  ///< runs in parallel (the table does not depend on it)
 };
 
 /// `armada compare SCENARIO... --seeds A-B`: runs every scenario in-process once per seed
