@@ -67,6 +67,7 @@ TEST_F(old_recordings, ADiagnosticsSampleOfBeforeTheLawsNameDecodesWithTheNewFie
   EXPECT_TRUE(now.singular);
   EXPECT_STREQ(now.law, "");
   EXPECT_TRUE(now.parameter_names == nullptr || now.parameter_names[0] == '\0');
+  dds_sample_free(&now, topic_traits<armada_ControllerDiagnostics>::descriptor, DDS_FREE_CONTENTS);
 }
 
 }  // namespace
