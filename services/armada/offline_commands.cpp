@@ -59,7 +59,7 @@ std::pair<std::uint64_t, std::uint64_t> parse_seed_range(const std::string& seed
 void add_set_option(CLI::App* c, std::vector<std::string>& overrides) {
   c->add_option("--set", overrides,
                 "Override a scenario key: PATH=VALUE, e.g. follower_defaults.controller.law=pd or followers[1].controller.law=pd "
-                "(repeatable; docs/scenarios.md)");
+                "(repeatable; docs/scenario-format.md)");
 }
 
 command add_validate(CLI::App& app) {

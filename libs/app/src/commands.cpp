@@ -33,18 +33,17 @@ std::string number_text(double v) {
   return t;
 }
 
-/// "paper, controller paper, adaptive", "pd, kp 20, ...", "plugin task-pid (FILE), ...".
-std::string law_text(const simulation_config& sim, const follower_setup& f) {
+/// "paper, controller paper, adaptive", "pd, kp 20, ...", "plugin task-pid (FILE), ..."
+/// (`law`: the follower's, as the simulator built it).
+std::string law_text(const follower_setup& f, const controller_law& law) {
   std::string t = to_string(f.law);
   if (f.law == law_kind::pd)
     return t + ", kp " + number_text(f.pd.kp) + ", kd " + number_text(f.pd.kd) + ", joint damping " + number_text(f.pd.joint_damping) +
            (f.pd.gravity_compensation ? ", gravity compensated" : ", no gravity compensation");
   if (f.law == law_kind::plugin) {
-    const planar_arm model(link_lengths(f.arm), sim.gravity);
-    const auto law = sim.make_law ? sim.make_law(model, f) : make_law(model, f);
-    t.append(" ").append(law->name()).append(" (").append(f.plugin.library).append(")");
+    t.append(" ").append(law.name()).append(" (").append(f.plugin.library).append(")");
     std::string names;
-    for (const auto& n : law->parameter_names()) names.append(names.empty() ? "" : " ").append(n);
+    for (const auto& n : law.parameter_names()) names.append(names.empty() ? "" : " ").append(n);
     return t + (names.empty() ? ", no parameters" : ", parameters " + names);
   }
   t += std::string(", controller ") + to_string(f.controller.term) + (f.controller.adapt ? ", adaptive" : ", adaptation off");
@@ -118,19 +117,22 @@ int validate_command(const std::string& path, std::ostream& out, const std::vect
   const scenario sc = load_for_validate(path, out, overrides);
   // What simulate constructs, built and dropped: whatever it would refuse, validate
   // refuses with the same message.
-  { const simulator check(sc.sim); }
+  const simulator check(sc.sim);
   const network_graph g(sc.sim.adjacency, sc.sim.leader_weights);
   out << "scenario " << sc.name << " (" << path << ")\n";
   for (const std::string& s : sc.overrides) out << "  --set " << s << "\n";
   out << "  time: step " << sc.sim.step.seconds() << " s, RK4 sub-step " << sc.sim.substep.seconds() << " s, duration "
       << sc.sim.duration.seconds() << " s, mode " << to_string(sc.mode) << "\n";
   out << "  followers: " << g.size() << "\n";
-  for (const auto& f : sc.sim.followers)
-    out << "    " << f.id << ": " << f.arm.links.size() << " links, law " << law_text(sc.sim, f)        << ", plant " << to_string(f.plant.engine)
+  for (std::size_t i = 0; i < sc.sim.followers.size(); ++i) {
+    const follower_setup& f = sc.sim.followers[i];
+    out << "    " << f.id << ": " << f.arm.links.size() << " links, law " << law_text(f, *check.followers()[i].law) << ", plant "
+        << to_string(f.plant.engine)
         << (f.plant.engine == plant_engine_kind::mujoco ? (f.plant.model.empty() ? " (generated model, " : " (" + f.plant.model + ", ") +
                                                               to_string(f.plant.integrator) + ")"
                                                         : std::string())
         << "\n";
+  }
   if (!sc.crashes.empty()) {
     out << "crashes (lockstep: at exact steps; realtime: at their ticks)\n";
     for (const crash_spec& c : sc.crashes) {

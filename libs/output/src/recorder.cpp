@@ -74,7 +74,7 @@ void trajectory_csv::flush() {
 }
 
 run_recorder::run_recorder(const scenario& sc, const std::string& csv_path)
-    : sample_every_(sc.output.sample_period / sc.sim.step) {
+    : sample_every_(sc.output.sample_period / sc.sim.step), last_step_(sc.sim.duration / sc.sim.step) {
   const sim_time end = sim_time::from_ns(sc.sim.duration.ns());
   int max_dof = 0;
   for (const auto& f : sc.sim.followers) {
@@ -98,7 +98,10 @@ void run_recorder::on_step(std::int64_t k, sim_time t, const leader_sample& lead
     r.sigma_min = f.sigma_min;
     r.singular = f.singular;
     r.diverged = f.diverged;
-    if (f.law && f.parameters) set_parameters(i, f.law->name(), f.law->parameter_names(), {f.parameters->data(), static_cast<std::size_t>(f.parameters->size())});
+    // The law's parameters as the run ends (as the follower service's last diagnostics
+    // give them over DDS), not copied at every step.
+    if (k == last_step_ && f.law && f.parameters)
+      set_parameters(i, f.law->name(), f.law->parameter_names(), {f.parameters->data(), static_cast<std::size_t>(f.parameters->size())});
   }
   add(k, t, leader.x, scratch_);
 }

@@ -104,6 +104,12 @@ law_kind parse_law(const field& f) {
   return law;
 }
 
+/// A file a scenario names (`plant.model`, `controller.library`): as given if absolute, else
+/// in the scenario file's folder.
+std::string beside_scenario(const field& f, const std::filesystem::path& given) {
+  return (given.is_absolute() ? given : (std::filesystem::path(f.file()).parent_path() / given).lexically_normal()).string();
+}
+
 /// controller: {law: plugin, library: FILE.so, config: {...}} (a relative library path is
 /// resolved against the scenario file's folder; config goes to the plugin as YAML text).
 plugin_config parse_plugin(const field& f) {
@@ -111,7 +117,7 @@ plugin_config parse_plugin(const field& f) {
   const field lib = f["library"];
   const std::filesystem::path given(lib.as_string());
   if (given.empty()) lib.fail_value("must be a shared library's file name");
-  p.library = (given.is_absolute() ? given : (std::filesystem::path(lib.file()).parent_path() / given).lexically_normal()).string();
+  p.library = beside_scenario(lib, given);
   if (auto c = f.optional("config")) {
     if (!c->is_map()) c->fail_value("must be a mapping (the plugin's own keys)");
     YAML::Node n = YAML::Clone(c->node());
@@ -242,7 +248,7 @@ plant_spec parse_plant(const field& f, const plant_registry& engines) {
     if (!engine->takes_model) m->fail("a model file needs engine: " + model_engines(engines));
     const std::filesystem::path given(m->as_string());
     if (given.empty()) m->fail_value("must be an MJCF file name");
-    p.model = (given.is_absolute() ? given : (std::filesystem::path(f.file()).parent_path() / given).lexically_normal()).string();
+    p.model = beside_scenario(*m, given);
   }
   return p;
 }

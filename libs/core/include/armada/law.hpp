@@ -89,7 +89,7 @@ public:
 
 /// The law follower `s` asks for (s.law) on `model` (its geometry; must outlive the law).
 /// Throws input_error if its config does not fit the model, and for `law: plugin`, which
-/// needs a loader (libs/laws' make_any_law).
+/// needs a loader (libs/laws' make_plugin_law, through simulation_config::make_law).
 std::unique_ptr<controller_law> make_law(const planar_arm& model, const follower_setup& s);
 
 /// Builds a follower's law (simulation_config::make_law; empty: make_law).

@@ -127,6 +127,8 @@ public:
   /// Runs one exchange step; returns false once k = steps() has been observed.
   bool advance(step_observer* obs);
   const network_graph& graph() const { return graph_; }
+  /// What an observer sees of each follower now (before the run: its initial state and law).
+  std::span<const follower_view> followers() const { return views_; }
   /// With faults: every link's counts so far, "leader->i" / "j->i" (empty without faults).
   std::vector<std::pair<std::string, link_stats>> link_statistics() const;
 private:

@@ -186,8 +186,8 @@ public:
     if (csv_) csv_->flush();
   }
   const std::vector<tracking_statistics>& statistics() const { return stats_; }
-  /// Follower i's law and its parameters now (on_step sets them from the views; the
-  /// logger from the diagnostics it receives). The names are taken once.
+  /// Follower i's law and its parameters now (on_step sets them from the views at the last
+  /// step; the logger from the diagnostics it receives). The names are taken once.
   void set_parameters(std::size_t i, std::string_view law, const std::vector<std::string>& names, std::span<const double> values);
   /// Per follower (empty entries: none was set).
   const std::vector<law_parameters>& laws() const { return laws_; }
@@ -200,6 +200,7 @@ public:
 
 private:
   std::int64_t sample_every_;
+  std::int64_t last_step_;  // K: the run's last step (on_step's k = 0..K)
   std::vector<tracking_statistics> stats_;
   std::unique_ptr<trajectory_csv> csv_;
   std::vector<step_record> scratch_;

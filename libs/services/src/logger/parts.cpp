@@ -40,8 +40,10 @@ void logged_robot::drain() {
     if (s.id != id || s.header.sender_id != id) return reject::unknown_sender;
     if (static_cast<std::int64_t>(s.header.step) >= params_step) {  // the law's parameters at the newest step
       params_step = static_cast<std::int64_t>(s.header.step);
-      params.law = std::string(s.law, strnlen(s.law, sizeof s.law));
-      if (params.names.empty()) params.names = dds::split_parameter_names(s.parameter_names);  // (fixed per law)
+      if (params.law.empty()) {  // (fixed per follower: taken once)
+        params.law.assign(s.law, strnlen(s.law, sizeof s.law));
+        params.names = dds::split_parameter_names(s.parameter_names);
+      }
       params.values.assign(s.theta_hat._buffer, s.theta_hat._buffer + s.theta_hat._length);
     }
     return std::nullopt;

@@ -81,7 +81,7 @@ inline void add_service_options(CLI::App& app, service_options& o, needs what) {
   app.add_option("--partition", o.partition, "DDS partition (default armada-RUNID)");
   app.add_option("--seed", o.seed, "Override the scenario's seed")->check(uint64_digits());
   app.add_option("--duration", o.duration, "Override time.duration [s]")->check(finite_positive(" [s]"));
-  app.add_option("--set", o.overrides, "Override a scenario key: PATH=VALUE (repeatable; docs/scenarios.md)");
+  app.add_option("--set", o.overrides, "Override a scenario key: PATH=VALUE (repeatable; docs/scenario-format.md)");
   app.add_option("--rtf", o.rtf, "Real-time factor (realtime mode)")
       ->check(finite_in(limits::min_realtime_factor, limits::max_realtime_factor));
   app.add_option_function<std::string>(
