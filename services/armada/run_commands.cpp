@@ -47,6 +47,10 @@ void add_run_options(CLI::App& c, svc::run_command_options& r, bool across) {
   svc::add_live_options(c, r);
   c.add_flag("--live-unauthenticated", r.live_unauthenticated,
              "With DDS Security: allow --live on an address other than loopback (anyone who reaches it can watch)");
+  c.add_option("--external-timeout", r.external_timeout,
+               "How long an external service may take to announce itself before the run fails naming it [s]")
+      ->check(svc::finite_positive(" [s]"))
+      ->capture_default_str();
 }
 
 /// report.html from the run's run.mcap, also after a failed run (the report shows what was
@@ -79,6 +83,10 @@ command add_run(CLI::App& app) {
   c->add_option("scenario", s->run.scenario_path, "Scenario file (YAML)")->required();
   c->add_option("--out", s->run.out_dir, "Output folder (summary.json, trajectory.csv, logs/)")->required();
   add_run_options(*c, s->run, false);
+  c->add_option("--external", s->run.external,
+                "Services armada does not start: your own programs take their place (NAME[,NAME...], e.g. plant-2,follower-3; "
+                "docs/protocol.md)")
+      ->delimiter(',');
   c->add_flag("!--no-report", s->report, "Do not write report.html from run.mcap at the end");
   return {c, [s] {
             const int rc = svc::run_command(s->run, std::cout);

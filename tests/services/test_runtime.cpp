@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "armada/recorder.hpp"
 #include "armada/services/host.hpp"
@@ -134,6 +135,58 @@ TEST(Ports, AServiceMakesOnlyThePortsTheCatalogLists) {
   EXPECT_EQ(joint.topic(), "JointState_2");
   EXPECT_EQ(torque.topic(), "TorqueCommand_2");
   EXPECT_TRUE(ctx.unmade_ports().empty()) << ctx.unmade_ports().front();
+}
+
+// The protocol version travels in every reader's USER_DATA tag (docs/protocol.md).
+TEST(Protocol, ReaderTagsCarryTheProtocolVersion) {
+  EXPECT_EQ(reader_tag_of("plant-2", 1), "armada:plant-2#1;protocol=" + std::to_string(protocol_version()));
+  const auto t = parse_reader_tag(reader_tag_of("follower-3", 0));
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->service, "follower-3");
+  EXPECT_EQ(t->incarnation, 0);
+  EXPECT_EQ(t->protocol, protocol_version());
+  const auto old = parse_reader_tag("armada:plant-2#0");
+  ASSERT_TRUE(old) << "a tag without the field is armada's, of no version";
+  EXPECT_FALSE(old->protocol);
+  EXPECT_EQ(parse_reader_tag("armada:plant-2#0;protocol=7")->protocol, 7);
+  EXPECT_FALSE(parse_reader_tag("armada:plant-2#0;protocol=x")->protocol);
+  for (const char* bad : {"", "ros2:plant-2#0", "armada:#0", "armada:plant-2", "armada:plant-2#x", "armada:plant-2#0x;protocol=1"})
+    EXPECT_FALSE(parse_reader_tag(bad)) << bad;
+}
+
+// A writer does not count a reader of another protocol version as matched, and says so
+// once, naming the service; a reader of this version is counted.
+TEST(Protocol, AReaderOfAnotherProtocolVersionIsRefusedWithAnEvent) {
+  boost::asio::io_context io;
+  run_env env(isolated("tests/scenarios/good-minimal.yaml"));
+  run_context plant(env, "plant-2", spdlog::default_logger(), io.get_executor(), {});
+  run_context logger(env, "logger", spdlog::default_logger(), io.get_executor(), {});
+  run_context follower(env, "follower-2", spdlog::default_logger(), io.get_executor(), {});
+  inbox<armada_ServiceEvent> events(logger, topics::events, 0, "events", 64, false);
+  inbox<armada_JointState> recorded(logger, topics::joint_state, 2, "joint");
+  const dds::qos q = env.qos(qos_profile::state);
+  dds::reader<armada_JointState> other(follower.sub(), follower.topic(topics::joint_state, 2),
+                                       dds::qos(q).user_data("armada:follower-2#0;protocol=2"));
+  out_port<armada_JointState> joint(plant, topics::joint_state, 2);
+  const auto until = std::chrono::steady_clock::now() + 20s;  // discovery on loopback: well within
+  while (joint.writer().matched_readers_user_data().size() < 2 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(10ms);
+  ASSERT_EQ(joint.writer().matched_readers_user_data().size(), 2u);
+  EXPECT_FALSE(plant.readers_matched(joint.writer(), joint.topic(), 0));
+  EXPECT_FALSE(plant.readers_matched(joint.writer(), joint.topic(), 0));  // (told once)
+  std::vector<std::string> errors;
+  while (errors.empty() && std::chrono::steady_clock::now() < until) {
+    events.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
+      if (e.kind == armada_EVENT_ERROR) errors.emplace_back(std::string(e.service) + ": " + e.text + " [" + e.peer + "]");
+      return std::nullopt;
+    });
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_NE(errors[0].find("plant-2: follower-2 speaks armada protocol 2, this run speaks 1: refused"), std::string::npos) << errors[0];
+  EXPECT_NE(errors[0].find("[follower-2]"), std::string::npos) << errors[0];
+  dds::reader<armada_JointState> good(follower.sub(), follower.topic(topics::joint_state, 2), follower.tagged(q));
+  while (joint.writer().matched_readers_user_data().size() < 3 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(10ms);
+  EXPECT_TRUE(plant.readers_matched(joint.writer(), joint.topic(), 0));
 }
 
 TEST(Host, AllServicesInOneProcessEqualTheSimulator) {

@@ -229,7 +229,7 @@ nlohmann::json services_json(const run_info& run) {
     for (std::size_t i = 0; i < a.rejected.size(); ++i) rejected[reasons[i]] = a.rejected[i];
     services.push_back({{"service", a.service}, {"steps", a.steps}, {"received", a.received}, {"rejected", rejected},
                         {"inputs_lost", a.inputs_lost}, {"inputs_resumed", a.inputs_resumed}, {"late_steps", a.late_steps},
-                        {"missed_steps", a.missed_steps}, {"deadline_missed", a.deadline_missed}});
+                        {"missed_steps", a.missed_steps}, {"deadline_missed", a.deadline_missed}, {"external", a.external}});
   }
   return services;
 }
@@ -285,7 +285,10 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
                         {"late_inputs", t.late_inputs}, {"deadline_missed", t.deadline_missed}});
     doc["run"]["timing"] = timing;
   }
-  if (!run.services.empty()) doc["services"] = services_json(run);
+  if (!run.services.empty()) {
+    doc["services"] = services_json(run);
+    doc["run"]["external"] = run.external;
+  }
   if (run.exact) {
     const exactness& x = *run.exact;
     doc["run"]["exact"] = x.exact;

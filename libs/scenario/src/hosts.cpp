@@ -7,6 +7,7 @@
 #include <cctype>
 #include <charconv>
 #include <filesystem>
+#include <algorithm>
 #include <map>
 #include <set>
 
@@ -85,7 +86,7 @@ deployment parse_deployment(const YAML::Node& root, const std::string& file, int
   std::map<std::string, std::string> placed;  // service -> host
   for (std::size_t i = 0; i < hs.size(); ++i) {
     const field h = hs.at(i);
-    h.allow_keys({"name", "address", "interface", "services", "processes"});
+    h.allow_keys({"name", "address", "interface", "services", "processes", "external"});
     host_spec spec;
     spec.name = h["name"].as_string();
     if (!valid_name(spec.name)) h["name"].fail_value("must be 1-63 letters, digits, '-' or '_'");
@@ -101,6 +102,7 @@ deployment parse_deployment(const YAML::Node& root, const std::string& file, int
       if (*spec.processes != "single" && *spec.processes != "per-service")
         h["processes"].fail_value("must be single (every service of the host in one process) or per-service");
     }
+    if (auto e = h.optional("external")) spec.external = e->as_bool();
     const field sv = h["services"];
     if (!sv.is_seq() || sv.size() == 0) sv.fail_value("must be a non-empty list of services");
     for (std::size_t k = 0; k < sv.size(); ++k) {
@@ -119,6 +121,8 @@ deployment parse_deployment(const YAML::Node& root, const std::string& file, int
   for (const std::string& s : all)
     if (!placed.contains(s)) missing += (missing.empty() ? "" : ", ") + s;
   if (!missing.empty()) hs.fail("every service must run on one host; on none: " + missing);
+  if (std::all_of(d.hosts.begin(), d.hosts.end(), [](const host_spec& h) { return h.external; }))
+    hs.fail("every host is external: armada would start nothing (external: true marks a host whose services are your own programs)");
   return d;
 }
 

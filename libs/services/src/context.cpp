@@ -120,18 +120,33 @@ std::vector<std::int64_t> run_env::restart_steps(const std::string& except) cons
   return out;
 }
 
-namespace {
-/// "armada:NAME#N" -> (NAME, N); none for another tag (a reader that is not armada's).
-std::optional<std::pair<std::string, int>> parse_tag(const std::string& t) {
-  constexpr std::string_view prefix = "armada:";
-  const auto hash = t.rfind('#');
-  if (!t.starts_with(prefix) || hash == std::string::npos || hash < prefix.size()) return std::nullopt;
-  int n = 0;
-  const auto [p, ec] = std::from_chars(t.data() + hash + 1, t.data() + t.size(), n);
-  if (ec != std::errc() || p != t.data() + t.size()) return std::nullopt;
-  return std::pair{t.substr(prefix.size(), hash - prefix.size()), n};
+int protocol_version() { return protocol::version; }
+
+std::string reader_tag_of(const std::string& service, int incarnation) {
+  std::string t = "armada:";
+  t.append(service).append("#").append(std::to_string(incarnation)).append(";protocol=").append(std::to_string(protocol::version));
+  return t;
 }
-}  // namespace
+
+std::optional<reader_tag> parse_reader_tag(const std::string& t) {
+  constexpr std::string_view prefix = "armada:", field = ";protocol=";
+  if (!t.starts_with(prefix)) return std::nullopt;
+  const std::size_t semi = t.find(';', prefix.size());
+  const std::string_view id = std::string_view(t).substr(0, semi);  // "armada:NAME#N"
+  const auto hash = id.rfind('#');
+  if (hash == std::string_view::npos || hash <= prefix.size()) return std::nullopt;
+  reader_tag out;
+  out.service = std::string(id.substr(prefix.size(), hash - prefix.size()));
+  const auto [p, ec] = std::from_chars(id.data() + hash + 1, id.data() + id.size(), out.incarnation);
+  if (ec != std::errc() || p != id.data() + id.size()) return std::nullopt;
+  if (semi != std::string::npos && std::string_view(t).substr(semi).starts_with(field)) {
+    int v = 0;
+    const char* b = t.data() + semi + field.size();
+    const auto [q, ec2] = std::from_chars(b, t.data() + t.size(), v);
+    if (ec2 == std::errc() && q == t.data() + t.size()) out.protocol = v;
+  }
+  return out;
+}
 
 bool run_context::readers_matched(const dds::writer_base& w, const std::string& topic, std::int64_t k, bool rejoining_only) {
   const topic_entry* t = cat().find_topic(topic);
@@ -152,8 +167,17 @@ bool run_context::readers_matched(const dds::writer_base& w, const std::string& 
     }
     const int want = env_->incarnation_at(r, used);
     const bool have = std::any_of(tags.begin(), tags.end(), [&](const std::string& tag) {
-      const auto p = parse_tag(tag);
-      return p && p->first == r && p->second >= want;
+      const auto p = parse_reader_tag(tag);
+      if (!p || p->service != r || p->incarnation < want) return false;
+      if (p->protocol == protocol::version) return true;
+      if (refused_tags_.insert(tag).second)  // a reader of another protocol version: refused, said once
+        event(armada_EVENT_ERROR,
+              fmt::format("{} speaks armada protocol {}, this run speaks {}: refused (its reader of {} is not counted; "
+                          "see docs/protocol.md)",
+                          r, p->protocol ? std::to_string(*p->protocol) : std::string("(none: no ';protocol=' in its USER_DATA)"),
+                          protocol::version, topic),
+              0, 0.0, 0, r);
+      return false;
     });
     if (!have) return false;
   }
@@ -172,7 +196,7 @@ run_context::run_context(run_env& env, std::string name, std::shared_ptr<spdlog:
       executor_(std::move(executor)),
       on_data_(std::move(on_data)),
       incarnation_(incarnation),
-      tag_("armada:" + name_ + "#" + std::to_string(incarnation)) {
+      tag_(reader_tag_of(name_, incarnation)) {
   // Every writer this service needs at its end exists from the start: DDS entities must not
   // be created from inside a listener, where a host of one service runs its steps.
   events_.emplace(make_writer(topics::events));

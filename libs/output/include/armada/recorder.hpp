@@ -100,6 +100,7 @@ struct service_account {
   std::uint64_t steps = 0, received = 0;
   std::array<std::uint64_t, 6> rejected{};  ///< other_run, unknown_sender, wrong_dimension, not_finite, step_backwards, duplicate_step
   std::uint64_t inputs_lost = 0, inputs_resumed = 0, late_steps = 0, missed_steps = 0, deadline_missed = 0;
+  bool external = false;  ///< a service armada did not start (docs/protocol.md)
 };
 
 /// Whether a lockstep run over DDS is what it claims, exact (summary.json run.exact and
@@ -149,6 +150,8 @@ struct run_info {
   std::vector<std::string> previous_files;
   /// Over DDS: every service's end-of-run report (summary.json "services").
   std::vector<service_account> services;
+  /// Over DDS: the services armada did not start (summary.json run.external).
+  std::vector<std::string> external;
   /// Lockstep over DDS: run.exact and run.exactness.
   std::optional<exactness> exact;
   /// With --live: the live server's counters per client (summary.json "live"), as the JSON

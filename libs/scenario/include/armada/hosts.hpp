@@ -19,6 +19,9 @@ struct host_spec {
   std::vector<std::string> services;  ///< "leader", "topology", "logger", "plant-<i>", "follower-<i>"
   /// How `armada launch` runs them: "single" (one process) or "per-service"; unset: single.
   std::optional<std::string> processes;
+  /// `external: true`: armada starts nothing here; the host's services are the user's own
+  /// programs (docs/protocol.md), which the other hosts wait for.
+  bool external = false;
 };
 
 /// `dds`: how the generated Cyclone DDS configuration looks (see docs/multi-host.md).

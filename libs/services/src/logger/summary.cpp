@@ -49,6 +49,9 @@ run_info assemble_run_info(const run_facts& f) {
   mine.inputs_lost = f.inputs_lost;
   mine.inputs_resumed = f.inputs_resumed;
   info.services.push_back(mine);
+  info.external = f.ctx.options().external;
+  for (service_account& a : info.services)
+    a.external = std::find(info.external.begin(), info.external.end(), a.service) != info.external.end();
   if (sc.mode == time_mode::lockstep) {
     exactness_facts x;
     x.reports = info.services;

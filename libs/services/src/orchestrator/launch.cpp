@@ -3,6 +3,7 @@
 #include <ostream>
 
 #include "armada/error.hpp"
+#include "armada/exit_status.hpp"
 #include "armada/services/cyclone_config.hpp"
 #include "armada/services/orchestrator.hpp"
 
@@ -53,6 +54,13 @@ int launch_command(const launch_command_options& lo, std::ostream& out) {
     if (!secure.empty()) ho.security_dir = std::filesystem::absolute(secure).string();
     so.dds_config = write_config(host_config_xml(d, *self, ho), o.out_dir);
   }
+  if (self->external) {  // nothing to start: say what the user's own services need
+    out << "host " << self->name << " is external: armada starts nothing here. Its services (";
+    for (std::size_t i = 0; i < self->services.size(); ++i) out << (i ? "," : "") << self->services[i];
+    out << ") are your own programs (docs/protocol.md); give them run id " << so.run_id << ", domain " << so.domain << ", partition "
+        << so.partition << ", protocol " << protocol_version() << ", CYCLONEDDS_URI=" << so.dds_config << "\n";
+    return code(exit_status::ok);
+  }
   out << "host " << self->name << " (" << self->address << "): run id " << so.run_id << ", domain " << so.domain
       << ", partition " << so.partition << ", DDS configuration " << so.dds_config << "\n"
       << std::flush;
@@ -61,6 +69,10 @@ int launch_command(const launch_command_options& lo, std::ostream& out) {
   plan.so = so;
   plan.services = self->services;
   plan.host = self->name;
+  for (const host_spec& h : d.hosts)
+    if (h.external) plan.external.insert(plan.external.end(), h.services.begin(), h.services.end());
+  so.external = plan.external;
+  plan.so = so;
   plan.layout = layout_for(o, sc, o.processes.value_or(self->processes ? parse_process_layout(*self->processes, "hosts: processes")
                                                                            : process_layout::single),
                            out);

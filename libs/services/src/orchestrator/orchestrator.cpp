@@ -108,6 +108,22 @@ void check_live(const run_command_options& o, const scenario& sc) {
                       e.address + " can watch it. Serve it on 127.0.0.1 (and tunnel), or add --live-unauthenticated");
 }
 
+std::vector<std::string> checked_external(const std::vector<std::string>& names, const std::vector<std::string>& services) {
+  std::vector<std::string> out;
+  for (const std::string& n : names) {
+    if (n.empty()) continue;
+    if (std::find(services.begin(), services.end(), n) == services.end()) {
+      std::string all;
+      for (const std::string& s : services) all.append(all.empty() ? "" : ", ").append(s);
+      throw input_error("--external " + n + ": not a service of this run (" + all + ")");
+    }
+    if (std::find(out.begin(), out.end(), n) != out.end()) throw input_error("--external " + n + ": given twice");
+    out.push_back(n);
+  }
+  if (out.size() == services.size()) throw input_error("--external: every service is external; armada would start nothing");
+  return out;
+}
+
 int run_command(const run_command_options& o, std::ostream& out) {
   service_options so = service_options_of(o);
   const scenario sc = load_for_service(so);  // bad input fails here, before any process starts
@@ -124,8 +140,17 @@ int run_command(const run_command_options& o, std::ostream& out) {
   so.dds_config = local_dds_config(o, sc, o.out_dir);
 
   service_plan plan;
-  plan.so = so;
   plan.services = service_names(static_cast<int>(sc.sim.followers.size()));
+  plan.external = checked_external(o.external, plan.services);
+  if (!plan.external.empty()) {
+    // The external services need the configuration the run's own use, as a file.
+    if (so.dds_config.empty()) so.dds_config = write_config(dds_config_of(so), o.out_dir);
+    so.external = plan.external;
+    std::erase_if(plan.services, [&](const std::string& s) {
+      return std::find(plan.external.begin(), plan.external.end(), s) != plan.external.end();
+    });
+  }
+  plan.so = so;
   plan.layout = layout_for(o, sc, o.processes.value_or(process_layout::single), out);
   return run_services(o, sc, plan, out);
 }

@@ -14,6 +14,7 @@
 #include <set>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <thread>
 
 #include "armada/services/host.hpp"
@@ -93,9 +94,13 @@ public:
         ctx_(env, std::string(orchestrator_name), spdlog::default_logger(), no_status_.get_executor(), {}),
         events_(ctx_, topics::events, 0, "events", 64, false),
         progress_(ctx_, topics::progress, 0, "progress", 8, false),
+        timeout_(o.external_timeout),
         tty_(isatty(2)) {
     for (const crash_spec& c : sc.crashes)
       if (here(c.service)) crashes_.push_back({c});
+  }
+  bool external(const std::string& name) const {
+    return std::find(plan_.external.begin(), plan_.external.end(), name) != plan_.external.end();
   }
   bool here(const std::string& name) const {
     return std::find(plan_.services.begin(), plan_.services.end(), name) != plan_.services.end();
@@ -122,7 +127,10 @@ public:
       if (e.kind == armada_EVENT_ERROR) {
         std::cerr << (tty_ ? "\r" : "") << "service " << e.service << ": " << e.text << "\n";
         errors_told_.insert(e.service);
+        if (external(e.peer) && !refused_.count(e.peer)) refused_[e.peer] = std::string(e.service) + ": " + e.text;
       }
+      if ((e.kind == armada_EVENT_STARTED || e.kind == armada_EVENT_RESTARTED) && external(e.service) && arrived_.insert(e.service).second)
+        std::cerr << (tty_ ? "\r" : "") << "external service " << e.service << " is here: " << e.text << "\n";
       return std::nullopt;
     });
   }
@@ -160,6 +168,7 @@ public:
   /// Whether the run is over, and if a service failed (named on stderr).
   enum class verdict { running, ended, failed };
   verdict check(service_set& set, std::ostream& out) {
+    if (!externals_ok()) return verdict::failed;
     const std::string logger = service_name(service_kind::logger);
     if (here(logger))
       if (const auto st = set.status(logger); st && !crashed_on_purpose(logger, st)) return verdict::ended;
@@ -179,6 +188,26 @@ public:
     }
     if (failed) return verdict::failed;
     return !here(logger) && all_ended ? verdict::ended : verdict::running;
+  }
+
+  /// External services: refused (an error event about one: another protocol version), or
+  /// not announced (EVENT_STARTED) within --external-timeout: the run fails, naming them.
+  bool externals_ok() {
+    if (!refused_.empty()) {
+      const auto& [name, why] = *refused_.begin();
+      std::cerr << (tty_ ? "\n" : "") << "external service " << name << " was refused (" << why << "): stopping the run\n";
+      return false;
+    }
+    if (arrived_.size() == plan_.external.size() || clock_type::now() - started_ < timeout_) return true;
+    std::string missing;
+    for (const std::string& e : plan_.external)
+      if (!arrived_.count(e)) missing.append(missing.empty() ? "" : ", ").append(e);
+    std::cerr << (tty_ ? "\n" : "") << "external service" << (plan_.external.size() - arrived_.size() > 1 ? "s " : " ") << missing
+              << " never came: no EVENT_STARTED from " << (plan_.external.size() - arrived_.size() > 1 ? "them" : "it") << " with run id "
+              << plan_.so.run_id << " on domain " << plan_.so.domain << ", partition " << plan_.so.partition << " within "
+              << std::chrono::duration<double>(timeout_).count()
+              << " s (--external-timeout; a sample of another run id is refused; docs/protocol.md): stopping the run\n";
+    return false;
   }
 
   void print_progress(clock_type::time_point t0) {
@@ -212,6 +241,10 @@ private:
   std::optional<double> start_epoch_;  // realtime: the leader's announced start
   clock_type::time_point last_print_{};
   std::set<std::string> errors_told_;  // services whose EVENT_ERROR was printed
+  std::set<std::string> arrived_;      // external services that announced themselves
+  std::map<std::string, std::string> refused_;  // external services an error event was about
+  clock_type::time_point started_ = clock_type::now();
+  std::chrono::duration<double> timeout_;
   bool tty_;
 };
 
@@ -248,6 +281,26 @@ int final_code(service_set& set, const service_plan& plan, const run_watch& w, b
   return code(inexact ? exit_status::not_exact : diverged ? exit_status::diverged : exit_status::ok);
 }
 
+/// What the external services must be given, for a person and (the `external:` line) a script.
+void print_external(std::ostream& out, const run_command_options& o, const scenario& sc, const service_plan& plan,
+                    const service_options& so) {
+  std::string names;
+  for (const std::string& e : plan.external) names.append(names.empty() ? "" : ",").append(e);
+  out << "external services, not started by armada (start them yourself; docs/protocol.md): " << names << "\n"
+      << "  run id " << so.run_id << ", domain " << so.domain << ", partition " << so.partition << ", mode " << to_string(sc.mode)
+      << ", protocol " << protocol_version() << "\n"
+      << "  CYCLONEDDS_URI=" << so.dds_config << "\n"
+      << "  armada's own services of this run are started with:";
+  service_options abs = so;
+  abs.scenario_path = fs::absolute(o.scenario_path).string();
+  for (const std::string& a : service_arguments(abs, to_string(sc.mode)))
+    out << " " << (a.find_first_of(" \"'$;&|<>()*?") == std::string::npos ? a : "'" + a + "'");
+  out << "\n  waiting up to " << o.external_timeout << " s for each to announce itself (EVENT_STARTED)\n"
+      << "external: services=" << names << " run_id=" << so.run_id << " domain=" << so.domain << " partition=" << so.partition
+      << " protocol=" << protocol_version() << " dds_config=" << so.dds_config << "\n"
+      << std::flush;
+}
+
 }  // namespace
 
 int run_services(const run_command_options& o, const scenario& sc, const service_plan& plan, std::ostream& out) {
@@ -274,6 +327,7 @@ int run_services(const run_command_options& o, const scenario& sc, const service
       << (plan.layout == process_layout::single ? "one process" : "a process each") << ") on domain " << so.domain << ", partition "
       << so.partition << ", mode " << to_string(sc.mode) << "; logs in " << (dir / "logs").string() << "\n"
       << std::flush;  // a script reads the run id, domain and partition from this line while the run goes on
+  if (!plan.external.empty()) print_external(out, o, sc, plan, so);
   const auto t0 = clock_type::now();
   int rc = 0;
   while (true) {

@@ -72,14 +72,7 @@ class process_set final : public service_set {
 public:
   explicit process_set(const set_options& o) : dir_(o.out_dir) {
     const service_options& so = o.so;
-    std::vector<std::string> common = {"--scenario", so.scenario_path, "--run-id", std::to_string(so.run_id), "--domain",
-                                       std::to_string(so.domain), "--partition", so.partition, "--mode", o.scenario_mode,
-                                       "--lease", fmt::format("{}", so.lease)};
-    if (!so.dds_config.empty()) common.insert(common.end(), {"--dds-config", so.dds_config});
-    if (so.rtf) common.insert(common.end(), {"--rtf", fmt::format("{}", *so.rtf)});
-    if (so.duration) common.insert(common.end(), {"--duration", fmt::format("{}", *so.duration)});
-    if (so.seed) common.insert(common.end(), {"--seed", std::to_string(*so.seed)});
-    for (const std::string& set : so.overrides) common.insert(common.end(), {"--set", set});
+    const std::vector<std::string> common = service_arguments(so, o.scenario_mode);
     for (const std::string& name : o.services) {
       child c;
       c.name = name;
@@ -90,6 +83,7 @@ public:
         c.args.insert(c.args.end(), {"--out", o.out_dir.string()});
         if (!so.record) c.args.push_back("--no-mcap");
         if (!so.live.empty()) c.args.insert(c.args.end(), {"--live", so.live, "--live-rate", fmt::format("{}", so.live_rate)});
+        for (const std::string& e : so.external) c.args.insert(c.args.end(), {"--external", e});
       } else if (id.info().indexed) {
         c.args.insert(c.args.end(), {"--id", std::to_string(id.index)});
       }
@@ -219,6 +213,18 @@ private:
 };
 
 }  // namespace
+
+std::vector<std::string> service_arguments(const service_options& so, const std::string& mode) {
+  std::vector<std::string> common = {"--scenario", so.scenario_path, "--run-id", std::to_string(so.run_id), "--domain",
+                                     std::to_string(so.domain), "--partition", so.partition, "--mode", mode,
+                                     "--lease", fmt::format("{}", so.lease)};
+  if (!so.dds_config.empty()) common.insert(common.end(), {"--dds-config", so.dds_config});
+  if (so.rtf) common.insert(common.end(), {"--rtf", fmt::format("{}", *so.rtf)});
+  if (so.duration) common.insert(common.end(), {"--duration", fmt::format("{}", *so.duration)});
+  if (so.seed) common.insert(common.end(), {"--seed", std::to_string(*so.seed)});
+  for (const std::string& set : so.overrides) common.insert(common.end(), {"--set", set});
+  return common;
+}
 
 std::unique_ptr<service_set> start_processes(const set_options& o) { return std::make_unique<process_set>(o); }
 std::unique_ptr<service_set> start_in_process(const set_options& o, run_env& env) {

@@ -39,6 +39,11 @@ struct set_options {
   std::string bin_dir;     ///< where the armada-* executables are
 };
 
+/// The command-line arguments every service of the run gets (scenario, run id, domain,
+/// partition, mode, lease, DDS configuration, rtf, duration, seed, --set): what an armada-*
+/// executable is started with, and what `--external` prints for the user's own services.
+std::vector<std::string> service_arguments(const service_options& so, const std::string& mode);
+
 /// The folder of this executable (where the armada-* executables are).
 std::string self_dir();
 

@@ -10,6 +10,11 @@ namespace armada::svc::protocol {
 
 using namespace std::chrono_literals;
 
+/// The wire protocol's version (docs/protocol.md). It travels in the USER_DATA tag of every
+/// reader a service makes ("armada:plant-2#0;protocol=1", see reader_tag_of); a writer does
+/// not count a reader of another version as matched, and says so (EVENT_ERROR).
+inline constexpr int version = 1;
+
 /// Lockstep: no service runs more than this many steps ahead of the steps the logger has
 /// recorded (RunProgress). It bounds the leader (which needs no input) and every service
 /// whose inputs were given up, and so the memory a lagging logger's readers hold.

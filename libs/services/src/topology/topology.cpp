@@ -26,6 +26,8 @@ public:
     if (at.restart)
       ctx_.event(armada_EVENT_RESTARTED, fmt::format("topology restarted at step {}: neighbour lists published again", at.step), 0, 0.0,
                  static_cast<std::uint64_t>(std::max<std::int64_t>(0, at.step)));
+    else  // every service announces itself (docs/protocol.md: how a run counts an external one as there)
+      ctx_.event(armada_EVENT_STARTED, fmt::format("topology started ({} neighbour-list versions)", versions_.size()));
     return 0;
   }
   void drain() override {}

@@ -48,6 +48,9 @@ struct service_options {
   std::optional<double> start_epoch; ///< realtime restart: the run's start [s since the Unix epoch]
   std::string live;                  ///< logger: serve the live view on "[ADDR:]PORT" (empty: off)
   double live_rate = 100;            ///< logger: live messages per client and channel [Hz of simulated time]; 0: all
+  /// Services of the run that armada did not start (`armada run --external`, a manifest
+  /// host with `external: true`): the logger marks them in summary.json.
+  std::vector<std::string> external;
 };
 
 /// Sender ids in sample headers (the service-kind table's, armada/service_kind.hpp).
@@ -57,6 +60,20 @@ inline constexpr std::uint32_t logger_sender = row(service_kind::logger).sender_
 using armada::orchestrator_sender;
 /// The sender id of a service by name ("plant-2" -> 2, "logger" -> logger_sender).
 std::uint32_t sender_of(const std::string& service);
+
+/// What a reader's USER_DATA tag says: "armada:NAME#INCARNATION;protocol=VERSION"
+/// (docs/protocol.md). `protocol` is none for a tag without the field.
+struct reader_tag {
+  std::string service;
+  int incarnation = 0;
+  std::optional<int> protocol;
+};
+/// The tag of `service`'s readers in `incarnation`, with this build's protocol version.
+std::string reader_tag_of(const std::string& service, int incarnation);
+/// Parses a reader's tag; none for one that is not armada's (no "armada:NAME#N" prefix).
+std::optional<reader_tag> parse_reader_tag(const std::string& text);
+/// The wire protocol version of this build (docs/protocol.md).
+int protocol_version();
 
 /// Bounds of --lease [s] (see load_for_service).
 inline constexpr double min_lease_s = 0.1;
@@ -150,7 +167,8 @@ public:
   /// call into DDS. Status changes (liveliness, deadlines) run on `executor`.
   /// Throws armada::dds::error.
   /// `incarnation`: 0 for a service's first start, n after its n-th restart; every reader
-  /// carries "armada:NAME#N" as USER_DATA, so that writers know whom they are matched with.
+  /// carries "armada:NAME#N;protocol=V" as USER_DATA, so that writers know whom they are
+  /// matched with (and refuse a reader of another protocol version).
   run_context(run_env& env, std::string name, std::shared_ptr<spdlog::logger> log, boost::asio::any_io_executor executor,
               std::function<void(bool step_input)> on_data, int incarnation = 0);
   ~run_context() override;
@@ -174,7 +192,7 @@ public:
   std::vector<std::int64_t> restart_steps(const std::string& except) const override { return env_->restart_steps(except); }
 
   int incarnation() const { return incarnation_; }
-  /// The USER_DATA of this service's readers: "armada:NAME#INCARNATION".
+  /// The USER_DATA of this service's readers: "armada:NAME#INCARNATION;protocol=1".
   const std::string& reader_tag() const { return tag_; }
   /// The reader QoS `q` with this service's tag (every reader a service makes uses it).
   dds::qos tagged(const dds::qos& q) const { return dds::qos(q).user_data(tag_); }
@@ -283,6 +301,7 @@ private:
   std::function<void(bool step_input)> on_data_;
   int incarnation_ = 0;
   std::string tag_;
+  std::set<std::string> refused_tags_;  // readers of another protocol version, told once each
   std::int64_t match_step_ = 0;
   bool match_rejoining_ = false;
   std::atomic<std::uint64_t> deadline_missed_{0};

@@ -40,6 +40,12 @@ struct run_command_options {
   std::string live;                   ///< --live [ADDR:]PORT: the logger serves the live view (empty: off)
   double live_rate = 100;             ///< --live-rate HZ
   bool live_unauthenticated = false;  ///< --live-unauthenticated: a secured run may serve it off loopback
+  /// --external NAME[,NAME...] (armada run): services armada does not start; they are the
+  /// user's own programs (docs/protocol.md), waited for like armada's.
+  std::vector<std::string> external;
+  /// --external-timeout: how long an external service may take to announce itself
+  /// (EVENT_STARTED) before the run fails naming it [s].
+  double external_timeout = 60.0;
 };
 
 /// Checks --live against the run: a well-formed [ADDR:]PORT, and no address other than
@@ -77,6 +83,9 @@ struct service_plan {
   service_options so;                 ///< run id, domain, partition, dds_config, lease, overrides
   std::vector<std::string> services;  ///< names as in armada::service_names()
   std::string host;                   ///< for messages; empty: this machine runs everything
+  /// Services nobody of armada starts (run --external, manifest hosts with external: true):
+  /// waited for, reported by name if they never come.
+  std::vector<std::string> external;
   process_layout layout = process_layout::single;
 };
 
@@ -90,6 +99,10 @@ struct service_plan {
 /// writer on a stream: summary.json run.exact false, run.exactness says why); 1 a service
 /// failed or the logger stopped early; 128 + signal when interrupted.
 int run_services(const run_command_options& o, const scenario& sc, const service_plan& plan, std::ostream& out);
+
+/// `--external` checked against the run's `services`: names of its services, each once, not
+/// all of them; empty entries skipped. Throws input_error naming the bad one.
+std::vector<std::string> checked_external(const std::vector<std::string>& names, const std::vector<std::string>& services);
 
 /// Starts topology, logger, plants, followers and leader in an isolated DDS domain and
 /// partition, shows progress, stops every child on SIGINT/SIGTERM (none outlives it:

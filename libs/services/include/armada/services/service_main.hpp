@@ -98,6 +98,8 @@ inline void add_service_options(CLI::App& app, service_options& o, needs what) {
     app.add_option("--out", o.out_dir, "Output folder")->required();
     app.add_flag("!--no-mcap", o.record, "Do not record run.mcap (for benchmarks)");
     add_live_options(app, o);
+    app.add_option("--external", o.external, "Services of this run that armada did not start (summary.json marks them)")
+        ->delimiter(',');
   }
 }
 
