@@ -59,6 +59,7 @@ int launch_command(const launch_command_options& lo, std::ostream& out) {
     for (std::size_t i = 0; i < self->services.size(); ++i) out << (i ? "," : "") << self->services[i];
     out << ") are your own programs (docs/protocol.md); give them run id " << so.run_id << ", domain " << so.domain << ", partition "
         << so.partition << ", protocol " << protocol_version() << ", CYCLONEDDS_URI=" << so.dds_config << "\n";
+    for (const std::string& f : write_external_setups(sc, so, self->services, o.out_dir)) out << "  setup: " << f << "\n";
     return code(exit_status::ok);
   }
   out << "host " << self->name << " (" << self->address << "): run id " << so.run_id << ", domain " << so.domain

@@ -151,6 +151,7 @@ int run_command(const run_command_options& o, std::ostream& out) {
     });
   }
   plan.so = so;
+  if (!plan.external.empty()) write_external_setups(sc, so, plan.external, o.out_dir);
   plan.layout = layout_for(o, sc, o.processes.value_or(process_layout::single), out);
   return run_services(o, sc, plan, out);
 }

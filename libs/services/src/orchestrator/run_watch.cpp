@@ -290,6 +290,7 @@ void print_external(std::ostream& out, const run_command_options& o, const scena
       << "  run id " << so.run_id << ", domain " << so.domain << ", partition " << so.partition << ", mode " << to_string(sc.mode)
       << ", protocol " << protocol_version() << "\n"
       << "  CYCLONEDDS_URI=" << so.dds_config << "\n"
+      << "  each one's setup (model, initial state, timing): " << fs::absolute(fs::path(o.out_dir) / "external" / "NAME.json").string() << "\n"
       << "  armada's own services of this run are started with:";
   service_options abs = so;
   abs.scenario_path = fs::absolute(o.scenario_path).string();

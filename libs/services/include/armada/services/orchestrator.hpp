@@ -104,6 +104,12 @@ int run_services(const run_command_options& o, const scenario& sc, const service
 /// all of them; empty entries skipped. Throws input_error naming the bad one.
 std::vector<std::string> checked_external(const std::vector<std::string>& names, const std::vector<std::string>& services);
 
+/// Writes OUT_DIR/external/NAME.json for each of `names` (docs/protocol.md#the-setup-file):
+/// the run's identity, timing and, for plant i / follower i, robot i as resolved (initial
+/// values drawn). Returns the files. Throws std::runtime_error if one cannot be written.
+std::vector<std::string> write_external_setups(const scenario& sc, const service_options& so, const std::vector<std::string>& names,
+                                               const std::string& out_dir);
+
 /// Starts topology, logger, plants, followers and leader in an isolated DDS domain and
 /// partition, shows progress, stops every child on SIGINT/SIGTERM (none outlives it:
 /// each child also gets SIGTERM if this process dies), and leaves DIR/summary.json,
