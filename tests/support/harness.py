@@ -149,3 +149,16 @@ def scenario_followers(armada, scenario):
     if r.returncode != 0 or m is None:
         die(f"armada validate {scenario} exits {r.returncode}: {r.stderr.strip()[-300:]}")
     return int(m.group(1))
+
+
+def wait_for(condition, timeout, what, period=0.05):
+    """Polls `condition()` until it is true or `timeout` s passed (no sleep that assumes a
+    run's speed: the test waits for what the run records). Returns whether it came."""
+    import time
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if condition():
+            return True
+        time.sleep(period)
+    print(f"waited {timeout} s for {what}: it did not come", flush=True)
+    return False

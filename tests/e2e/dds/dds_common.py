@@ -17,7 +17,7 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "support"))
 import harness  # noqa: E402
-from harness import check, die, finish, run_facts  # noqa: E402,F401  (re-exported for the drivers)
+from harness import check, die, finish, run_facts, wait_for  # noqa: E402,F401  (re-exported for the drivers)
 
 if len(sys.argv) < 4:
     sys.exit(f"usage: {os.path.basename(sys.argv[0])} BIN_DIR SOURCE_DIR WORK_DIR [--processes single|per-service]")
@@ -61,19 +61,6 @@ def leader_informed(scenario):
 
 def rows(text):
     return list(csv.DictReader(text.splitlines()))
-
-
-def wait_for(condition, timeout, what, period=0.05):
-    """Polls `condition()` until it is true or `timeout` s passed (no sleep that assumes a
-    run's speed: the test waits for what the run records). Returns whether it came."""
-    import time
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        if condition():
-            return True
-        time.sleep(period)
-    print(f"waited {timeout} s for {what}: it did not come", flush=True)
-    return False
 
 
 def recorded_rows(out_dir):

@@ -129,6 +129,14 @@ public:
         errors_told_.insert(e.service);
         if (external(e.peer) && !refused_.count(e.peer)) refused_[e.peer] = std::string(e.service) + ": " + e.text;
       }
+      // An external service whose samples are refused for who they claim to be (another run
+      // id, another sender id) is not the service it was meant to be.
+      const std::string_view text(e.text);
+      if (e.kind == armada_EVENT_WARNING && external(e.peer) && !refused_.count(e.peer) && text.starts_with("rejected ") &&
+          (text.find("): other_run") != std::string_view::npos || text.find("): unknown_sender") != std::string_view::npos)) {
+        refused_[e.peer] = std::string(e.service) + ": " + e.text;
+        std::cerr << (tty_ ? "\r" : "") << "service " << e.service << ": " << e.text << "\n";
+      }
       if ((e.kind == armada_EVENT_STARTED || e.kind == armada_EVENT_RESTARTED) && external(e.service) && arrived_.insert(e.service).second)
         std::cerr << (tty_ ? "\r" : "") << "external service " << e.service << " is here: " << e.text << "\n";
       return std::nullopt;

@@ -141,11 +141,18 @@ private:
     ++c;
     ++ctx_->intake().rejected[static_cast<std::size_t>(why)];
     if (!ordered_) return;  // never report on the events topic itself (it would feed back)
-    if (c <= 3 || (c & (c - 1)) == 0)  // the first three, then at powers of two
-      ctx_->event(armada_EVENT_WARNING,
-                  fmt::format("rejected {} sample from sender {} (step {}, run {}): {} (count {})", name_, h.sender_id, h.step,
-                              h.run_id, reject_names[static_cast<std::size_t>(why)], c),
-                  h.sender_id, static_cast<double>(c), h.step);
+    if (c <= 3 || (c & (c - 1)) == 0) {  // the first three, then at powers of two
+      // The event is about the topic's writer (peer), whoever sent the sample: a sample of
+      // another run or with another sender id is one of its (or an impostor's).
+      const topic_entry* t = ctx_->cat().find_topic(topic_);
+      const std::string writer = t && t->writers.size() == 1 ? t->writers.front() : std::string();
+      std::string text = fmt::format("rejected {} sample from sender {} (step {}, run {}): {} (count {})", name_, h.sender_id, h.step,
+                                     h.run_id, reject_names[static_cast<std::size_t>(why)], c);
+      if (why == reject::other_run) text.append(fmt::format("; this run is {}", ctx_->run_id()));
+      if (why == reject::unknown_sender && !writer.empty())
+        text.append(fmt::format("; {} is written by {} (sender {})", topic_, writer, sender_of(writer)));
+      ctx_->event(armada_EVENT_WARNING, text, h.sender_id, static_cast<double>(c), h.step, writer);
+    }
   }
 
   run_context* ctx_;
