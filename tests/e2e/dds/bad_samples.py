@@ -43,7 +43,9 @@ csvdir = os.path.join(work, "bad-csv")
 e = subprocess.run([armada, "export", "--force", os.path.join(s.dir, "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
 check(e.returncode == 0, "armada export reads the run: " + e.stderr[-300:])
 events = list(csv.DictReader(open(os.path.join(csvdir, "ServiceEvent.csv")))) if e.returncode == 0 else []
-pattern = re.compile(r"rejected joint sample from sender (\d+) \(step (\d+), run (\d+)\): (\w+) \(count (\d+)\)")
+# The identity refusals say what was expected: this run's id, the topic's writer.
+pattern = re.compile(r"rejected joint sample from sender (\d+) \(step (\d+), run (\d+)\): (\w+) \(count (\d+)\)(?:; (.*))?")
+expected_note = {"other_run": f"this run is {s.run_id}", "unknown_sender": "JointState_1 is written by plant-1 (sender 1)"}
 for who, sender_id in (("follower-1", 1), ("logger", 1001)):
     # Each rejection the service recorded: its ServiceEvent, parsed.
     seen = {}
@@ -57,7 +59,8 @@ for who, sender_id in (("follower-1", 1), ("logger", 1001)):
                if (int(m.group(3)), int(m.group(1)), int(m.group(2))) == (run_id, sender, step)]
         ok = len(got) == 1 and all(ev["kind"] == "warning" and int(ev["sender_id"]) == sender_id and int(ev["id"]) == sender_id
                                    and int(ev["related_id"]) == sender and int(ev["step"]) == step
-                                   and int(ev["run_id"]) == s.run_id and m.group(5) == "1" for ev, m in got)
+                                   and int(ev["run_id"]) == s.run_id and m.group(5) == "1"
+                                   and m.group(6) == expected_note.get(reason) and ev["peer"] == "plant-1" for ev, m in got)
         check(ok, f"{who}: one warning ServiceEvent for the {reason} sample (run {run_id}, sender {sender}, step {step}): "
                   f"{[{k: ev[k] for k in ('kind', 'id', 'related_id', 'step', 'text')} for ev, _ in got] or 'none'}")
         check(counts.get(who, {}).get(reason) == 1, f"{who}: summary.json counts 1 {reason} sample ({counts.get(who)})")

@@ -54,7 +54,7 @@ json robot_json(const follower_setup& f) {
           {"q0", vec(f.q0)},
           {"qd0", vec(f.qd0)},
           {"theta_hat0", vec(f.theta_hat0)},
-          {"plant", {{"engine", to_string(f.plant.engine)}, {"integrator", to_string(f.plant.integrator)}, {"model", f.plant.model}}},
+          {std::string(row(service_kind::plant).name), {{"engine", to_string(f.plant.engine)}, {"integrator", to_string(f.plant.integrator)}, {"model", f.plant.model}}},
           {"law", to_string(f.law)},
           {"controller", controller}};
 }
