@@ -3,6 +3,9 @@
 // tests/scenario/test_hosts.cpp.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -65,6 +68,43 @@ TEST(Hosts, DerivedRunIdDependsOnTextAndOverridesOnly) {
   EXPECT_NE(svc::derived_run_id("text", a), svc::derived_run_id("text2", a));
   EXPECT_LT(svc::derived_run_id("text", a), std::uint64_t{1} << 62);
   EXPECT_GT(svc::derived_run_id("text", a), 0u);
+}
+
+// A host of the manifest may be external (the user's own programs); not all of them.
+TEST(Hosts, AnExternalHostIsMarkedAndLaunchingItStartsNothing) {
+  const std::string text = minimal_with(R"(
+hosts:
+  - {name: a, address: 127.0.0.1, services: [leader, topology, logger, plant-1, follower-1, follower-2]}
+  - {name: mine, address: 127.0.0.1, services: [plant-2], external: true}
+)");
+  const scenario sc = parse_scenario(text, "min.yaml");
+  EXPECT_FALSE(sc.deploy.hosts[0].external);
+  EXPECT_TRUE(sc.deploy.hosts[1].external);
+  std::string all = text;
+  all.replace(all.find("follower-2]}"), 12, "follower-2], external: true}");
+  EXPECT_THROW(parse_scenario(all, "min.yaml"), scenario_error) << "every host external: armada would start nothing";
+
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("armada-external-host-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "s.yaml") << text;
+  svc::launch_command_options lo;
+  lo.run.scenario_path = (dir / "s.yaml").string();
+  lo.run.out_dir = (dir / "out").string();
+  lo.host = "mine";
+  std::ostringstream out;
+  EXPECT_EQ(svc::launch_command(lo, out), 0);
+  EXPECT_NE(out.str().find("host mine is external: armada starts nothing here. Its services (plant-2)"), std::string::npos) << out.str();
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "external" / "plant-2.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "cyclonedds.xml"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Hosts, ExternalServicesAreServicesOfTheRunEachOnce) {
+  const std::vector<std::string> all = service_names(2);
+  EXPECT_EQ(svc::checked_external({"plant-2", "", "follower-1"}, all), (std::vector<std::string>{"plant-2", "follower-1"}));
+  EXPECT_THROW(svc::checked_external({"plant-3"}, all), input_error);
+  EXPECT_THROW(svc::checked_external({"plant-2", "plant-2"}, all), input_error);
+  EXPECT_THROW(svc::checked_external(all, all), input_error);
 }
 
 }  // namespace
