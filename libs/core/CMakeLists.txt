@@ -11,6 +11,7 @@ add_library(armada_core STATIC
   src/observer.cpp
   src/plant.cpp
   src/nodes.cpp
+  src/substep_check.cpp
   src/simulator.cpp
   src/statistics.cpp
   src/service_kind.cpp

@@ -66,12 +66,17 @@ command add_validate(CLI::App& app) {
   struct state {
     std::string path;
     std::vector<std::string> overrides;
+    bool check = false;
+    double horizon = 2.0;
   };
   auto s = std::make_shared<state>();
   auto* c = app.add_subcommand("validate", "Check a scenario: graph, H, eigenvalues of PH + H^T P, spanning tree");
   c->add_option("scenario", s->path, "Scenario file (YAML)")->required();
   add_set_option(c, s->overrides);
-  return {c, [s] { return validate_command(s->path, std::cout, s->overrides); }};
+  c->add_flag("--check-substep", s->check,
+              "Also run --horizon seconds at the sub-step and at a quarter of it: the largest deviation per follower");
+  c->add_option("--horizon", s->horizon, "Simulated time the sub-step check covers [s]")->check(svc::finite_positive(" [s]"))->capture_default_str();
+  return {c, [s] { return validate_command(s->path, std::cout, s->overrides, s->check ? s->horizon : 0.0); }};
 }
 
 command add_simulate(CLI::App& app) {
@@ -89,6 +94,9 @@ command add_simulate(CLI::App& app) {
                     ->check(svc::uint64_digits());
   c->add_flag("--force", s->sim.force, force_help);
   add_set_option(c, s->sim.overrides);
+  c->add_flag("--check-substep", s->sim.check_substep,
+              "Also run at a quarter of the sub-step: per follower the largest end-effector and joint deviation (the "
+              "integration error accepted; summary.json substep_check)");
   return {c, [s] {
             if (*s->seed_opt) s->sim.seed = s->seed;
             return simulate_command(s->sim, std::cout);

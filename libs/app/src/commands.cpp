@@ -22,6 +22,7 @@
 #include "armada/recorder.hpp"
 #include "armada/scenario.hpp"
 #include "armada/simulator.hpp"
+#include "armada/substep_check.hpp"
 
 namespace armada {
 
@@ -113,7 +114,20 @@ scenario load_for_validate(const std::string& path, std::ostream& out, const std
 
 }  // namespace
 
-int validate_command(const std::string& path, std::ostream& out, const std::vector<std::string>& overrides) {
+namespace {
+/// The sub-step check's lines: per follower the largest deviation from the run at h / 4.
+void print_substep_check(std::ostream& out, const substep_check& c) {
+  out << "sub-step check: time.substep " << c.substep.seconds() * 1e3 << " ms against " << c.reference.seconds() * 1e3 << " ms over "
+      << c.horizon.seconds() << " s (the integration error accepted: about this much)\n";
+  for (const substep_deviation& d : c.followers) {
+    out << "  follower " << d.id << ": max |dx| " << std::setprecision(3) << d.max_dx << " m, max |dq| " << d.max_dq << " rad";
+    if (d.diverged) out << " (compared up to t = " << d.diverged->seconds() << " s, where a run diverged)";
+    out << "\n";
+  }
+}
+}  // namespace
+
+int validate_command(const std::string& path, std::ostream& out, const std::vector<std::string>& overrides, double check_horizon) {
   const scenario sc = load_for_validate(path, out, overrides);
   // What simulate constructs, built and dropped: whatever it would refuse, validate
   // refuses with the same message.
@@ -121,8 +135,11 @@ int validate_command(const std::string& path, std::ostream& out, const std::vect
   const network_graph g(sc.sim.adjacency, sc.sim.leader_weights);
   out << "scenario " << sc.name << " (" << path << ")\n";
   for (const std::string& s : sc.overrides) out << "  --set " << s << "\n";
-  out << "  time: step " << sc.sim.step.seconds() << " s, RK4 sub-step " << sc.sim.substep.seconds() << " s, duration "
-      << sc.sim.duration.seconds() << " s, mode " << to_string(sc.mode) << "\n";
+  out << "  time: step " << sc.sim.step.seconds() << " s, RK4 sub-step " << sc.sim.substep.seconds() << " s";
+  if (const auto& a = sc.substep_auto)
+    out << " (auto: the largest within time.tolerance " << a->tolerance << " m, estimated deviation " << std::setprecision(3) << a->estimate
+        << std::setprecision(6) << " m over a " << a->horizon.seconds() << " s trial)";
+  out << ", duration " << sc.sim.duration.seconds() << " s, mode " << to_string(sc.mode) << "\n";
   out << "  followers: " << g.size() << "\n";
   for (std::size_t i = 0; i < sc.sim.followers.size(); ++i) {
     const follower_setup& f = sc.sim.followers[i];
@@ -172,6 +189,7 @@ int validate_command(const std::string& path, std::ostream& out, const std::vect
       if (g.leader_weights()[i] > 0) out << ' ' << i + 1;
     out << " only\n";
   }
+  if (check_horizon > 0) print_substep_check(out, check_substep(sc.sim, sim_duration::from_seconds(check_horizon)));
   return ev.minCoeff() > 0 && unreachable.empty() ? code(exit_status::ok) : code(exit_status::failed);
 }
 
@@ -192,6 +210,7 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
   info.wall_seconds = wall;
   info.links = sim.link_statistics();
   info.laws = rec.laws();
+  if (o.check_substep) info.integration_check = check_substep(sc.sim);
   write_summary((dir / "summary.json").string(), sc, rec.statistics(), info);
   out << "simulated " << sc.sim.duration.seconds() << " s in " << std::setprecision(3) << wall << " s wall ("
       << sc.sim.duration.seconds() / wall << "x real time)\n";
@@ -226,6 +245,7 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
     out << "\n  (a non-finite torque or state: from then on its rows in trajectory.csv are not a solution; summary.json lists\n"
            "  it in run.diverged and gives null for what was not measured)\n";
   }
+  if (info.integration_check) print_substep_check(out, *info.integration_check);
   out << "wrote " << (dir / "summary.json").string() << " and " << (dir / "trajectory.csv").string() << "\n";
   return code(diverged.empty() ? exit_status::ok : exit_status::diverged);
 }

@@ -247,6 +247,8 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
               {"initial", initial},
               {"run", {{"mode", run.mode}, {"steps", run.steps}, {"wall_seconds", run.wall_seconds},
                        {"real_time_factor", run.wall_seconds > 0 ? json(sim_s / run.wall_seconds) : json(nullptr)}}}};
+  if (const auto& a = sc.substep_auto)  // (the substep above is the chosen one: the run reproduces with it)
+    doc["scenario"]["substep_auto"] = {{"tolerance", a->tolerance}, {"horizon", a->horizon.seconds()}, {"estimate", a->estimate}};
   // Which followers diverged and when, in one place (also when none did: an empty list).
   json diverged = json::array();
   for (std::size_t i = 0; i < stats.size(); ++i)
@@ -299,6 +301,15 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
                                {"duplicate_samples", x.duplicate_samples},
                                {"recording_gaps", x.recording_gaps},
                                {"services_unreported", x.services_unreported}};
+  }
+  if (run.integration_check) {
+    const substep_check& c = *run.integration_check;
+    json fs = json::array();
+    for (const substep_deviation& d : c.followers)
+      fs.push_back({{"id", d.id}, {"max_dx", d.max_dx}, {"max_dq", d.max_dq},
+                    {"diverged", d.diverged ? json(d.diverged->seconds()) : json(false)}});
+    doc["substep_check"] = {{"substep", c.substep.seconds()}, {"reference_substep", c.reference.seconds()},
+                            {"horizon", c.horizon.seconds()}, {"max_dx", c.max_dx()}, {"followers", fs}};
   }
   if (run.live) doc["live"] = nlohmann::json::parse(*run.live);
   errno = 0;

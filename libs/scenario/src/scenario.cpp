@@ -1,4 +1,5 @@
 #include "armada/scenario.hpp"
+#include "armada/substep_check.hpp"
 
 #include <yaml-cpp/depthguard.h>
 
@@ -61,9 +62,15 @@ leader_config parse_leader(const field& f) {
 
 /// `time`: step, substep, duration, mode, realtime factor, deadline, lockstep timeout.
 void parse_time_section(const field& t, scenario& sc) {
-  t.allow_keys({"step", "substep", "duration", "mode", "realtime_factor", "deadline_periods", "lockstep_timeout"});
+  t.allow_keys({"step", "substep", "tolerance", "duration", "mode", "realtime_factor", "deadline_periods", "lockstep_timeout"});
   sc.sim.step = t["step"].as_duration();
-  sc.sim.substep = t.has("substep") ? t["substep"].as_duration() : sc.sim.step;
+  const bool automatic = t.has("substep") && t["substep"].node().IsScalar() && t["substep"].node().Scalar() == "auto";
+  sc.sim.substep = t.has("substep") && !automatic ? t["substep"].as_duration() : sc.sim.step;  // auto: chosen once parsed
+  if (automatic) sc.substep_auto = auto_substep{};
+  if (auto tol = t.optional("tolerance")) {
+    if (!automatic) tol->fail_value("applies only with time.substep: auto");
+    sc.substep_auto->tolerance = tol->as_in_range(1e-15, 1.0, "metres of end-effector position");
+  }
   sc.sim.duration = t["duration"].as_duration();
   with_field(t, [&] { validate_timing(sc.sim.step, sc.sim.substep, sc.sim.duration); });
   if (auto m = t.optional("mode")) sc.mode = static_cast<time_mode>(m->as_choice({"lockstep", "realtime"}));
@@ -303,10 +310,23 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
     parse_document(root, sc, seed, engines, applied);
     sc.sim.make_plant = engines.factory();  // every engine the scenario may name
     sc.sim.make_law = engines.laws();       // and its law plugins
+    if (sc.substep_auto) choose_auto_substep(sc);
     return sc;
   } catch (const YAML::Exception& e) {
     // A yaml-cpp lookup no field guarded: never let it out without a location.
     throw scenario_error(location(file, e.mark) + ": cannot be read (" + e.msg + ")");
+  }
+}
+
+void choose_auto_substep(scenario& sc) {
+  auto_substep& a = *sc.substep_auto;
+  a.horizon = std::min(sc.sim.duration, auto_substep_trial);
+  try {
+    const substep_choice c = choose_substep(sc.sim, a.tolerance, a.horizon, sim_duration::from_ns(std::max<std::int64_t>(4, sc.sim.step.ns() / 100)));
+    sc.sim.substep = c.substep;
+    a.estimate = c.tried.back().max_dx();
+  } catch (const input_error& e) {
+    throw scenario_error(sc.file + ": " + e.what());
   }
 }
 

@@ -12,7 +12,9 @@ namespace armada {
 /// `armada validate SCENARIO`: prints the graph, H, the eigenvalues of P H + H^T P and
 /// the spanning-tree check, each follower's law. `overrides`: --set PATH=VALUE.
 /// Returns the process exit code.
-int validate_command(const std::string& scenario_path, std::ostream& out, const std::vector<std::string>& overrides = {});
+/// `check_horizon` > 0: also the sub-step check (check_substep) over that much simulated time [s].
+int validate_command(const std::string& scenario_path, std::ostream& out, const std::vector<std::string>& overrides = {},
+                     double check_horizon = 0.0);
 
 struct simulate_options {
   std::string scenario_path;
@@ -21,6 +23,7 @@ struct simulate_options {
   std::optional<std::uint64_t> seed;  ///< overrides the scenario's seed (random draws change)
   bool force = false;                 ///< replace summary.json and trajectory.csv of an earlier run in out_dir
   std::vector<std::string> overrides; ///< --set PATH=VALUE (load_scenario)
+  bool check_substep = false;         ///< also run at a quarter of the sub-step: the integration error (summary.json substep_check)
 };
 
 /// `armada simulate SCENARIO --out DIR`: runs in-process and writes DIR/summary.json and

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "armada/faults.hpp"
+#include "armada/substep_check.hpp"
 #include "armada/scenario.hpp"
 #include "armada/simulator.hpp"
 #include "armada/statistics.hpp"
@@ -159,6 +160,9 @@ struct run_info {
   std::optional<std::string> live;
   /// Per follower: its law and final parameters (summary.json followers[].law, .parameters).
   std::vector<law_parameters> laws;
+  /// simulate --check-substep: the deviation from the run at a quarter of the sub-step
+  /// (summary.json substep_check).
+  std::optional<substep_check> integration_check;
 };
 
 /// One follower at one exchange step, as any transport delivers it.

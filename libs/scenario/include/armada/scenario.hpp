@@ -54,6 +54,13 @@ struct output_config {
   sim_duration sample_period = sim_duration::from_ns(10'000'000);  ///< trajectory.csv period
 };
 
+/// `time.substep: auto`: how the sub-step was chosen (armada/substep_check.hpp).
+struct auto_substep {
+  double tolerance = 1e-9;  ///< time.tolerance [m]: the largest end-effector deviation accepted
+  sim_duration horizon;     ///< the trial's simulated time
+  double estimate = 0.0;    ///< the chosen sub-step's deviation from a quarter of it over the trial [m]
+};
+
 struct scenario {
   std::string file;        ///< where it was read from
   std::string text;        ///< the file's text, verbatim (for recordings); with overrides, the document with them
@@ -75,6 +82,8 @@ struct scenario {
   output_config output;
   deployment deploy;       ///< hosts, dds, security (armada/hosts.hpp); empty: localhost only
   std::vector<std::string> overrides;  ///< the `--set PATH=VALUE` it was read with (in `text` too)
+  /// Set when time.substep is `auto`: sim.substep holds the chosen one.
+  std::optional<auto_substep> substep_auto;
 };
 
 /// Reads and validates a scenario file; `seed`, if given, replaces the file's seed before
@@ -94,6 +103,14 @@ scenario parse_scenario(const std::string& text, const std::string& file, std::o
 /// Replaces time.duration (a command-line override) and checks it against the step.
 /// Throws input_error.
 void override_duration(scenario& sc, double seconds);
+
+/// `time.substep: auto` tries the candidates over this much simulated time (or the whole
+/// run, if shorter).
+inline constexpr sim_duration auto_substep_trial = sim_duration::from_ns(2'000'000'000);
+/// Chooses sc.sim.substep for `time.substep: auto` (choose_substep over auto_substep_trial,
+/// candidates down to step / 100) and records how in sc.substep_auto. load_scenario calls
+/// it; throws scenario_error naming the file when no candidate meets time.tolerance.
+void choose_auto_substep(scenario& sc);
 
 /// Checks what the fault model of `cfg` will hold in memory: every link's delay plus its
 /// worst jitter shorter than the run, and at most limits::max_samples_in_flight samples
