@@ -67,9 +67,10 @@ std::vector<std::string> write_external_setups(const scenario& sc, const service
   const fs::path dir = fs::path(out_dir) / "external";
   fs::create_directories(dir);
   for (const std::string& name : names) {
-    json crashes = json::array();
-    if (const crash_spec* c = crash_of(sc.crashes, name))
-      crashes.push_back({{"kill_step", c->kill_step}, {"restart_step", c->restart_step ? json(*c->restart_step) : json(nullptr)}});
+    json crashes = json::array();  // the whole schedule: every service knows it (windows, inputs not waited for)
+    for (const crash_spec& c : sc.crashes)
+      crashes.push_back({{"service", c.service}, {"kill_step", c.kill_step},
+                         {"restart_step", c.restart_step ? json(*c.restart_step) : json(nullptr)}});
     json doc = {{"service", name},
                 {"protocol", protocol::version},
                 {"run_id", so.run_id},
