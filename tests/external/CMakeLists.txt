@@ -20,6 +20,9 @@ endforeach()
 add_test(NAME external.includes
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_includes.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(external.includes PROPERTIES LABELS "unit;external" TIMEOUT 60)
+add_test(NAME external.includes.self_test
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_includes.py ${PROJECT_SOURCE_DIR} --self-test)
+set_tests_properties(external.includes.self_test PROPERTIES LABELS "unit;external" TIMEOUT 60)
 
 # Byte identity with an external plant / follower in place of armada's own, both layouts
 # for the rest; a SIGKILL and --restart of the external one mid-run; the refusals.

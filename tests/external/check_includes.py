@@ -5,13 +5,34 @@ nlohmann json, Eigen and the standard library; of armada's own code only libs/co
 math of their model). Fails naming every other include (anything of libs/ outside
 libs/core, include/armada/, an armada header that is not libs/core's).
 
-usage: check_includes.py SOURCE_DIR
+usage: check_includes.py SOURCE_DIR [--self-test]   (--self-test: it must refuse a planted
+include of libs/services, of include/armada/ and of a local header outside its folder)
 """
 import os
 import re
+import shutil
+import subprocess
 import sys
+import tempfile
 
 src = sys.argv[1]
+if "--self-test" in sys.argv:
+    tmp = tempfile.mkdtemp()
+    try:
+        shutil.copytree(os.path.join(src, "libs", "core", "include"), os.path.join(tmp, "libs", "core", "include"))
+        for sub, line in (("plant", '#include "armada/services/wire.hpp"'), ("follower", "#include <armada/law_plugin.h>")):
+            os.makedirs(os.path.join(tmp, "tests", "external", sub))
+            with open(os.path.join(tmp, "tests", "external", sub, "x.cpp"), "w") as f:
+                f.write('#include <vector>\n#include "armada/nodes.hpp"\n' + line + '\n#include "../../../libs/dds/x.hpp"\n')
+        r = subprocess.run([sys.executable, sys.argv[0], tmp], capture_output=True, text=True)
+        want = ["armada/services/wire.hpp", "armada/law_plugin.h", "../../../libs/dds/x.hpp"]
+        missing = [w for w in want if w not in r.stdout]
+        if r.returncode == 0 or missing or "armada/nodes.hpp" in r.stdout:
+            sys.exit(f"self-test: the check did not refuse exactly the planted includes (exit {r.returncode}):\n{r.stdout}")
+        print("self-test: the planted includes were refused, libs/core's accepted")
+    finally:
+        shutil.rmtree(tmp)
+    sys.exit(0)
 here = os.path.join(src, "tests", "external")
 core = os.path.join(src, "libs", "core", "include")
 include = re.compile(r'^\s*#\s*include\s*([<"])([^>"]+)[>"]', re.M)

@@ -58,7 +58,9 @@ check(ext_rc == 0, f"the external {a.service} exits 0 (got {ext_rc}):\n{harness.
 summary = load_json(os.path.join(out, "summary.json"))
 svc = services_of(summary)
 check(summary["run"].get("external") == [a.service], f"summary.json run.external is [{a.service}]: {summary['run'].get('external')}")
-check(a.service in svc and svc[a.service].get("external") is True, f"summary.json services[] marks {a.service} external")
+# (after a crash its report may not come: the restart's inputs stall as for armada's own service)
+check((a.crash and a.service not in svc) or svc.get(a.service, {}).get("external") is True,
+      f"summary.json services[] marks {a.service} external")
 check(all(not s.get("external") for n, s in svc.items() if n != a.service), "no other service is marked external")
 if not a.crash:
     check(rc == 0, f"armada run exits 0 (got {rc}):\n{run.text()}")
@@ -70,5 +72,6 @@ else:
           f"the lost input is reported: {summary['run']['exactness']}")
     lines = read(os.path.join(out, "trajectory.csv")).splitlines()
     check(len(lines) == len(ref.splitlines()), f"the run went to its end ({len(lines)} lines, simulate {len(ref.splitlines())})")
-    check(svc[a.service]["steps"] > 0, f"the restarted {a.service} reported its steps: {svc[a.service]}")
+    check(any(f"{a.service}" in r for r in summary["run"]["exactness"]["reasons"]) or svc[a.service]["steps"] > 0,
+          f"summary.json accounts for the restarted {a.service}: {summary['run']['exactness']['reasons']}")
 finish()

@@ -2,7 +2,8 @@
 """external.refusals: an external service that is not what the run expects is refused with
 a message naming it, and the run fails (exit 1) instead of waiting for ever:
 - one that never comes (nothing started): named after --external-timeout;
-- one of another run (its setup's run id changed): its samples are refused as other_run;
+- one of another run (its setup's run id changed): the run id in its readers' tags is
+  refused by the writers that would have waited for it;
 - one that claims another sender id in its headers: refused as unknown_sender, naming the
   writer the catalog expects;
 - one of another protocol version (its readers' USER_DATA tag): refused by the writers
@@ -48,7 +49,7 @@ def refused(case, expect, *ext_args, setup_change=None, start=True, timeout="60"
 
 
 refused("missing", ["external service plant-2 never came", "--external-timeout"], start=False, timeout="3")
-refused("run_id", ["external service plant-2 was refused", "other_run", "this run is"],
+refused("run_id", ["external service plant-2 was refused", "plant-2's reader of TorqueCommand_2 is of run", "this run is"],
         setup_change=lambda f: {"run_id": f["run_id"] + 1, "partition": f["partition"]})
 refused("sender_id", ["external service plant-2 was refused", "unknown_sender", "JointState_2 is written by plant-2 (sender 2)"],
         "--sender-id", "5")

@@ -139,12 +139,15 @@ TEST(Ports, AServiceMakesOnlyThePortsTheCatalogLists) {
 
 // The protocol version travels in every reader's USER_DATA tag (docs/protocol.md).
 TEST(Protocol, ReaderTagsCarryTheProtocolVersion) {
-  EXPECT_EQ(reader_tag_of("plant-2", 1), "armada:plant-2#1;protocol=" + std::to_string(protocol_version()));
-  const auto t = parse_reader_tag(reader_tag_of("follower-3", 0));
+  EXPECT_EQ(reader_tag_of("plant-2", 1, 42), "armada:plant-2#1;protocol=" + std::to_string(protocol_version()) + ";run=42");
+  const auto t = parse_reader_tag(reader_tag_of("follower-3", 0, 18446744073709551615u));
   ASSERT_TRUE(t);
   EXPECT_EQ(t->service, "follower-3");
   EXPECT_EQ(t->incarnation, 0);
   EXPECT_EQ(t->protocol, protocol_version());
+  EXPECT_EQ(t->run, 18446744073709551615u);
+  EXPECT_EQ(parse_reader_tag("armada:plant-2#0;x=1;protocol=1")->protocol, 1) << "unknown fields are skipped";
+  EXPECT_FALSE(parse_reader_tag("armada:plant-2#0;protocol=1")->run) << "no run field: not checked";
   const auto old = parse_reader_tag("armada:plant-2#0");
   ASSERT_TRUE(old) << "a tag without the field is armada's, of no version";
   EXPECT_FALSE(old->protocol);
@@ -184,8 +187,23 @@ TEST(Protocol, AReaderOfAnotherProtocolVersionIsRefusedWithAnEvent) {
   ASSERT_EQ(errors.size(), 1u);
   EXPECT_NE(errors[0].find("plant-2: follower-2 speaks armada protocol 2, this run speaks 1: refused"), std::string::npos) << errors[0];
   EXPECT_NE(errors[0].find("[follower-2]"), std::string::npos) << errors[0];
-  dds::reader<armada_JointState> good(follower.sub(), follower.topic(topics::joint_state, 2), follower.tagged(q));
+  // A reader of another run (its tag's run id) is refused the same way.
+  dds::reader<armada_JointState> stray(follower.sub(), follower.topic(topics::joint_state, 2),
+                                       dds::qos(q).user_data("armada:follower-2#0;protocol=1;run=43"));
   while (joint.writer().matched_readers_user_data().size() < 3 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(10ms);
+  EXPECT_FALSE(plant.readers_matched(joint.writer(), joint.topic(), 0));
+  errors.clear();
+  while (errors.empty() && std::chrono::steady_clock::now() < until) {
+    events.drain([&](const armada_ServiceEvent& e) -> std::optional<reject> {
+      if (e.kind == armada_EVENT_ERROR) errors.emplace_back(e.text);
+      return std::nullopt;
+    });
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_NE(errors[0].find("follower-2's reader of JointState_2 is of run 43, this run is 42: refused"), std::string::npos) << errors[0];
+  dds::reader<armada_JointState> good(follower.sub(), follower.topic(topics::joint_state, 2), follower.tagged(q));
+  while (joint.writer().matched_readers_user_data().size() < 4 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(10ms);
   EXPECT_TRUE(plant.readers_matched(joint.writer(), joint.topic(), 0));
 }
 

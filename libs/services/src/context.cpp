@@ -122,28 +122,44 @@ std::vector<std::int64_t> run_env::restart_steps(const std::string& except) cons
 
 int protocol_version() { return protocol::version; }
 
-std::string reader_tag_of(const std::string& service, int incarnation) {
+std::string reader_tag_of(const std::string& service, int incarnation, std::uint64_t run_id) {
   std::string t = "armada:";
   t.append(service).append("#").append(std::to_string(incarnation)).append(";protocol=").append(std::to_string(protocol::version));
+  t.append(";run=").append(std::to_string(run_id));
   return t;
 }
 
+namespace {
+/// The unsigned decimal `text` (all of it), or none.
+template <class Int>
+std::optional<Int> decimal(std::string_view text) {
+  Int v{};
+  const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || p != text.data() + text.size() || text.empty()) return std::nullopt;
+  return v;
+}
+}  // namespace
+
 std::optional<reader_tag> parse_reader_tag(const std::string& t) {
-  constexpr std::string_view prefix = "armada:", field = ";protocol=";
+  constexpr std::string_view prefix = "armada:";
   if (!t.starts_with(prefix)) return std::nullopt;
-  const std::size_t semi = t.find(';', prefix.size());
-  const std::string_view id = std::string_view(t).substr(0, semi);  // "armada:NAME#N"
+  std::string_view rest = std::string_view(t);
+  const std::size_t semi = rest.find(';');
+  const std::string_view id = rest.substr(0, semi);  // "armada:NAME#N"
   const auto hash = id.rfind('#');
   if (hash == std::string_view::npos || hash <= prefix.size()) return std::nullopt;
   reader_tag out;
   out.service = std::string(id.substr(prefix.size(), hash - prefix.size()));
-  const auto [p, ec] = std::from_chars(id.data() + hash + 1, id.data() + id.size(), out.incarnation);
-  if (ec != std::errc() || p != id.data() + id.size()) return std::nullopt;
-  if (semi != std::string::npos && std::string_view(t).substr(semi).starts_with(field)) {
-    int v = 0;
-    const char* b = t.data() + semi + field.size();
-    const auto [q, ec2] = std::from_chars(b, t.data() + t.size(), v);
-    if (ec2 == std::errc() && q == t.data() + t.size()) out.protocol = v;
+  const auto inc = decimal<int>(id.substr(hash + 1));
+  if (!inc) return std::nullopt;
+  out.incarnation = *inc;
+  // ";key=value" fields; unknown keys are ignored (a later version may add some).
+  for (std::size_t at = semi; at != std::string_view::npos;) {
+    const std::size_t next = rest.find(';', at + 1);
+    const std::string_view f = rest.substr(at + 1, next == std::string_view::npos ? std::string_view::npos : next - at - 1);
+    if (f.starts_with("protocol=")) out.protocol = decimal<int>(f.substr(9));
+    else if (f.starts_with("run=")) out.run = decimal<std::uint64_t>(f.substr(4));
+    at = next;
   }
   return out;
 }
@@ -169,14 +185,21 @@ bool run_context::readers_matched(const dds::writer_base& w, const std::string& 
     const bool have = std::any_of(tags.begin(), tags.end(), [&](const std::string& tag) {
       const auto p = parse_reader_tag(tag);
       if (!p || p->service != r || p->incarnation < want) return false;
-      if (p->protocol == protocol::version) return true;
-      if (refused_tags_.insert(tag).second)  // a reader of another protocol version: refused, said once
-        event(armada_EVENT_ERROR,
-              fmt::format("{} speaks armada protocol {}, this run speaks {}: refused (its reader of {} is not counted; "
-                          "see docs/protocol.md)",
-                          r, p->protocol ? std::to_string(*p->protocol) : std::string("(none: no ';protocol=' in its USER_DATA)"),
-                          protocol::version, topic),
-              0, 0.0, 0, r);
+      const bool other_run = p->run && *p->run != run_id();
+      if (p->protocol == protocol::version && !other_run) return true;
+      if (refused_tags_.insert(tag).second) {  // a reader of another protocol version or run: refused, said once
+        if (p->protocol != protocol::version)
+          event(armada_EVENT_ERROR,
+                fmt::format("{} speaks armada protocol {}, this run speaks {}: refused (its reader of {} is not counted; "
+                            "see docs/protocol.md)",
+                            r, p->protocol ? std::to_string(*p->protocol) : std::string("(none: no ';protocol=' in its USER_DATA)"),
+                            protocol::version, topic),
+                0, 0.0, 0, r);
+        else
+          event(armada_EVENT_ERROR,
+                fmt::format("{}'s reader of {} is of run {}, this run is {}: refused (a wrong --run-id?)", r, topic, *p->run, run_id()), 0,
+                0.0, 0, r);
+      }
       return false;
     });
     if (!have) return false;
@@ -196,7 +219,7 @@ run_context::run_context(run_env& env, std::string name, std::shared_ptr<spdlog:
       executor_(std::move(executor)),
       on_data_(std::move(on_data)),
       incarnation_(incarnation),
-      tag_(reader_tag_of(name_, incarnation)) {
+      tag_(reader_tag_of(name_, incarnation, env.run_id())) {
   // Every writer this service needs at its end exists from the start: DDS entities must not
   // be created from inside a listener, where a host of one service runs its steps.
   events_.emplace(make_writer(topics::events));

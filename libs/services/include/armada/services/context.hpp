@@ -61,15 +61,17 @@ using armada::orchestrator_sender;
 /// The sender id of a service by name ("plant-2" -> 2, "logger" -> logger_sender).
 std::uint32_t sender_of(const std::string& service);
 
-/// What a reader's USER_DATA tag says: "armada:NAME#INCARNATION;protocol=VERSION"
-/// (docs/protocol.md). `protocol` is none for a tag without the field.
+/// What a reader's USER_DATA tag says: "armada:NAME#INCARNATION;protocol=VERSION;run=RUNID"
+/// (docs/protocol.md). `protocol`, `run` are none for a tag without the field.
 struct reader_tag {
   std::string service;
   int incarnation = 0;
   std::optional<int> protocol;
+  std::optional<std::uint64_t> run;
 };
-/// The tag of `service`'s readers in `incarnation`, with this build's protocol version.
-std::string reader_tag_of(const std::string& service, int incarnation);
+/// The tag of `service`'s readers in `incarnation` of run `run_id`, with this build's
+/// protocol version.
+std::string reader_tag_of(const std::string& service, int incarnation, std::uint64_t run_id);
 /// Parses a reader's tag; none for one that is not armada's (no "armada:NAME#N" prefix).
 std::optional<reader_tag> parse_reader_tag(const std::string& text);
 /// The wire protocol version of this build (docs/protocol.md).
@@ -192,7 +194,7 @@ public:
   std::vector<std::int64_t> restart_steps(const std::string& except) const override { return env_->restart_steps(except); }
 
   int incarnation() const { return incarnation_; }
-  /// The USER_DATA of this service's readers: "armada:NAME#INCARNATION;protocol=1".
+  /// The USER_DATA of this service's readers: "armada:NAME#INCARNATION;protocol=1;run=RUNID".
   const std::string& reader_tag() const { return tag_; }
   /// The reader QoS `q` with this service's tag (every reader a service makes uses it).
   dds::qos tagged(const dds::qos& q) const { return dds::qos(q).user_data(tag_); }
