@@ -1,4 +1,4 @@
-# expect: 25:34: hosts[0].port: unknown key (allowed here: name, address, interface, services, processes)
+# expect: 25:34: hosts[0].port: unknown key (allowed here: name, address, interface, services, processes, external)
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}
