@@ -52,11 +52,15 @@ target_compile_options(fuzz_record PRIVATE ${instrument})
 idlc_generate(TARGET fuzz_idl_gen FILES ${ARMADA_ROOT}/idl/armada.idl)
 get_target_property(idl_sources fuzz_idl_gen INTERFACE_SOURCES)
 get_target_property(idl_include fuzz_idl_gen INTERFACE_INCLUDE_DIRECTORIES)
-add_library(fuzz_cdr STATIC ${ARMADA_ROOT}/libs/dds/src/cdr.cpp ${idl_sources})
+# The XCDR1 variant too (as idl/CMakeLists.txt): the decoder reads XCDR1 with its ops.
+include(${ARMADA_ROOT}/cmake/armada_xcdr1.cmake)
+armada_xcdr1_generate(OUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/xcdr1 IDL ${ARMADA_ROOT}/idl/armada.idl
+                      CHECK_HEADER ${CMAKE_CURRENT_BINARY_DIR}/armada.h)
+add_library(fuzz_cdr STATIC ${ARMADA_ROOT}/libs/dds/src/cdr.cpp ${idl_sources} ${ARMADA_XCDR1_SOURCES})
 add_dependencies(fuzz_cdr fuzz_idl_gen)
-set_source_files_properties(${idl_sources} PROPERTIES LANGUAGE C)
+set_source_files_properties(${idl_sources} ${ARMADA_XCDR1_SOURCES} PROPERTIES LANGUAGE C)
 set_target_properties(fuzz_cdr PROPERTIES C_STANDARD 99)
-target_include_directories(fuzz_cdr PUBLIC ${ARMADA_ROOT}/libs/dds/include ${idl_include})
+target_include_directories(fuzz_cdr PUBLIC ${ARMADA_ROOT}/libs/dds/include ${idl_include} ${CMAKE_CURRENT_BINARY_DIR}/xcdr1)
 target_link_libraries(fuzz_cdr PUBLIC CycloneDDS::ddsc)
 target_compile_options(fuzz_cdr PRIVATE ${instrument})
 
