@@ -27,3 +27,19 @@ target_link_libraries(armada_dds_tests PRIVATE armada_test_alloc armada_dds arma
 gtest_discover_tests(armada_dds_tests
   DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS unit TIMEOUT 30)
+
+# The XCDR1 representation (dds.representation: xcdr1, for Fast DDS peers): its own binary,
+# labels unit and external (gtest_add_tests: gtest_discover_tests of CMake 3.25 cannot give
+# a discovered test two labels), one process per test (a typed test's types in one).
+add_executable(armada_xcdr1_tests test_xcdr1.cpp isolation.cpp)
+target_link_libraries(armada_xcdr1_tests PRIVATE armada_dds armada_idl armada_asio GTest::gtest_main armada_warnings)
+gtest_add_tests(TARGET armada_xcdr1_tests TEST_LIST _xcdr1_tests)
+set_tests_properties(${_xcdr1_tests} PROPERTIES LABELS "unit;external" TIMEOUT 60)
+# The build's check that the XCDR1 variant's C header is armada.h (cmake/armada_xcdr1_gen.cmake)
+# exists and fires: run on another IDL (the pre-#22 ControllerDiagnostics), it must refuse.
+add_test(NAME unit.idl.xcdr1_header_check
+  COMMAND ${CMAKE_COMMAND} -DIDLC=${ARMADA_IDLC} -DIDL=${CMAKE_CURRENT_SOURCE_DIR}/v0_diagnostics.idl
+          -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/xcdr1_header_check -DCHECK_HEADER=${PROJECT_BINARY_DIR}/idl/armada.h
+          -P ${PROJECT_SOURCE_DIR}/cmake/armada_xcdr1_gen.cmake)
+set_tests_properties(unit.idl.xcdr1_header_check PROPERTIES LABELS "unit;external" TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "differs[ \n]+from[ \n]+[^ \n]*/idl/armada\\.h:")

@@ -9,7 +9,7 @@
 namespace armada::dds::detail {
 
 bool decode_cdr(std::span<const std::byte> bytes, void* sample, const dds_topic_descriptor_t* desc,
-                std::vector<unsigned char>& scratch, std::string& why) {
+                const dds_topic_descriptor_t* xcdr1_desc, std::vector<unsigned char>& scratch, std::string& why) {
   if (bytes.size() < 4) {
     why = "shorter than the 4-byte encapsulation header (" + std::to_string(bytes.size()) + " bytes)";
     return false;
@@ -42,6 +42,8 @@ bool decode_cdr(std::span<const std::byte> bytes, void* sample, const dds_topic_
     return false;
   }
   const auto size = static_cast<std::uint32_t>(bytes.size() - 4);
+  // The same C struct either way: only the serializer ops differ (no DLC/DHEADER in XCDR1).
+  const std::uint32_t* ops = xcdr == 1 && xcdr1_desc != nullptr ? xcdr1_desc->m_ops : desc->m_ops;
   // Zeros after the payload: Cyclone 0.10.2's normalizer accepts an appendable struct whose
   // last member starts inside its DHEADER's extent and runs past it (found by fuzzing:
   // tests/fuzz/regressions/cdr/), and its reader then reads that member to its end. The pad
@@ -54,13 +56,13 @@ bool decode_cdr(std::span<const std::byte> bytes, void* sample, const dds_topic_
   // Checks every length and bound against the type before anything is read (and swaps
   // the byte order if needed), so malformed input cannot make the reader overrun.
   if (dds_stream_normalize_data(reinterpret_cast<char*>(scratch.data()), &off, size, big_endian != host_big_endian, xcdr,
-                                desc->m_ops) == nullptr) {
+                                ops) == nullptr) {
     why = "malformed or truncated XCDR" + std::to_string(xcdr) + " data (" + std::to_string(size) + " bytes)";
     return false;
   }
   dds_istream_t is;
   dds_istream_init(&is, size, scratch.data(), xcdr);
-  dds_stream_read(&is, static_cast<char*>(sample), desc->m_ops);
+  dds_stream_read(&is, static_cast<char*>(sample), ops);
   const std::uint32_t read_to = is.m_index;
   dds_istream_fini(&is);
   if (read_to > off) {

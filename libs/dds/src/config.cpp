@@ -4,17 +4,18 @@
 
 #include <cerrno>
 #include <mutex>
-#include <set>
+#include <map>
 #include <utility>
 
 namespace armada::dds {
 namespace {
 
-// Domain ids with a live `domain` object; read by `participant` to refuse
-// creating a participant that would run on Cyclone's default configuration.
+// Domain ids with a live `domain` object, and its data representation; read by
+// `participant` to refuse creating a participant that would run on Cyclone's default
+// configuration, and to take the domain's representation.
 struct domain_registry {
   std::mutex mutex;
-  std::set<dds_domainid_t> ids;
+  std::map<dds_domainid_t, data_representation> ids;
 };
 
 domain_registry& registry() {
@@ -57,27 +58,32 @@ std::string loopback_config_xml(const loopback_options& options) {
   return xml;
 }
 
+const char* to_string(data_representation r) noexcept { return r == data_representation::xcdr1 ? "xcdr1" : "xcdr2"; }
+
 void set_config_env(const std::string& config) {
   if (::setenv("CYCLONEDDS_URI", config.c_str(), 1) != 0)
     throw_error(errno == ENOMEM ? DDS_RETCODE_OUT_OF_RESOURCES : DDS_RETCODE_BAD_PARAMETER,
                 "setenv CYCLONEDDS_URI");
 }
 
-domain::domain(dds_domainid_t id, const std::string& config)
-    : entity(dds_create_domain(id, config.c_str()), "dds_create_domain"), id_(id) {
+domain::domain(dds_domainid_t id, const std::string& config, data_representation representation)
+    : entity(dds_create_domain(id, config.c_str()), "dds_create_domain"), id_(id), representation_(representation) {
   auto& r = registry();
   std::lock_guard lock(r.mutex);
-  r.ids.insert(id_);
+  r.ids[id_] = representation_;
 }
 
 domain::domain(domain&& other) noexcept
-    : entity(std::move(other)), id_(std::exchange(other.id_, DDS_DOMAIN_DEFAULT)) {}
+    : entity(std::move(other)),
+      id_(std::exchange(other.id_, DDS_DOMAIN_DEFAULT)),
+      representation_(other.representation_) {}
 
 domain& domain::operator=(domain&& other) noexcept {
   if (this != &other) {
     unregister();
     entity::operator=(std::move(other));
     id_ = std::exchange(other.id_, DDS_DOMAIN_DEFAULT);
+    representation_ = other.representation_;
   }
   return *this;
 }
@@ -97,6 +103,13 @@ bool domain::configured(dds_domainid_t id) noexcept {
   auto& r = registry();
   std::lock_guard lock(r.mutex);
   return r.ids.contains(id);
+}
+
+data_representation domain::representation_of(dds_domainid_t id) noexcept {
+  auto& r = registry();
+  std::lock_guard lock(r.mutex);
+  const auto it = r.ids.find(id);
+  return it == r.ids.end() ? data_representation::xcdr2 : it->second;
 }
 
 }  // namespace armada::dds

@@ -6,6 +6,8 @@
 #include <boost/asio/post.hpp>
 
 #include <atomic>
+#include <iterator>
+#include <string>
 #include <exception>
 #include <mutex>
 #include <new>
@@ -283,6 +285,19 @@ std::string_view to_string(status_kind kind) noexcept {
     case status_kind::subscription_matched: return "subscription_matched";
   }
   return "unknown";
+}
+
+std::string qos_policy_name(std::uint32_t policy_id) {
+  // In the order of dds_qos_policy_id_t (dds/ddsc/dds_public_qosdefs.h), from 1.
+  static constexpr const char* names[] = {
+      "user data", "durability", "presentation", "deadline", "latency budget", "ownership", "ownership strength",
+      "liveliness", "time-based filter", "partition", "reliability", "destination order", "history", "resource limits",
+      "entity factory", "writer data lifecycle", "reader data lifecycle", "topic data", "group data", "transport priority",
+      "lifespan", "durability service", "property", "type consistency", "data representation"};
+  static_assert(std::size(names) == DDS_DATA_REPRESENTATION_QOS_POLICY_ID);
+  static_assert(DDS_TYPE_CONSISTENCY_ENFORCEMENT_QOS_POLICY_ID == 24 && DDS_DATA_REPRESENTATION_QOS_POLICY_ID == 25);
+  if (policy_id >= 1 && policy_id <= std::size(names)) return names[policy_id - 1];
+  return "policy " + std::to_string(policy_id);
 }
 
 std::uint32_t status_bit(status_kind kind) noexcept {

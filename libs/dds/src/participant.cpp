@@ -26,10 +26,13 @@ dds_entity_t create_participant(dds_domainid_t id, const dds_qos_t* q) {
 }  // namespace
 
 participant::participant(dds_domainid_t id)
-    : entity(create_participant(id, nullptr), "dds_create_participant") {}
+    : entity(create_participant(id, nullptr), "dds_create_participant"), representation_(domain::representation_of(id)) {}
 
 participant::participant(dds_domainid_t id, const qos& q)
-    : entity(create_participant(id, q.get()), "dds_create_participant") {}
+    : entity(create_participant(id, q.get()), "dds_create_participant"), representation_(domain::representation_of(id)) {}
+
+participant::participant(dds_domainid_t id, data_representation r)
+    : entity(create_participant(id, nullptr), "dds_create_participant"), representation_(r) {}
 
 dds_domainid_t participant::domain_id() const {
   dds_domainid_t id = 0;

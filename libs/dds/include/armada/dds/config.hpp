@@ -42,6 +42,19 @@ struct loopback_options {
 /// Throws `armada::dds::error` when setenv fails.
 void set_config_env(const std::string& config);
 
+/// The data representation of a participant's topics, chosen before any topic is made (a
+/// topic name with two descriptors in one participant fails with INCONSISTENT_POLICY).
+///   xcdr2: the types' own descriptors (armada's topic types are @appendable, which Cyclone
+///          0.10 encodes in XCDR2 only);
+///   xcdr1: the types' XCDR1 descriptors (`topic_traits<T>::xcdr1_descriptor`: armada.idl
+///          with @appendable turned @final, the same C structs and type names), for peers
+///          that speak only XCDR1 (Fast DDS 2.x). Such a participant matches only peers of
+///          the same representation (Cyclone: incompatible QoS, policy 24 or 25, otherwise).
+enum class data_representation { xcdr2, xcdr1 };
+
+/// "xcdr2" / "xcdr1".
+[[nodiscard]] const char* to_string(data_representation r) noexcept;
+
 /// A DDS domain created with an explicit configuration (`dds_create_domain`), so
 /// no participant on it falls back to Cyclone's defaults (multicast on the external
 /// interface). Create it before any participant of that id; participants created
@@ -49,21 +62,28 @@ void set_config_env(const std::string& config);
 class domain : public entity {
 public:
   /// `id` in 0..232. `config` is XML (see `loopback_config_xml`) or file URIs.
+  /// `representation`: that of every participant made on `id` in this process while the
+  /// domain exists (`participant::representation`).
   /// Throws `armada::dds::error` (PRECONDITION_NOT_MET if the domain exists already,
   /// e.g. implicitly from an earlier participant; BAD_PARAMETER for a bad id).
-  domain(dds_domainid_t id, const std::string& config);
+  domain(dds_domainid_t id, const std::string& config,
+         data_representation representation = data_representation::xcdr2);
   domain(domain&& other) noexcept;
   domain& operator=(domain&& other) noexcept;
   ~domain();
 
   [[nodiscard]] dds_domainid_t id() const noexcept { return id_; }
+  [[nodiscard]] data_representation representation() const noexcept { return representation_; }
 
   /// True while a `domain` object for `id` exists in this process.
   [[nodiscard]] static bool configured(dds_domainid_t id) noexcept;
+  /// The representation of the `domain` object for `id`; xcdr2 when there is none.
+  [[nodiscard]] static data_representation representation_of(dds_domainid_t id) noexcept;
 
 private:
   void unregister() noexcept;
   dds_domainid_t id_ = DDS_DOMAIN_DEFAULT;
+  data_representation representation_ = data_representation::xcdr2;
 };
 
 }  // namespace armada::dds

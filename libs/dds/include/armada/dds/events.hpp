@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <string>
 #include <string_view>
 
 namespace armada::dds {
@@ -37,6 +38,11 @@ enum class status_kind {
 
 /// The DDS status bit (DDS_*_STATUS) of `kind`.
 [[nodiscard]] std::uint32_t status_bit(status_kind kind) noexcept;
+
+/// The name of a QoS policy id (`status_event::last_policy_id` of an incompatible-QoS
+/// status): "deadline", "type consistency" (24), "data representation" (25), ...;
+/// "policy N" for an id Cyclone 0.10 does not define.
+[[nodiscard]] std::string qos_policy_name(std::uint32_t policy_id);
 
 /// Every status reported by `status_listener`.
 inline constexpr std::uint32_t all_statuses =

@@ -17,11 +17,19 @@ public:
   /// Joins domain `id`. Refuses (throws `armada::dds::error`, PRECONDITION_NOT_MET)
   /// to run on Cyclone's built-in defaults: a `domain` object for `id` must exist,
   /// or CYCLONEDDS_URI must be set. Throws `armada::dds::error` on DDS failures.
+  /// Its data representation is that of the `domain` object for `id` (xcdr2 without one).
   explicit participant(dds_domainid_t id);
   participant(dds_domainid_t id, const qos& q);
-  explicit participant(const domain& d) : participant(d.id()) {}
+  explicit participant(const domain& d) : participant(d.id(), d.representation()) {}
+  /// With data representation `r`, whatever the domain's.
+  participant(dds_domainid_t id, data_representation r);
 
   [[nodiscard]] dds_domainid_t domain_id() const;
+  /// The representation of every topic made in this participant (`topic<T>`).
+  [[nodiscard]] data_representation representation() const noexcept { return representation_; }
+
+private:
+  data_representation representation_ = data_representation::xcdr2;
 };
 
 /// A publisher, usually scoped to one partition.

@@ -1,7 +1,11 @@
 #pragma once
 /// The armada wire types (generated from idl/armada.idl into `armada.h`) and their
-/// `topic_traits`. Default topic names are the IDL type names.
+/// `topic_traits`: the descriptors of the types as declared (@appendable: XCDR2) and of
+/// their XCDR1 variant (`armada_xcdr1.h`: @final, the same C structs and type names;
+/// idl/CMakeLists.txt), which a participant of `data_representation::xcdr1` uses.
+/// Default topic names are the IDL type names.
 #include "armada.h"
+#include "armada_xcdr1.h"
 #include "armada/dds/topic.hpp"
 
 #include <string>
@@ -12,6 +16,7 @@
   template <>                                                               \
   struct topic_traits<armada_##T> {                                         \
     static constexpr const dds_topic_descriptor_t* descriptor = &armada_##T##_desc; \
+    static constexpr const dds_topic_descriptor_t* xcdr1_descriptor = &armada_##T##_xcdr1_desc; \
     static constexpr std::string_view name = #T;                            \
   }
 
