@@ -45,5 +45,34 @@ security: {dir: certs}
   EXPECT_EQ(d.security.dir, "/etc/armada/certs");
 }
 
+TEST(Hosts, DdsRepresentationIsXcdr2UnlessSetAndRefusesOtherValuesNamingTheField) {
+  EXPECT_EQ(parse_scenario(minimal_with(""), "/x/min.yaml").deploy.dds.representation, dds_representation::xcdr2);
+  EXPECT_EQ(parse_scenario(minimal_with("dds: {representation: xcdr2}\n"), "/x/min.yaml").deploy.dds.representation,
+            dds_representation::xcdr2);
+  EXPECT_EQ(parse_scenario(minimal_with("dds: {representation: xcdr1}\n"), "/x/min.yaml").deploy.dds.representation,
+            dds_representation::xcdr1);
+  try {
+    static_cast<void>(parse_scenario(minimal_with("dds:\n  representation: XCDR1\n"), "/x/min.yaml"));
+    FAIL() << "accepted";
+  } catch (const scenario_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("/x/min.yaml:"), std::string::npos) << what;  // FILE:LINE:COL
+    EXPECT_NE(what.find("dds.representation"), std::string::npos) << what;
+    EXPECT_NE(what.find("must be one of: xcdr2, xcdr1 (got 'XCDR1')"), std::string::npos) << what;
+  }
+}
+
+TEST(Hosts, DdsRepresentationCanBeSetOnTheCommandLine) {
+  const std::string paper = std::string(ARMADA_SOURCE_DIR) + "/deploy/scenarios/paper-example-4.1.yaml";
+  const scenario sc = load_scenario(paper, std::nullopt, builtin_plant_registry(), {"dds.representation=xcdr1"});
+  EXPECT_EQ(sc.deploy.dds.representation, dds_representation::xcdr1);
+  try {
+    static_cast<void>(load_scenario(paper, std::nullopt, builtin_plant_registry(), {"dds.representation=cdr"}));
+    FAIL() << "accepted";
+  } catch (const scenario_error& e) {
+    EXPECT_NE(std::string(e.what()).find("must be one of: xcdr2, xcdr1 (got 'cdr')"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace armada

@@ -56,7 +56,7 @@ deployment parse_deployment(const YAML::Node& root, const std::string& file, int
   const field top(root, "", &file);
   if (top.has("dds")) {
     const field f = top["dds"];
-    f.allow_keys({"multicast", "interface", "config", "domain"});
+    f.allow_keys({"multicast", "interface", "config", "domain", "representation"});
     if (f.has("multicast")) d.dds.multicast = f["multicast"].as_bool();
     if (f.has("interface")) {
       d.dds.interface = f["interface"].as_string();
@@ -71,6 +71,8 @@ deployment parse_deployment(const YAML::Node& root, const std::string& file, int
         f["domain"].fail_value("must be a DDS domain id 0..232");
       d.dds.domain = v;
     }
+    if (f.has("representation"))  // the order of dds_representation
+      d.dds.representation = static_cast<dds_representation>(f["representation"].as_choice({"xcdr2", "xcdr1"}));
   }
   if (top.has("security")) {
     const field f = top["security"];

@@ -1,4 +1,4 @@
-# expect: 24:7: dds.peers: unknown key (allowed here: multicast, interface, config, domain)
+# expect: 24:7: dds.peers: unknown key (allowed here: multicast, interface, config, domain, representation)
 name: minimal
 seed: 7
 time: {step: 0.001, substep: 0.0005, duration: 0.5}

@@ -24,12 +24,18 @@ struct host_spec {
   bool external = false;
 };
 
+/// `dds.representation`: the data representation of every service's topics. xcdr2: the
+/// types as declared (@appendable, XCDR2 in Cyclone 0.10); xcdr1: their @final variant
+/// (XCDR1), for peers that speak only XCDR1 (Fast DDS 2.x; docs/protocol.md).
+enum class dds_representation { xcdr2, xcdr1 };
+
 /// `dds`: how the generated Cyclone DDS configuration looks (see docs/multi-host.md).
 struct dds_deploy_config {
   bool multicast = false;             ///< false: unicast discovery to every host's address only
   std::string interface;              ///< default interface name for hosts without their own
   std::string config;                 ///< a user Cyclone XML file: replaces the generated one (absolute path)
   std::optional<int> domain;          ///< DDS domain id (0..232); unset: derived from the run id
+  dds_representation representation = dds_representation::xcdr2;  ///< every service of the run the same
 };
 
 /// `security`: DDS Security (authentication, access control, encryption).
