@@ -52,9 +52,16 @@ std::string dds_config_of(const service_options& o) {
   return dds::loopback_config_xml(lo);
 }
 
+dds::data_representation representation_of(const scenario& sc) {
+  return sc.deploy.dds.representation == dds_representation::xcdr1 ? dds::data_representation::xcdr1
+                                                                   : dds::data_representation::xcdr2;
+}
+
 // ---------------------------------------------------------------------------------------
+// The domain's representation is every participant's (dds::participant(domain)): all the
+// services of the process, and those of other processes, read it from the same scenario.
 run_env::run_env(const service_options& o)
-    : opt_(o), sc_(load_for_service(o)), cat_(sc_), domain_(o.domain, dds_config_of(o)) {}
+    : opt_(o), sc_(load_for_service(o)), cat_(sc_), domain_(o.domain, dds_config_of(o), representation_of(sc_)) {}
 
 std::chrono::nanoseconds run_env::deadline() const {
   if (lockstep()) return protocol::stall_report_after;
@@ -66,6 +73,29 @@ namespace {
 std::chrono::milliseconds ms(double s) { return std::chrono::milliseconds(static_cast<std::int64_t>(s * 1000)); }
 double wall_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+/// The warning of an incompatible-QoS status of watched entity `what` (whose peer is
+/// `peer`, if known), for a participant of representation `own`: a peer of another data
+/// representation (policy 25) or type definition (24) is named as such, with what to set.
+std::string incompatible_qos_text(const dds::status_event& ev, const std::string& what, const std::string& peer,
+                                  dds::data_representation own) {
+  const bool reader = ev.kind == dds::status_kind::requested_incompatible_qos;
+  std::string other = reader ? "a writer" : "a reader";
+  if (!peer.empty() && reader) other += " of " + peer;
+  const std::string head = fmt::format("{}: {} was not matched ({} incompatible in total): ", what, other, ev.total_count);
+  const bool xcdr1 = own == dds::data_representation::xcdr1;
+  if (ev.last_policy_id == DDS_DATA_REPRESENTATION_QOS_POLICY_ID)
+    return head + (xcdr1 ? "it speaks another data representation (XCDR2: armada's services with dds.representation: xcdr2, "
+                           "the default), this run XCDR1; give every service the same dds.representation (docs/protocol.md)"
+                         : "it speaks another data representation (XCDR1: Fast DDS, ROS 2), this run XCDR2; set "
+                           "dds.representation: xcdr1 in the scenario (docs/protocol.md)");
+  if (ev.last_policy_id == DDS_TYPE_CONSISTENCY_ENFORCEMENT_QOS_POLICY_ID)
+    return head + fmt::format("its type has the same name but another definition or data representation (this run: {}; a "
+                              "service of another build, or one with another dds.representation; docs/protocol.md)",
+                              dds::to_string(own));
+  return head + fmt::format("QoS policy {} ({}) differs (docs/protocol.md#qos)", ev.last_policy_id,
+                            dds::qos_policy_name(ev.last_policy_id));
 }
 }  // namespace
 
@@ -271,7 +301,8 @@ void run_context::watch(const dds::entity& e, const std::string& what, const std
     pw = &peer_watches_.emplace_back(peer_watch{peer});
   }
   constexpr std::uint32_t mask = DDS_LIVELINESS_CHANGED_STATUS | DDS_REQUESTED_DEADLINE_MISSED_STATUS |
-                                 DDS_OFFERED_DEADLINE_MISSED_STATUS | DDS_SAMPLE_LOST_STATUS | DDS_SAMPLE_REJECTED_STATUS;
+                                 DDS_OFFERED_DEADLINE_MISSED_STATUS | DDS_SAMPLE_LOST_STATUS | DDS_SAMPLE_REJECTED_STATUS |
+                                 DDS_REQUESTED_INCOMPATIBLE_QOS_STATUS | DDS_OFFERED_INCOMPATIBLE_QOS_STATUS;
   const bool reader = pending != nullptr;  // a reader whose arrivals are tracked (inbox::watch)
   listeners_.emplace_back(
       e, executor_,
@@ -302,6 +333,11 @@ void run_context::watch(const dds::entity& e, const std::string& what, const std
             deadline_missed_ += static_cast<std::uint64_t>(std::max(0, ev.total_count_change));
             event(armada_EVENT_DEADLINE_MISSED, fmt::format("{}: deadline missed ({} in total)", what, ev.total_count), 0,
                   static_cast<double>(std::max(0, ev.total_count_change)), 0, peer);
+            break;
+          case dds::status_kind::requested_incompatible_qos:
+          case dds::status_kind::offered_incompatible_qos:
+            event(armada_EVENT_WARNING, incompatible_qos_text(ev, what, peer, pp_.representation()), 0,
+                  static_cast<double>(ev.total_count), 0, peer);
             break;
           default:
             event(armada_EVENT_WARNING, fmt::format("{}: {} ({} in total)", what, dds::to_string(ev.kind), ev.total_count), 0,

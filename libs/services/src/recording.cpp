@@ -47,6 +47,7 @@ run_recording::run_recording(const std::filesystem::path& file, const run_contex
   writer_.metadata("armada.run", {{"run_id", std::to_string(o.run_id)},
                                   {"domain", std::to_string(o.domain)},
                                   {"partition", partition_of(o)},
+                                  {"representation", dds::to_string(representation_of(sc))},
                                   {"scenario_name", sc.name},
                                   {"scenario_file", sc.file},
                                   {"seed", std::to_string(sc.seed)},

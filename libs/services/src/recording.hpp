@@ -1,7 +1,8 @@
 #pragma once
-/// The logger's MCAP recording of a run: every topic, as the bytes that travelled (XCDR2
-/// with `omgidl` schemas, which Foxglove decodes natively), plus the scenario and the
-/// topology as attachment and metadata, and per-stream counts.
+/// The logger's MCAP recording of a run: every topic, as the bytes that travelled (XCDR2, or
+/// XCDR1 with dds.representation: xcdr1) with `omgidl` schemas (armada.idl as declared,
+/// which Foxglove decodes either way), plus the scenario and the topology as attachment and
+/// metadata, and per-stream counts.
 ///
 /// Times: a message's log_time is the sample's simulated time (header.t_ns), so that a
 /// player shows the run on the simulation's clock; its publish_time is the wall time

@@ -206,7 +206,12 @@ public:
               << " never came: no EVENT_STARTED from " << (plan_.external.size() - arrived_.size() > 1 ? "them" : "it") << " with run id "
               << plan_.so.run_id << " on domain " << plan_.so.domain << ", partition " << plan_.so.partition << " within "
               << std::chrono::duration<double>(timeout_).count()
-              << " s (--external-timeout; a sample of another run id is refused; docs/protocol.md): stopping the run\n";
+              << " s (--external-timeout; a sample of another run id is refused; docs/protocol.md"
+              << (representation_of(sc_) == dds::data_representation::xcdr2
+                      ? "; a Fast DDS or ROS 2 program speaks XCDR1 and needs dds.representation: xcdr1, see the services' "
+                        "warnings 'speaks another data representation'"
+                      : "")
+              << "): stopping the run\n";
     return false;
   }
 
@@ -288,7 +293,8 @@ void print_external(std::ostream& out, const run_command_options& o, const scena
   for (const std::string& e : plan.external) names.append(names.empty() ? "" : ",").append(e);
   out << "external services, not started by armada (start them yourself; docs/protocol.md): " << names << "\n"
       << "  run id " << so.run_id << ", domain " << so.domain << ", partition " << so.partition << ", mode " << to_string(sc.mode)
-      << ", protocol " << protocol_version() << "\n"
+      << ", protocol " << protocol_version() << ", data representation " << dds::to_string(representation_of(sc))
+      << (representation_of(sc) == dds::data_representation::xcdr1 ? " (the types' @final variant: Fast DDS's XCDR1)" : "") << "\n"
       << "  CYCLONEDDS_URI=" << so.dds_config << "\n"
       << "  armada's own services of this run are started with:";
   service_options abs = so;
@@ -297,7 +303,8 @@ void print_external(std::ostream& out, const run_command_options& o, const scena
     out << " " << (a.find_first_of(" \"'$;&|<>()*?") == std::string::npos ? a : "'" + a + "'");
   out << "\n  waiting up to " << o.external_timeout << " s for each to announce itself (EVENT_STARTED)\n"
       << "external: services=" << names << " run_id=" << so.run_id << " domain=" << so.domain << " partition=" << so.partition
-      << " protocol=" << protocol_version() << " dds_config=" << so.dds_config << "\n"
+      << " protocol=" << protocol_version() << " representation=" << dds::to_string(representation_of(sc))
+      << " dds_config=" << so.dds_config << "\n"
       << std::flush;
 }
 

@@ -86,14 +86,17 @@ scenario load_for_service(const service_options& o);
 std::string partition_of(const service_options& o);
 /// The Cyclone configuration a service uses (options.dds_config or the loopback one).
 std::string dds_config_of(const service_options& o);
+/// The data representation of the run's topics (the scenario's dds.representation).
+dds::data_representation representation_of(const scenario& sc);
 
 /// The run as the services of one host see it: options, the scenario (parsed once for
 /// every service of the process), its catalog, the DDS domain (one per process), and the
 /// QoS of each topic family.
 class run_env {
 public:
-  /// Loads the scenario (load_for_service) and creates the domain with dds_config_of(o).
-  /// Throws scenario_error, input_error, armada::dds::error.
+  /// Loads the scenario (load_for_service) and creates the domain with dds_config_of(o)
+  /// and the scenario's data representation (representation_of), which every participant
+  /// made on it has. Throws scenario_error, input_error, armada::dds::error.
   explicit run_env(const service_options& o);
   run_env(const run_env&) = delete;
   run_env& operator=(const run_env&) = delete;
