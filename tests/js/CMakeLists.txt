@@ -36,6 +36,13 @@ foreach(spec "e2e.record.readers|readers|e2e" "e2e.record.killed_logger|killed_l
   set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED js_deps LABELS "${labels}" TIMEOUT 300 RUN_SERIAL TRUE)
 endforeach()
 
+# The same readers on a run with dds.representation: xcdr1 (the XCDR1 variant of the types, for
+# Fast DDS peers; tests/external): every message plain XCDR1, decoded with the recording's schema.
+add_test(NAME external.record.readers_xcdr1
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/record/readers.py ${driver_args} ${CMAKE_CURRENT_BINARY_DIR}/readers_xcdr1
+          ${ARMADA_JS_DIR} --xcdr1)
+set_tests_properties(external.record.readers_xcdr1 PROPERTIES FIXTURES_REQUIRED js_deps LABELS external TIMEOUT 300 RUN_SERIAL TRUE)
+
 # The live server (libs/live) with Foxglove's own client and on the page, against
 # armada_live_demo (tests/live; no DDS, port 0): drivers in live/ (live/live_common.py).
 # With the product (`armada run --live`): e2e.live.run, e2e.live.stuck, browser.live.run_page.

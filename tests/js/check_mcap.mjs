@@ -5,7 +5,7 @@
 //   the XCDR2 message bytes (what Foxglove itself uses to show such files).
 //
 // usage: node check_mcap.mjs RUN.mcap [--summary SUMMARY.json] [--truncated]
-//                            [--expect EXPECT.json] [--idl IDL_FILE] [--allow-partial]
+//                            [--expect EXPECT.json] [--idl IDL_FILE] [--allow-partial] [--xcdr1]
 //
 //   (default)     the file must be complete: it is opened through its summary/index with
 //                 McapIndexedReader and every message of every channel is read; a second,
@@ -24,6 +24,11 @@
 //                 DHEADER before it, which @foxglove/omgidl-serialization 1.0.3 does not
 //                 read) is a failure, since Foxglove cannot decode it; with this flag it is a
 //                 warning, and such messages are decoded up to that member (header included).
+//   --xcdr1       the run had dds.representation: xcdr1: every message must be plain XCDR1
+//                 (CDR_LE/CDR_BE, no DHEADER), which the same readers decode with the same
+//                 (@appendable) schema: in XCDR1 an appendable struct is encoded as a final
+//                 one, and no member needs a DHEADER, so every type decodes completely and
+//                 re-encodes (MessageWriter, CDR_LE) byte for byte.
 //
 // Prints one JSON object (per-topic counts, senders, steps, gaps; totals; attachments and
 // metadata) to stdout. Exit status 0 when every check passed, 1 otherwise (each failure is
@@ -43,11 +48,11 @@ import { McapIndexedReader, McapStreamReader } from "@mcap/core";
 function usage(msg) {
   if (msg) console.error(`check_mcap: ${msg}`);
   console.error(
-    "usage: node check_mcap.mjs RUN.mcap [--summary SUMMARY.json] [--truncated] [--expect EXPECT.json] [--idl IDL_FILE] [--allow-partial]",
+    "usage: node check_mcap.mjs RUN.mcap [--summary SUMMARY.json] [--truncated] [--expect EXPECT.json] [--idl IDL_FILE] [--allow-partial] [--xcdr1]",
   );
   process.exit(2);
 }
-const opts = { file: undefined, summary: undefined, truncated: false, expect: undefined, idl: undefined, allowPartial: false };
+const opts = { file: undefined, summary: undefined, truncated: false, expect: undefined, idl: undefined, allowPartial: false, xcdr1: false };
 {
   const argv = process.argv.slice(2);
   for (let i = 0; i < argv.length; ++i) {
@@ -58,6 +63,7 @@ const opts = { file: undefined, summary: undefined, truncated: false, expect: un
     else if (a === "--idl") opts.idl = value();
     else if (a === "--truncated") opts.truncated = true;
     else if (a === "--allow-partial") opts.allowPartial = true;
+    else if (a === "--xcdr1") opts.xcdr1 = true;
     else if (a === "-h" || a === "--help") usage();
     else if (a.startsWith("-")) usage(`unknown option ${a}`);
     else if (opts.file === undefined) opts.file = a;
@@ -166,11 +172,12 @@ function prepareSchema(schema) {
     return s;
   }
   s.appendable = !!(root.annotations && "appendable" in root.annotations);
-  s.unsupported = unsupportedMember(defsByName, root);
+  // XCDR1 has no DHEADERs at all: nothing the reader cannot read, everything re-encodable.
+  s.unsupported = opts.xcdr1 ? undefined : unsupportedMember(defsByName, root);
   try {
     if (s.unsupported === undefined) {
       s.reader = new MessageReader(schema.name, defs);
-      if (reEncodable(defsByName, root)) s.writer = new MessageWriter(schema.name, defs, {});
+      if (opts.xcdr1 || reEncodable(defsByName, root)) s.writer = new MessageWriter(schema.name, defs, {});
     } else {
       // Decode, still with the official reader, the members before the first one it cannot
       // read (the header comes first in every armada type), and report the rest as not decoded.
@@ -271,6 +278,10 @@ function consume(channel, schema, message) {
     messageFail(`short:${channel.topic}`, `${where}: ${data.byteLength} bytes, too short for encapsulation header + DHEADER`);
     return;
   }
+  if (opts.xcdr1) {
+    consumeXcdr1(channel, schema, s, t, where, data);
+    return;
+  }
   // Encapsulation header: {0x00, kind} then 2 option bytes whose low 2 bits count the
   // padding bytes at the end (DDS-XTypes 1.3, 7.6.3.1.2). CdrReader parses the same header.
   const kind = data[1];
@@ -352,6 +363,65 @@ function consume(channel, schema, message) {
     ++decodedMessages;
     ++t.decoded;
   }
+  runIds.add(h.run_id.toString());
+  const sender = Number(h.sender_id);
+  t.senders.set(sender, (t.senders.get(sender) ?? 0) + 1);
+  let steps = t.steps.get(sender);
+  if (!steps) t.steps.set(sender, (steps = []));
+  steps.push(Number(h.step));
+}
+
+// --xcdr1: plain XCDR1 (CDR_LE, CDR_BE), decoded and re-encoded whole with the same readers.
+function consumeXcdr1(channel, schema, s, t, where, data) {
+  const kind = data[1];
+  const kindName = KIND_NAMES[kind] ?? hex(kind);
+  t.encapsulation[kindName] = (t.encapsulation[kindName] ?? 0) + 1;
+  let cdr;
+  try {
+    cdr = new CdrReader(data);
+  } catch (e) {
+    messageFail(`encap:${channel.topic}`, `${where}: unreadable encapsulation header: ${e.message}`);
+    return;
+  }
+  const le = cdr.kind === EncapsulationKind.CDR_LE;
+  if (data[0] !== 0 || cdr.isCDR2 || !(le || cdr.kind === EncapsulationKind.CDR_BE)) {
+    messageFail(
+      `encap:${channel.topic}`,
+      `${where}: encapsulation ${hex(data[0])} ${hex(kind)} (${kindName}) is not plain XCDR1 (CDR_LE = 0x00 0x01), as dds.representation: xcdr1 writes`,
+    );
+    return;
+  }
+  let msg;
+  try {
+    msg = s.reader.readMessage(data);
+  } catch (e) {
+    messageFail(`decode:${channel.topic}`, `${where}: MessageReader("${schema.name}") cannot decode it: ${e.message}`);
+    return;
+  }
+  const h = msg?.header;
+  if (!h || typeof h !== "object" || !isUint(h.run_id) || !isUint(h.sender_id) || !isUint(h.step) ||
+      !(typeof h.t_ns === "bigint" || Number.isInteger(h.t_ns))) {
+    messageFail(`header:${channel.topic}`, `${where}: decoded message has no complete header {run_id, sender_id, step, t_ns}`);
+    return;
+  }
+  // The decoded value accounts for every byte: XCDR1 of it is the payload (before the padding
+  // the option bits count).
+  s.writer.cdrOptions = { kind: le ? EncapsulationKind.CDR_LE : EncapsulationKind.CDR_BE };
+  let again;
+  try {
+    again = s.writer.writeMessage(msg).subarray(4);
+  } catch (e) {
+    messageFail(`reencode:${channel.topic}`, `${where}: MessageWriter cannot re-encode the decoded value: ${e.message}`);
+    return;
+  }
+  const body = data.subarray(4, data.byteLength - (data[3] & 3));
+  if (Buffer.compare(Buffer.from(again), Buffer.from(body)) !== 0) {
+    messageFail(`reencode:${channel.topic}`, `${where}: the decoded value does not account for the bytes: re-encoded ${again.byteLength}, payload ${body.byteLength}`);
+    return;
+  }
+  ++t.re_encoded_identical;
+  ++decodedMessages;
+  ++t.decoded;
   runIds.add(h.run_id.toString());
   const sender = Number(h.sender_id);
   t.senders.set(sender, (t.senders.get(sender) ?? 0) + 1);

@@ -3,8 +3,9 @@ browser.report, browser.sweep): armada's run.mcap and report.html checked with t
 MCAP / OMG IDL readers from npm (check_mcap.mjs) and with headless Chromium
 (check_report.mjs).
 
-A driver is run as `CASE.py BIN_DIR SOURCE_DIR WORK_DIR JS_DIR`. JS_DIR is the build-tree
+A driver is run as `CASE.py BIN_DIR SOURCE_DIR WORK_DIR JS_DIR [--xcdr1]`. JS_DIR is the build-tree
 copy of tests/js (package.json, package-lock.json, *.mjs) where npm ci puts node_modules.
+--xcdr1: the runs have dds.representation: xcdr1 (armada_run adds the --set).
 Missing tools fail the test: run deploy/install-test-deps.sh. Python standard library only.
 """
 import json
@@ -20,9 +21,10 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from harness import (INSTALL_HINT, check, die, failures, finish, node_major, quoted,  # noqa: E402,F401
                      scenario_followers, tail)
 
-if len(sys.argv) != 5:
-    sys.exit(f"usage: {os.path.basename(sys.argv[0])} BIN_DIR SOURCE_DIR WORK_DIR JS_DIR")
+if len(sys.argv) not in (5, 6) or sys.argv[5:] not in ([], ["--xcdr1"]):
+    sys.exit(f"usage: {os.path.basename(sys.argv[0])} BIN_DIR SOURCE_DIR WORK_DIR JS_DIR [--xcdr1]")
 bindir, src, work, jsdir = sys.argv[1:5]
+xcdr1 = sys.argv[5:] == ["--xcdr1"]
 work = os.path.abspath(work)
 os.makedirs(work, exist_ok=True)
 armada = os.path.join(bindir, "armada")
@@ -123,6 +125,8 @@ def expected_counts(K, N, every):
 def armada_run(out, duration, timeout=240):
     require_armada()
     cmd = [armada, "run", scenario, "--mode", "lockstep", "--duration", str(duration), "--out", out, "--no-progress", "--force"]
+    if xcdr1:
+        cmd += ["--set", "dds.representation=xcdr1"]
     print("$ " + " ".join(cmd), flush=True)
     t0 = time.time()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
