@@ -9,6 +9,10 @@
 #   clang-14, libfuzzer-14-dev, libclang-rt-14-dev
 #                     always: the fuzz targets (ctest label fuzz) are built with clang's
 #                     libFuzzer and sanitizers (the main build uses g++)
+#   libfastrtps-dev, fastddsgen
+#                     always: Fast DDS 2.9 programs against armada's services with
+#                     dds.representation: xcdr1 (ctest label external, tests/external/fastdds;
+#                     without them those tests skip, or fail under ARMADA_TESTS_MUST_RUN=1)
 #   nodejs, npm       only when the `node` / `npm` commands are missing, so that a node
 #                     installed otherwise (e.g. nodesource) is left alone
 #
@@ -17,7 +21,7 @@
 # after an update, only when something is missing.
 set -euo pipefail
 
-pkgs=(chromium iproute2 nftables openssl clang-14 libfuzzer-14-dev libclang-rt-14-dev)
+pkgs=(chromium iproute2 nftables openssl clang-14 libfuzzer-14-dev libclang-rt-14-dev libfastrtps-dev fastddsgen)
 command -v node >/dev/null 2>&1 || pkgs+=(nodejs)
 command -v npm >/dev/null 2>&1 || pkgs+=(npm)
 

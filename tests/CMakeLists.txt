@@ -22,6 +22,7 @@ add_subdirectory(multihost)
 add_subdirectory(security)
 add_subdirectory(fuzz)
 add_subdirectory(live)
+add_subdirectory(external)
 add_subdirectory(docs)
 
 # Every executable under tests/ (gtest binaries, tools the e2e tests run), as one target for
