@@ -58,8 +58,7 @@ int launch_command(const launch_command_options& lo, std::ostream& out) {
     out << "host " << self->name << " is external: armada starts nothing here. Its services (";
     for (std::size_t i = 0; i < self->services.size(); ++i) out << (i ? "," : "") << self->services[i];
     out << ") are your own programs (docs/protocol.md); give them run id " << so.run_id << ", domain " << so.domain << ", partition "
-        << so.partition << ", protocol " << protocol_version() << ", data representation "
-        << dds::to_string(representation_of(sc)) << ", CYCLONEDDS_URI=" << so.dds_config << "\n";
+        << so.partition << ", protocol " << protocol_version() << ", CYCLONEDDS_URI=" << so.dds_config << "\n";
     return code(exit_status::ok);
   }
   out << "host " << self->name << " (" << self->address << "): run id " << so.run_id << ", domain " << so.domain
