@@ -23,9 +23,6 @@ add_subdirectory(multihost)
 add_subdirectory(security)
 add_subdirectory(fuzz)
 add_subdirectory(live)
-# Other DDS implementations next to armada's services (label external): Fast DDS 2.9 with
-# dds.representation: xcdr1. (The XCDR1 representation's unit tests: tests/dds.)
-add_subdirectory(external/fastdds)
 add_subdirectory(docs)
 
 # Every executable under tests/ (gtest binaries, tools the e2e tests run), as one target for

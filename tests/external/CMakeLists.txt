@@ -53,3 +53,4 @@ add_test(NAME external.refusals
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/refusals.py $<TARGET_FILE_DIR:armada> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/external.refusals --exe $<TARGET_FILE:armada_external_plant>)
 set_tests_properties(external.refusals PROPERTIES LABELS "e2e;external" TIMEOUT 600)
+add_subdirectory(fastdds)

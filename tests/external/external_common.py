@@ -12,7 +12,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import harness  # noqa: E402
 from harness import check, die, finish, load_json, read, wait_for  # noqa: E402,F401  (re-exported)
 
-EXTERNAL_LINE = re.compile(r"^external: services=(\S+) run_id=(\d+) domain=(\d+) partition=(\S+) protocol=(\d+) dds_config=(\S+)$")
+EXTERNAL_LINE = re.compile(r"^external: (services=\S+(?: \w+=\S+)*)$")
 
 
 class external_run:
@@ -34,9 +34,10 @@ class external_run:
         for line in stream:
             into.append(line)
             m = EXTERNAL_LINE.match(line.rstrip("\n")) if watch else None
-            if m:
-                self.fields = {"services": m.group(1).split(","), "run_id": int(m.group(2)), "domain": int(m.group(3)),
-                               "partition": m.group(4), "protocol": int(m.group(5)), "dds_config": m.group(6)}
+            if m:  # KEY=VALUE pairs (the protocol may add some)
+                f = dict(kv.split("=", 1) for kv in m.group(1).split(" "))
+                self.fields = {**f, "services": f["services"].split(","), "run_id": int(f["run_id"]), "domain": int(f["domain"]),
+                               "protocol": int(f["protocol"])}
                 self.line.set()
         if watch:
             self.line.set()  # (it ended without the line)

@@ -78,6 +78,7 @@ std::vector<std::string> write_external_setups(const scenario& sc, const service
                 {"partition", so.partition},
                 {"mode", to_string(sc.mode)},
                 {"dds_config", so.dds_config},
+                {"representation", dds::to_string(representation_of(sc))},
                 {"lease_s", so.lease},
                 {"step_ns", sc.sim.step.ns()},
                 {"substep_ns", sc.sim.substep.ns()},
