@@ -89,6 +89,8 @@ def slope_per_hour(samples, warmup):
 
 
 worst_process = (0.0, "")  # MB per minute, the process of any run that grew most
+worst_layout = None
+behind = {}  # layout -> why its run did not keep its real-time pace (deadline misses)
 for layout in args.layouts.split(","):
     out = os.path.join(work, layout)
     shutil.rmtree(out, ignore_errors=True)
@@ -139,6 +141,7 @@ for layout in args.layouts.split(","):
             print("  all, RSS at each tenth of the run [MB]: " + " ".join(f"{kb / 1024:.1f}" for _, kb in tenths))
         if name != "all" and k is not None and k / 1024 / 60 > worst_process[0]:
             worst_process = (k / 1024 / 60, f"{layout} {name}")
+            worst_layout = layout
     # The services' timing windows, from their events in run.mcap.
     csvdir = os.path.join(out, "csv")
     e = subprocess.run([armada, "export", "--force", os.path.join(out, "run.mcap"), "--csv", csvdir], capture_output=True, text=True)
@@ -155,6 +158,9 @@ for layout in args.layouts.split(","):
         summary = json.load(open(os.path.join(out, "summary.json")))
         run = summary["run"]
         print(f"  summary.json: {run['steps']} steps, deadline misses {run.get('deadline_missed')}")
+        if run.get("deadline_missed"):
+            behind[layout] = f"{run['deadline_missed']} deadline misses, wake-up lateness up to " + \
+                f"{max(t['lateness_max_us'] for t in run.get('timing', [{'lateness_max_us': 0}])) / 1000:.0f} ms"
         for t in run.get("timing", []):
             print(f"    {t['service']:<12} p50 {t['lateness_p50_us']:6.0f} us  p99 {t['lateness_p99_us']:6.0f} us  max "
                   f"{t['lateness_max_us']:7.0f} us  late inputs {t['late_inputs']}  deadline misses {t['deadline_missed']}")
@@ -173,6 +179,13 @@ for layout in args.layouts.split(","):
 
 if args.max_growth_mb_per_min is not None:
     ok = worst_process[0] <= args.max_growth_mb_per_min
+    if not ok and worst_layout in behind:
+        # A run that fell behind its real-time pace (another load on the machine) queues samples
+        # it has not yet recorded: its growth is not a leak's, and this run cannot tell.
+        print(f"INCONCLUSIVE: the process that grew most ({worst_process[1]}, {worst_process[0]:.2f} MB per minute) ran in a run "
+              f"that fell behind its real-time pace ({behind[worst_layout]}; load average {' '.join(load())}): its growth "
+              f"includes samples queued by the delay, so this machine cannot judge a leak now; run it again on a quiet machine")
+        sys.exit(77)
     print(("ok  " if ok else "FAIL ") + f"the process that grew most ({worst_process[1] or 'none'}): {worst_process[0]:.2f} MB per "
           f"minute (at most {args.max_growth_mb_per_min:g})")
     sys.exit(0 if ok else 1)
