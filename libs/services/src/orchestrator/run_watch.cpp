@@ -124,19 +124,11 @@ public:
       if (e.header.sender_id == logger_sender && e.kind == armada_EVENT_STOPPED) logger_stopped_ = true;
       if (e.header.sender_id == logger_sender && e.kind == armada_EVENT_INFO && std::string_view(e.peer) == "live")
         std::cerr << (tty_ ? "\r" : "") << e.text << "\n";
-      if (e.kind == armada_EVENT_ERROR) {
-        std::cerr << (tty_ ? "\r" : "") << "service " << e.service << ": " << e.text << "\n";
-        errors_told_.insert(e.service);
-        if (external(e.peer) && !refused_.count(e.peer)) refused_[e.peer] = std::string(e.service) + ": " + e.text;
-      }
-      // An external service whose samples are refused for who they claim to be (another run
-      // id, another sender id) is not the service it was meant to be.
-      const std::string_view text(e.text);
-      if (e.kind == armada_EVENT_WARNING && external(e.peer) && !refused_.count(e.peer) && text.starts_with("rejected ") &&
-          (text.find("): other_run") != std::string_view::npos || text.find("): unknown_sender") != std::string_view::npos)) {
-        refused_[e.peer] = std::string(e.service) + ": " + e.text;
-        std::cerr << (tty_ ? "\r" : "") << "service " << e.service << ": " << e.text << "\n";
-      }
+      const bool error = e.kind == armada_EVENT_ERROR;
+      const bool first_refusal = (error || refuses_identity(e)) && external(e.peer) &&
+                                 refused_.try_emplace(e.peer, std::string(e.service) + ": " + e.text).second;
+      if (error || first_refusal) std::cerr << (tty_ ? "\r" : "") << "service " << e.service << ": " << e.text << "\n";
+      if (error) errors_told_.insert(e.service);
       if ((e.kind == armada_EVENT_STARTED || e.kind == armada_EVENT_RESTARTED) && external(e.service) && arrived_.insert(e.service).second)
         std::cerr << (tty_ ? "\r" : "") << "external service " << e.service << " is here: " << e.text << "\n";
       return std::nullopt;
@@ -196,6 +188,18 @@ public:
     }
     if (failed) return verdict::failed;
     return !here(logger) && all_ended ? verdict::ended : verdict::running;
+  }
+
+  /// A warning that a sample of an external service's topic was refused for who it claims
+  /// to be (another run id, another sender id: inbox::note's text with the reason's name):
+  /// it is not the service it was meant to be.
+  bool refuses_identity(const armada_ServiceEvent& e) const {
+    if (e.kind != armada_EVENT_WARNING || !external(e.peer)) return false;
+    const std::string_view text(e.text);
+    auto says = [&](reject why) {
+      return text.find(std::string("): ") + reject_names[static_cast<std::size_t>(why)]) != std::string_view::npos;
+    };
+    return text.starts_with("rejected ") && (says(reject::other_run) || says(reject::unknown_sender));
   }
 
   /// External services: refused (an error event about one: another protocol version), or
