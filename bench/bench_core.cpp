@@ -109,10 +109,10 @@ struct divergence_check final : step_observer {
   }
 };
 
-void run_and_count(benchmark::State& st, const simulation_config& cfg) {
+void run_and_count(benchmark::State& st, const simulation_config& cfg, int threads = 1) {
   std::int64_t sim_ns = 0;
   for (auto _ : st) {
-    simulator sim(cfg);
+    simulator sim(cfg, threads);
     divergence_check check;
     sim.run(&check);
     if (check.diverged > 0) {
@@ -135,9 +135,11 @@ void BM_Example41(benchmark::State& st) {
 }
 BENCHMARK(BM_Example41)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-/// N paper-like arms on a random graph with a spanning tree, 1 s per run.
+/// N paper-like arms on a random graph with a spanning tree, 1 s per run, stepped on
+/// range(1) threads (armada simulate --threads).
 void BM_RandomNetwork(benchmark::State& st) {
   const int n = static_cast<int>(st.range(0));
+  const int threads = static_cast<int>(st.range(1));
   rng r(2026);
   const network_graph g = random_spanning_graph(r, n, 2.0 / n);
   simulation_config cfg;
@@ -155,10 +157,15 @@ void BM_RandomNetwork(benchmark::State& st) {
     f.theta_hat0 = m.theta(f.arm);
     cfg.followers.push_back(f);
   }
-  run_and_count(st, cfg);
+  run_and_count(st, cfg, threads);
   st.counters["followers"] = n;
+  st.counters["threads"] = threads;
 }
-BENCHMARK(BM_RandomNetwork)->Arg(16)->Arg(64)->Arg(256)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RandomNetwork)
+    ->ArgsProduct({{4, 8, 16, 64, 256}, {1, 2}})
+    ->ArgNames({"followers", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace armada

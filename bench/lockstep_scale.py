@@ -9,8 +9,6 @@ usage: bench/lockstep_scale.py [BUILD_BIN] [DURATION_S] [N ...]   (default N: 4 
 """
 import json
 import os
-import random
-import re
 import subprocess
 import sys
 import tempfile
@@ -21,33 +19,13 @@ sizes = [int(n) for n in sys.argv[3:]] or [4, 16, 64]
 src = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 armada = os.path.join(bindir, "armada")
 work = tempfile.mkdtemp(prefix="armada-bench-scale-")
-base = open(os.path.join(src, "deploy/scenarios/paper-example-4.1-recommended.yaml")).read()
-head = base[: base.index("graph:")]
-defaults = base[base.index("follower_defaults:"): base.index("followers:")]
-arms = re.findall(r"  - id: \d+\n((?:    .*\n)+)", base[base.index("followers:"):])
-assert len(arms) == 4, "the recommended preset has four followers"
+sys.path.insert(0, os.path.join(src, "tests", "support"))
+import random_network  # noqa: E402
 
 
 def scenario(n, seed):
     """A random spanning tree rooted at the leader plus a few more links, seeded."""
-    rng = random.Random(seed)
-    a = [[0] * n for _ in range(n)]
-    for i in range(1, n):
-        a[i][rng.randrange(i)] = 1  # follower i hears an earlier one: a spanning tree
-        if rng.random() < 0.3:
-            j = rng.randrange(n)
-            if j != i:
-                a[i][j] = 1
-    b = [1] + [1 if rng.random() < 0.1 else 0 for _ in range(n - 1)]
-    text = head.replace("name: paper-example-4.1-recommended", f"name: scale-{n}")
-    text = re.sub(r"duration: [0-9.]+", f"duration: {duration:g}", text)
-    text += "graph:\n  adjacency:\n" + "".join(f"    - {row}\n" for row in a) + f"  leader_weights: {b}\n"
-    text += defaults + "followers:\n"
-    text += "".join(f"  - id: {i + 1}\n" + arms[i % 4] for i in range(n))
-    text += "output:\n  sample_period: 0.01\n"
-    path = os.path.join(work, f"scale-{n}.yaml")
-    open(path, "w").write(text)
-    return path
+    return random_network.write(src, n, seed, duration, os.path.join(work, f"scale-{n}.yaml"))
 
 
 def step_us(cmd, out):

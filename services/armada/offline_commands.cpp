@@ -97,6 +97,10 @@ command add_simulate(CLI::App& app) {
   c->add_flag("--check-substep", s->sim.check_substep,
               "Also run at a quarter of the sub-step: per follower the largest end-effector and joint deviation (the "
               "integration error accepted; summary.json substep_check)");
+  c->add_option("--threads", s->sim.threads,
+                "Threads that step the followers (default: 1 below 16 followers, else the cores; the outputs are the same "
+                "for any count)")
+      ->check(CLI::PositiveNumber);
   return {c, [s] {
             if (*s->seed_opt) s->sim.seed = s->seed;
             return simulate_command(s->sim, std::cout);

@@ -12,7 +12,8 @@ add_executable(armada_core_tests
   test_histogram.cpp
   test_service_kind.cpp
   test_law.cpp
-  test_substep_check.cpp)
+  test_substep_check.cpp
+  test_step_pool.cpp)
 target_link_libraries(armada_core_tests PRIVATE armada_test_alloc armada_scenario armada_plants GTest::gtest_main armada_warnings)
 target_compile_definitions(armada_core_tests PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(armada_core_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -122,3 +122,8 @@ add_test(NAME e2e.laws.compare_variants
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/compare_variants.py $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/compare_variants)
 set_tests_properties(e2e.laws.compare_variants PROPERTIES LABELS e2e TIMEOUT 600)
+# --threads N: the same bytes for any N (issue #28).
+add_test(NAME e2e.simulate_threads
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/simulate_threads.py $<TARGET_FILE:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/simulate_threads)
+set_tests_properties(e2e.simulate_threads PROPERTIES LABELS e2e TIMEOUT 300)

@@ -14,6 +14,7 @@
 #include <optional>
 #include <sstream>
 #include <ostream>
+#include <thread>
 
 #include "armada/error.hpp"
 #include "armada/exit_status.hpp"
@@ -196,7 +197,8 @@ int validate_command(const std::string& path, std::ostream& out, const std::vect
 int simulate_command(const simulate_options& o, std::ostream& out) {
   scenario sc = load_scenario(o.scenario_path, o.seed, plant_engines(), o.overrides);
   if (o.duration != 0.0) override_duration(sc, o.duration);  // 0: not given (the CLI refuses nan and <= 0)
-  simulator sim(sc.sim);  // refuses what validate refuses, before any output exists
+  const int threads = o.threads > 0 ? o.threads : default_step_threads(sc.sim.followers.size(), std::thread::hardware_concurrency());
+  simulator sim(sc.sim, threads);  // refuses what validate refuses, before any output exists
   prepare_out_dir(o.out_dir, o.force, [](const std::string& name) { return name == "summary.json" || name == "trajectory.csv"; });
   const auto dir = std::filesystem::path(o.out_dir);
   run_recorder rec(sc, (dir / "trajectory.csv").string());
@@ -210,6 +212,7 @@ int simulate_command(const simulate_options& o, std::ostream& out) {
   info.wall_seconds = wall;
   info.links = sim.link_statistics();
   info.laws = rec.laws();
+  info.threads = threads;
   if (o.check_substep) info.integration_check = check_substep(sc.sim);
   write_summary((dir / "summary.json").string(), sc, rec.statistics(), info);
   out << "simulated " << sc.sim.duration.seconds() << " s in " << std::setprecision(3) << wall << " s wall ("

@@ -1,5 +1,6 @@
 #include "armada/simulator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -77,8 +78,8 @@ struct simulator::follower {
   std::vector<const exo_vector*> ests;         // the v_j sent for step k by each neighbour (null: none)
 };
 
-simulator::simulator(const simulation_config& cfg)
-    : cfg_(cfg), graph_(cfg.adjacency, cfg.leader_weights), leader_(make_leader(cfg.leader)) {
+simulator::simulator(const simulation_config& cfg, int threads)
+    : cfg_(cfg), graph_(cfg.adjacency, cfg.leader_weights), leader_(make_leader(cfg.leader)), pool_(std::max(threads, 1)) {
   validate_timing(cfg.step, cfg.substep, cfg.duration);
   if (static_cast<int>(cfg.followers.size()) != graph_.size())
     throw input_error("the graph has " + std::to_string(graph_.size()) + " followers but " +
@@ -187,104 +188,112 @@ bool simulator::advance(step_observer* obs) {
   const bool leader_up = up_at(cs.leader, k);
   const leader_sample L = leader_up ? leader_->at(t) : leader_sample{};
   if (leader_up) leader_published_ = L;
-  // 1. Plant i's step k: [t_k-1, t_k) with the torque of step k - 1 (zero if none came),
-  // then its state at t_k. A plant that (re)joins at k starts from its initial state.
-  for (std::size_t i = 0; i < f_.size(); ++i) {
+  // Phase A, follower i's own parts only (so every i may run on its own thread):
+  pool_.for_each(f_.size(), [&](std::size_t i) {
     follower& f = *f_[i];
-    if (!up_at(cs.plant(i), k)) continue;
-    if (joins_at(cs.plant(i), k)) {
-      if (k > 0) f.plant.reset();
-    } else {
-      const bool sent = f.tau_step == k - 1;
-      f.plant.advance(k, sent ? &f.sent_torque : nullptr, k - 1, !up_at(cs.follower(i), k - 1), cfg_.step, cfg_.substep);
+    // 1. Plant i's step k: [t_k-1, t_k) with the torque of step k - 1 (zero if none came),
+    // then its state at t_k. A plant that (re)joins at k starts from its initial state.
+    if (up_at(cs.plant(i), k)) {
+      if (joins_at(cs.plant(i), k)) {
+        if (k > 0) f.plant.reset();
+      } else {
+        const bool sent = f.tau_step == k - 1;
+        f.plant.advance(k, sent ? &f.sent_torque : nullptr, k - 1, !up_at(cs.follower(i), k - 1), cfg_.step, cfg_.substep);
+      }
+      f.plant.end_effector(f.x, f.xdot);
+      f.q = f.plant.q();
+      f.qd = f.plant.qd();
+      f.plant_diverged = f.plant.diverged();
+      f.sent_state.q = f.q;
+      f.sent_state.qd = f.qd;
+      f.sent_state.diverged = f.plant_diverged;
+      f.state_step = k;
     }
-    f.plant.end_effector(f.x, f.xdot);
-    f.q = f.plant.q();
-    f.qd = f.plant.qd();
-    f.plant_diverged = f.plant.diverged();
-    f.sent_state.q = f.q;
-    f.sent_state.qd = f.qd;
-    f.sent_state.diverged = f.plant_diverged;
-    f.state_step = k;
-  }
-  // Observer, step k: the estimates published for step k (a controller that (re)joins at
-  // k publishes its initial one); the law uses its own estimate from v_i(k).
-  for (std::size_t i = 0; i < f_.size(); ++i) {
-    follower& f = *f_[i];
-    if (!up_at(cs.follower(i), k)) continue;
+    // Observer, step k: the estimates published for step k (a controller that (re)joins at
+    // k publishes its initial one); the law uses its own estimate from v_i(k).
+    if (!up_at(cs.follower(i), k)) return;
     if (k > 0 && joins_at(cs.follower(i), k)) restart_controller(i);
-    if (!f.ctrl->observes()) continue;
+    if (!f.ctrl->observes()) return;
     if (joins_at(cs.follower(i), k)) {
       f.published = f.ctrl->estimate_state();
       f.published_step = k;
     }
     f.estimate = f.ctrl->estimate();
-  }
-  // 2. Follower i's step k: tau_k from its plant's state, its neighbours' end effectors
-  // and the leader of step k (what was not sent is missing: its links' policy decides).
-  for (std::size_t i = 0; i < f_.size(); ++i) {
-    follower& f = *f_[i];
-    f.computed = false;
-    f.advanced = false;
-    if (!up_at(cs.follower(i), k)) continue;
-    follower_node& c = *f.ctrl;
-    const bool uses_leader = !c.observes() || c.leader_weight() > 0.0;
-    const leader_sample* Lk = uses_leader && leader_up ? &L : nullptr;
-    const auto& nbs = c.neighbours();
-    if (f.state_step == k) {
-      for (std::size_t m = 0; m < nbs.size(); ++m) {
-        const follower& src = *f_[static_cast<std::size_t>(nbs[m].index)];
-        f.inbox[m] = src.state_step == k ? neighbour_sample{&src.x, &src.xdot, k} : neighbour_sample{};
-      }
-      const controller_output* out = c.compute(k, &f.sent_state, f.inbox, Lk, k);
-      f.tau = out->tau;
-      f.sent_torque.tau = out->tau;
-      f.tau_diverged = f.sent_torque.diverged = c.diverged();
-      f.tau_step = k;
-      f.computed = c.ran() || c.diverged();  // Theta_hat adapts over the step after the observer has seen step k
-    }
-    // Observer, end of step k: v_i(k+1) from v_i(k), the v_j(k) published for step k and,
-    // only where b_i > 0, the leader's v(k).
-    if (c.observes() && k < steps_) {
-      for (std::size_t m = 0; m < nbs.size(); ++m) {
-        const follower& src = *f_[static_cast<std::size_t>(nbs[m].index)];
-        f.ests[m] = src.published_step == k ? &src.published : nullptr;
-      }
-      c.advance_observer(k, f.ests, Lk, k);
-      f.next = c.estimate_state();
-      f.advanced = true;
-    }
-  }
-  // What a recorder sees at t_k: the newest of each stream, the divergence flags it carried.
-  for (std::size_t i = 0; i < f_.size(); ++i) {
-    follower& f = *f_[i];
-    if (!f.diverged && (f.plant_diverged || f.tau_diverged)) f.diverged = t;
-    follower_view& v = views_[i];
-    v.out = &f.ctrl->last();
-    v.parameters = &f.ctrl->parameters();
-    v.law = &f.ctrl->law();
-    v.estimate = f.ctrl->observes() ? &f.estimate : nullptr;
-    v.diverged = f.diverged;
-    if (f.computed && !f.ctrl->has_links()) {  // the law's own, of this very state
-      v.sigma_min = v.out->sigma_min;
-      v.singular = v.out->singular;
-    } else {  // as the logger computes it from the joint state it holds (the law may have seen another)
-      f.ws.set_angles(f.q);
-      jacobian(f.ws, f.J);
-      v.sigma_min = sigma_min_2xn(f.J);
-      v.singular = v.sigma_min < f.setup->controller.singular_threshold;
-    }
-  }
+  });
+  // Phase B: reads what phase A wrote for every follower, writes follower i's own.
+  pool_.for_each(f_.size(), [&](std::size_t i) {
+    step_controller(i, k, leader_up ? &L : nullptr);
+    update_view(i, t);
+  });
   if (obs) obs->on_step(k, t, leader_published_, views_);
-  for (auto& f : f_) {
-    if (f->computed) f->ctrl->adapt(cfg_.step);  // (no-op where the law did not run)
-    if (f->advanced) {
-      f->published = f->next;
-      f->published_step = k + 1;
+  // Phase C: the law's and the observer's updates over the step (after the observer saw k).
+  pool_.for_each(f_.size(), [&](std::size_t i) {
+    follower& f = *f_[i];
+    if (f.computed) f.ctrl->adapt(cfg_.step);  // (no-op where the law did not run)
+    if (f.advanced) {
+      f.published = f.next;
+      f.published_step = k + 1;
     }
-  }
+  });
   ++k_;
   return k < steps_;
+}
+
+void simulator::step_controller(std::size_t i, std::int64_t k, const leader_sample* L) {
+  // 2. Follower i's step k: tau_k from its plant's state, its neighbours' end effectors
+  // and the leader of step k (what was not sent is missing: its links' policy decides).
+  follower& f = *f_[i];
+  f.computed = false;
+  f.advanced = false;
+  if (!up_at(cfg_.crashes.follower(i), k)) return;
+  follower_node& c = *f.ctrl;
+  const bool uses_leader = !c.observes() || c.leader_weight() > 0.0;
+  const leader_sample* Lk = uses_leader ? L : nullptr;
+  const auto& nbs = c.neighbours();
+  if (f.state_step == k) {
+    for (std::size_t m = 0; m < nbs.size(); ++m) {
+      const follower& src = *f_[static_cast<std::size_t>(nbs[m].index)];
+      f.inbox[m] = src.state_step == k ? neighbour_sample{&src.x, &src.xdot, k} : neighbour_sample{};
+    }
+    const controller_output* out = c.compute(k, &f.sent_state, f.inbox, Lk, k);
+    f.tau = out->tau;
+    f.sent_torque.tau = out->tau;
+    f.tau_diverged = f.sent_torque.diverged = c.diverged();
+    f.tau_step = k;
+    f.computed = c.ran() || c.diverged();  // Theta_hat adapts over the step after the observer has seen step k
+  }
+  // Observer, end of step k: v_i(k+1) from v_i(k), the v_j(k) published for step k and,
+  // only where b_i > 0, the leader's v(k).
+  if (c.observes() && k < steps_) {
+    for (std::size_t m = 0; m < nbs.size(); ++m) {
+      const follower& src = *f_[static_cast<std::size_t>(nbs[m].index)];
+      f.ests[m] = src.published_step == k ? &src.published : nullptr;
+    }
+    c.advance_observer(k, f.ests, Lk, k);
+    f.next = c.estimate_state();
+    f.advanced = true;
+  }
+}
+
+void simulator::update_view(std::size_t i, sim_time t) {
+  // What a recorder sees at t_k: the newest of each stream, the divergence flags it carried.
+  follower& f = *f_[i];
+  if (!f.diverged && (f.plant_diverged || f.tau_diverged)) f.diverged = t;
+  follower_view& v = views_[i];
+  v.out = &f.ctrl->last();
+  v.parameters = &f.ctrl->parameters();
+  v.law = &f.ctrl->law();
+  v.estimate = f.ctrl->observes() ? &f.estimate : nullptr;
+  v.diverged = f.diverged;
+  if (f.computed && !f.ctrl->has_links()) {  // the law's own, of this very state
+    v.sigma_min = v.out->sigma_min;
+    v.singular = v.out->singular;
+  } else {  // as the logger computes it from the joint state it holds (the law may have seen another)
+    f.ws.set_angles(f.q);
+    jacobian(f.ws, f.J);
+    v.sigma_min = sigma_min_2xn(f.J);
+    v.singular = v.sigma_min < f.setup->controller.singular_threshold;
+  }
 }
 
 std::vector<std::pair<std::string, link_stats>> simulator::link_statistics() const {

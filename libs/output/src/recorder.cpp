@@ -254,6 +254,7 @@ void write_summary(const std::string& path, const scenario& sc, const std::vecto
   for (std::size_t i = 0; i < stats.size(); ++i)
     if (const auto d = stats[i].diverged()) diverged.push_back({{"id", sc.sim.followers[i].id}, {"at", d->seconds()}});
   doc["run"]["diverged"] = diverged;
+  if (run.threads) doc["run"]["threads"] = *run.threads;
   if (run.deadline_missed) doc["run"]["deadline_missed"] = *run.deadline_missed;
   if (!run.links.empty()) doc["faults"] = faults_json(sc, run);
   if (run.recording) {

@@ -24,6 +24,9 @@ struct simulate_options {
   bool force = false;                 ///< replace summary.json and trajectory.csv of an earlier run in out_dir
   std::vector<std::string> overrides; ///< --set PATH=VALUE (load_scenario)
   bool check_substep = false;         ///< also run at a quarter of the sub-step: the integration error (summary.json substep_check)
+  /// Threads that step the followers (the result does not depend on it); 0: the default
+  /// for the network's size (default_step_threads: 1 for small ones, else the cores).
+  int threads = 0;
 };
 
 /// `armada simulate SCENARIO --out DIR`: runs in-process and writes DIR/summary.json and

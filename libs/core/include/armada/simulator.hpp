@@ -15,6 +15,8 @@
 /// with the torque follower i sent at step k, or zero torque if none came; a follower
 /// whose plant sent no state runs no law, only its observer).
 /// The services run the same objects over DDS; only the transport differs.
+/// With `threads` > 1 the followers' parts of each phase run on a step_pool: every input of
+/// a phase is from the one before, so the result is bit-identical for any thread count.
 #include <Eigen/Core>
 #include <memory>
 #include <optional>
@@ -32,6 +34,7 @@
 #include "armada/planar_arm.hpp"
 #include "armada/plant.hpp"
 #include "armada/sim_time.hpp"
+#include "armada/step_pool.hpp"
 
 namespace armada {
 
@@ -116,8 +119,9 @@ class simulator {
 public:
   /// Validates the configuration (with the observer also: every follower or none, a
   /// leader with an exosystem, no faults, and the discrete gain condition for every graph).
-  /// Throws input_error naming what is wrong.
-  explicit simulator(const simulation_config& cfg);
+  /// Throws input_error naming what is wrong. `threads`: how many threads step the
+  /// followers (1: the caller's only); a law plugin's instances are then called concurrently.
+  explicit simulator(const simulation_config& cfg, int threads = 1);
   ~simulator();
 
   /// Number of exchange steps; observers see k = 0..steps() inclusive.
@@ -139,6 +143,10 @@ private:
   /// Follower i's controller starts again (a scheduled restart): initial Theta_hat, links, estimate.
   void restart_controller(std::size_t i);
   void update_views();
+  /// Phase B of step k for follower i: its controller (and observer) on step k's inputs;
+  /// then what a recorder sees of it at t.
+  void step_controller(std::size_t i, std::int64_t k, const leader_sample* leader);
+  void update_view(std::size_t i, sim_time t);
   simulation_config cfg_;
   network_graph graph_;
   std::unique_ptr<leader_trajectory> leader_;
@@ -151,6 +159,7 @@ private:
   std::size_t next_change_ = 0;
   std::int64_t k_ = 0;
   std::int64_t steps_ = 0;
+  step_pool pool_;
 };
 
 /// The leader observer's configuration checks (see simulator::simulator); a no-op when no

@@ -163,6 +163,8 @@ struct run_info {
   /// simulate --check-substep: the deviation from the run at a quarter of the sub-step
   /// (summary.json substep_check).
   std::optional<substep_check> integration_check;
+  /// In-process: how many threads stepped the followers (summary.json run.threads).
+  std::optional<int> threads;
 };
 
 /// One follower at one exchange step, as any transport delivers it.

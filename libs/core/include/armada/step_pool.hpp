@@ -1,0 +1,77 @@
+#pragma once
+/// A fork-join pool for the phases of one exchange step (issue #28): `for_each(n, fn)` calls
+/// fn(i) for every i in [0, n) on the pool's threads and the caller's, and returns once all
+/// have. The simulator's phases touch only follower i's own state in fn(i), so the result
+/// does not depend on the thread count or on which thread ran which i.
+///
+/// A step of a 64-follower network lasts tens of microseconds, too short to put a thread to
+/// sleep and wake it each phase: a waiting worker spins for a short while (yielding), then
+/// blocks (std::atomic::wait); the caller takes part and never waits for a worker that is not
+/// running (a busy machine). One pool per simulator; for_each is called from one thread at a
+/// time.
+#include <atomic>
+#include <cstdint>
+#include <cstddef>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+namespace armada {
+
+class step_pool {
+public:
+  /// `threads` in all, the caller's included (1: no thread is started, for_each runs inline).
+  explicit step_pool(int threads);
+  ~step_pool();
+  step_pool(const step_pool&) = delete;
+  step_pool& operator=(const step_pool&) = delete;
+
+  [[nodiscard]] int threads() const { return static_cast<int>(workers_.size()) + 1; }
+
+  /// fn(i) for i in [0, n); rethrows the exception of the smallest i that threw (whatever
+  /// the thread count; the other calls still ran; nothing throws out of a worker thread).
+  template <class F>
+  void for_each(std::size_t n, F&& fn) {
+    if (workers_.empty() || n <= 1) {
+      for (std::size_t i = 0; i < n; ++i) fn(i);
+      return;
+    }
+    using fn_t = std::remove_reference_t<F>;
+    run(n, [](void* c, std::size_t i) { (*static_cast<fn_t*>(c))(i); }, &fn);
+  }
+
+private:
+  using body = void (*)(void*, std::size_t);
+  /// One phase's work: indices are claimed one at a time by compare-and-swap on state_
+  /// (phase << 32 | next index), so a worker that wakes late claims nothing of a phase that
+  /// ended, and the caller never waits for a thread that has not started: it does the
+  /// work itself. It waits only for indices claimed and still running.
+  struct phase {
+    std::atomic<body> fn{nullptr};
+    std::atomic<void*> ctx{nullptr};
+    std::atomic<std::size_t> n{0};
+  };
+  void run(std::size_t n, body b, void* ctx);
+  /// Claims and runs indices of the phase `seen` (phase << 32 | index) names until none is left.
+  void work(std::uint64_t seen);
+  void worker_loop();
+
+  std::vector<std::thread> workers_;
+  phase phases_[2];                       // by phase number mod 2 (a late reader's CAS fails)
+  std::atomic<std::uint64_t> state_{0};   // phase << 32 | next index to claim
+  std::atomic<std::size_t> finished_{0};  // indices of the current phase that returned
+  std::atomic<int> sleepers_{0};          // workers blocked in state_.wait
+  std::atomic<bool> stop_{false};
+  std::mutex failure_m_;
+  std::exception_ptr failure_;
+  std::size_t failure_index_ = 0;
+};
+
+/// The thread count `armada simulate` uses by default for `followers` robots on `cores`
+/// cores: 1 below the measured break-even (docs/performance.md), else the cores.
+int default_step_threads(std::size_t followers, unsigned cores);
+
+}  // namespace armada
