@@ -20,3 +20,7 @@ target_compile_definitions(armada_bench_mujoco PRIVATE ARMADA_SOURCE_DIR="${PROJ
 add_executable(armada_live_bench live_publish.cpp)
 target_include_directories(armada_live_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/live)
 target_link_libraries(armada_live_bench PRIVATE armada_live armada_asio CLI11::CLI11 spdlog::spdlog armada_warnings)
+# Issue #28's sub-step and thread figures against baselines of the same run: build/bin/armada_bench_speed
+add_executable(armada_bench_speed bench_speed.cpp)
+target_link_libraries(armada_bench_speed PRIVATE armada_scenario armada_plants benchmark::benchmark armada_warnings)
+target_compile_definitions(armada_bench_speed PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

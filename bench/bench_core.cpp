@@ -10,18 +10,13 @@
 #include "armada/rng.hpp"
 #include "armada/scenario.hpp"
 #include "armada/simulator.hpp"
+#include "bench_support.hpp"
 
 namespace armada {
 namespace {
 
-arm_params paper_arm(int i) {
-  arm_params p;
-  const double m[3] = {0.52 + 0.1 * i, 0.61 + 0.06 * i, 0.54 + 0.08 * i};
-  const double l[3] = {3.2 + 0.08 * i, 2.3 + 0.04 * i, 3.38 + 0.06 * i};
-  for (int a = 0; a < 3; ++a) p.links.push_back({m[a], l[a], 0.5 * l[a], m[a] * l[a] * l[a] / 12.0});
-  p.friction = {5.81 + 0.02 * i, 5.81 + 0.021 * i, 5.81 + 0.023 * i};
-  return p;
-}
+using bench::divergence_check;
+using bench::paper_arm;
 
 void BM_Regressor(benchmark::State& st) {
   const arm_params a = paper_arm(1);
@@ -99,15 +94,6 @@ void BM_ControllerStep(benchmark::State& st) {
 }
 BENCHMARK(BM_ControllerStep);
 
-/// Counts followers that diverged: a frozen follower does no work, so a run with one
-/// would overstate the speed.
-struct divergence_check final : step_observer {
-  int diverged = 0;
-  void on_step(std::int64_t, sim_time, const leader_sample&, std::span<const follower_view> f) override {
-    diverged = 0;
-    for (const auto& v : f) diverged += v.diverged ? 1 : 0;
-  }
-};
 
 void run_and_count(benchmark::State& st, const simulation_config& cfg, int threads = 1) {
   std::int64_t sim_ns = 0;
@@ -140,23 +126,7 @@ BENCHMARK(BM_Example41)->Unit(benchmark::kMillisecond)->UseRealTime();
 void BM_RandomNetwork(benchmark::State& st) {
   const int n = static_cast<int>(st.range(0));
   const int threads = static_cast<int>(st.range(1));
-  rng r(2026);
-  const network_graph g = random_spanning_graph(r, n, 2.0 / n);
-  simulation_config cfg;
-  cfg.duration = sim_duration::from_seconds(1.0);
-  cfg.adjacency = g.adjacency();
-  cfg.leader_weights = g.leader_weights();
-  for (int i = 0; i < n; ++i) {
-    follower_setup f;
-    f.id = i + 1;
-    f.arm = paper_arm(1 + i % 4);
-    const planar_arm m(link_lengths(f.arm), cfg.gravity);
-    f.controller.subtask.type = subtask_config::kind::paper_eq22;
-    f.q0 = Eigen::Vector3d(0.4 + 0.01 * r.uniform(-1, 1), -0.6, 0.5);
-    f.qd0 = Eigen::Vector3d::Zero();
-    f.theta_hat0 = m.theta(f.arm);
-    cfg.followers.push_back(f);
-  }
+  const simulation_config cfg = bench::random_network(n);
   run_and_count(st, cfg, threads);
   st.counters["followers"] = n;
   st.counters["threads"] = threads;

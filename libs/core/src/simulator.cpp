@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <sstream>
 
 #include "armada/error.hpp"
@@ -178,6 +179,35 @@ void simulator::restart_controller(std::size_t i) {
 }
 
 bool simulator::advance(step_observer* obs) {
+  const bool more = step(obs);
+  finish_step();
+  return more;
+}
+
+void simulator::run(step_observer* obs) {
+  // Each step's phase C runs in the next step's phase A (one barrier less per step; its
+  // parts touch only follower i, as phase A's do, and come first there, as before).
+  while (step(obs)) {
+  }
+  finish_step();
+}
+
+void simulator::adapt(std::size_t i) {
+  follower& f = *f_[i];
+  if (f.computed) f.ctrl->adapt(cfg_.step);  // (no-op where the law did not run)
+  if (f.advanced) {
+    f.published = f.next;
+    f.published_step = k_;  // k + 1: step() counted step k
+  }
+}
+
+void simulator::finish_step() {
+  if (!adapt_pending_) return;
+  adapt_pending_ = false;
+  pool_.for_each(f_.size(), [&](std::size_t i) { adapt(i); });
+}
+
+bool simulator::step(step_observer* obs) {
   if (k_ > steps_) return false;
   const std::int64_t k = k_;
   const sim_time t = sim_time::at_step(k, cfg_.step);
@@ -189,7 +219,9 @@ bool simulator::advance(step_observer* obs) {
   const leader_sample L = leader_up ? leader_->at(t) : leader_sample{};
   if (leader_up) leader_published_ = L;
   // Phase A, follower i's own parts only (so every i may run on its own thread):
+  const bool adapt_first = std::exchange(adapt_pending_, false);
   pool_.for_each(f_.size(), [&](std::size_t i) {
+    if (adapt_first) adapt(i);  // phase C of step k - 1
     follower& f = *f_[i];
     // 1. Plant i's step k: [t_k-1, t_k) with the torque of step k - 1 (zero if none came),
     // then its state at t_k. A plant that (re)joins at k starts from its initial state.
@@ -226,15 +258,9 @@ bool simulator::advance(step_observer* obs) {
     update_view(i, t);
   });
   if (obs) obs->on_step(k, t, leader_published_, views_);
-  // Phase C: the law's and the observer's updates over the step (after the observer saw k).
-  pool_.for_each(f_.size(), [&](std::size_t i) {
-    follower& f = *f_[i];
-    if (f.computed) f.ctrl->adapt(cfg_.step);  // (no-op where the law did not run)
-    if (f.advanced) {
-      f.published = f.next;
-      f.published_step = k + 1;
-    }
-  });
+  // Phase C, the law's and the observer's updates over the step (after the observer saw
+  // k): finish_step(), or the next step's phase A.
+  adapt_pending_ = true;
   ++k_;
   return k < steps_;
 }
@@ -310,9 +336,5 @@ std::vector<std::pair<std::string, link_stats>> simulator::link_statistics() con
   return all;
 }
 
-void simulator::run(step_observer* obs) {
-  while (advance(obs)) {
-  }
-}
 
 }  // namespace armada

@@ -35,8 +35,13 @@ std::string ms(sim_duration d) { return num(d.seconds() * 1e3) + " ms"; }
 substep_check check_substep(const simulation_config& cfg, std::optional<sim_duration> horizon) {
   if (cfg.substep.ns() % 4 != 0)
     throw input_error("time.substep " + ms(cfg.substep) + ": a quarter of it is not a whole number of nanoseconds (the check needs one)");
+  return compare_substeps(cfg, sim_duration::from_ns(cfg.substep.ns() / 4), horizon);
+}
+
+substep_check compare_substeps(const simulation_config& cfg, sim_duration reference, std::optional<sim_duration> horizon) {
   simulation_config coarse = cfg, fine = cfg;
-  fine.substep = sim_duration::from_ns(cfg.substep.ns() / 4);
+  fine.substep = reference;
+  validate_timing(fine.step, fine.substep, fine.duration);
   const sim_duration h = horizon ? std::min(*horizon, cfg.duration) : cfg.duration;
   coarse.duration = fine.duration = sim_duration::from_ns(std::max<std::int64_t>(cfg.step.ns(), h.ns() / cfg.step.ns() * cfg.step.ns()));
   simulator a(coarse), b(fine);

@@ -147,6 +147,12 @@ private:
   /// then what a recorder sees of it at t.
   void step_controller(std::size_t i, std::int64_t k, const leader_sample* leader);
   void update_view(std::size_t i, sim_time t);
+  /// Step k's phases A and B and the observer; phase C is left pending (adapt_pending_).
+  bool step(step_observer* obs);
+  /// Phase C of follower i: the law's update over the step, the observer's v_i(k + 1) published.
+  void adapt(std::size_t i);
+  /// Runs a pending phase C.
+  void finish_step();
   simulation_config cfg_;
   network_graph graph_;
   std::unique_ptr<leader_trajectory> leader_;
@@ -159,6 +165,7 @@ private:
   std::size_t next_change_ = 0;
   std::int64_t k_ = 0;
   std::int64_t steps_ = 0;
+  bool adapt_pending_ = false;
   step_pool pool_;
 };
 

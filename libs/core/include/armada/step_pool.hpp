@@ -45,23 +45,23 @@ public:
 
 private:
   using body = void (*)(void*, std::size_t);
-  /// One phase's work: indices are claimed one at a time by compare-and-swap on state_
-  /// (phase << 32 | next index), so a worker that wakes late claims nothing of a phase that
-  /// ended, and the caller never waits for a thread that has not started: it does the
-  /// work itself. It waits only for indices claimed and still running.
+  /// One phase's work. Blocks of indices are claimed by compare-and-swap on state_ (the
+  /// phase number and the range not yet claimed, in one word), so a worker that wakes late
+  /// claims nothing of a phase that ended, and the caller never waits for a thread that has
+  /// not started: it does the work itself. It waits only for blocks claimed and running.
   struct phase {
     std::atomic<body> fn{nullptr};
     std::atomic<void*> ctx{nullptr};
-    std::atomic<std::size_t> n{0};
   };
   void run(std::size_t n, body b, void* ctx);
-  /// Claims and runs indices of the phase `seen` (phase << 32 | index) names until none is left.
-  void work(std::uint64_t seen);
+  /// Claims and runs blocks of the phase `seen` (a value of state_) until none is left:
+  /// from the front (the caller) or from the back (the workers).
+  void work(std::uint64_t seen, bool from_front);
   void worker_loop();
 
   std::vector<std::thread> workers_;
   phase phases_[2];                       // by phase number mod 2 (a late reader's CAS fails)
-  std::atomic<std::uint64_t> state_{0};   // phase << 32 | next index to claim
+  std::atomic<std::uint64_t> state_{0};   // phase | front | back (step_pool.cpp)
   std::atomic<std::size_t> finished_{0};  // indices of the current phase that returned
   std::atomic<int> sleepers_{0};          // workers blocked in state_.wait
   std::atomic<bool> stop_{false};

@@ -33,6 +33,10 @@ struct substep_check {
 /// configuration is refused by the simulator.
 substep_check check_substep(const simulation_config& cfg, std::optional<sim_duration> horizon = std::nullopt);
 
+/// The same comparison against a run at any `reference` sub-step (a divisor of the step),
+/// e.g. the 0.1 ms the presets used before (bench/, docs/performance.md).
+substep_check compare_substeps(const simulation_config& cfg, sim_duration reference, std::optional<sim_duration> horizon = std::nullopt);
+
 /// The sub-steps `time.substep: auto` tries, largest first: step / m for m = 1, 2, 4, 5, 8,
 /// 10, 16, 20, ... (the divisors of the step whose quarter is a whole number of ns), down
 /// to `smallest`.
