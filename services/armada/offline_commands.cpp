@@ -53,6 +53,20 @@ std::pair<std::uint64_t, std::uint64_t> parse_seed_range(const std::string& seed
   return {seed_of(seeds.substr(0, dash)), seed_of(seeds.substr(dash + 1))};
 }
 
+/// --shard I/N (0 <= I < N).
+sweep_shard parse_shard(const std::string& text) {
+  const auto slash = text.find('/');
+  auto part = [&](const std::string& p) {
+    int v = -1;
+    const auto [end, ec] = std::from_chars(p.data(), p.data() + p.size(), v);
+    if (p.empty() || ec != std::errc() || end != p.data() + p.size()) v = -1;
+    return v;
+  };
+  const int i = slash == std::string::npos ? -1 : part(text.substr(0, slash)), n = slash == std::string::npos ? -1 : part(text.substr(slash + 1));
+  if (i < 0 || n < 1 || i >= n) throw input_error("--shard must look like I/N with integers 0 <= I < N, got '" + text + "'");
+  return {i, n};
+}
+
 }  // namespace
 
 /// --set PATH=VALUE (repeatable) on a command that reads a scenario.
@@ -129,24 +143,39 @@ command add_compare(CLI::App& app) {
 command add_sweep(CLI::App& app) {
   struct state {
     sweep_options sw;
-    std::string delays, losses, links = "neighbour";
+    std::string delays, losses, links = "neighbour", shard;
     bool dds = false;
+    sweep_merge_options merge;
+    CLI::App* merge_cmd = nullptr;
   };
   auto s = std::make_shared<state>();
   auto* c = app.add_subcommand("sweep", "Run a delay x loss grid of faults on every neighbour link, or those of --links (in-process)");
-  c->add_option("scenario", s->sw.scenario_path, "Scenario file (YAML)")->required();
-  c->add_option("--delay", s->delays, "Delays [s], comma-separated, e.g. 0,0.01,0.05")->required();
-  c->add_option("--loss", s->losses, "Loss fractions, comma-separated, e.g. 0,0.1,0.3")->required();
-  c->add_option("--out", s->sw.out_dir, "Output folder (sweep.csv, sweep.html)")->required();
+  // Required unless `sweep merge` is given (checked below: CLI11 would require them of merge too).
+  c->add_option("scenario", s->sw.scenario_path, "Scenario file (YAML; required)");
+  c->add_option("--delay", s->delays, "Delays [s], comma-separated, e.g. 0,0.01,0.05 (required)");
+  c->add_option("--loss", s->losses, "Loss fractions, comma-separated, e.g. 0,0.1,0.3 (required)");
+  c->add_option("--out", s->sw.out_dir, "Output folder (sweep.csv, sweep.html; with --shard the shard file; required)");
   c->add_option("--jobs", s->sw.jobs, "Runs in parallel")->check(CLI::PositiveNumber);
   c->add_option("--duration", s->sw.duration, "Override time.duration [s]")->check(svc::finite_positive(" [s]"));
   c->add_option("--links", s->links, "Which links the grid applies to: neighbour | plant | observer | all")
       ->check(CLI::IsMember({"neighbour", "plant", "observer", "all"}))
       ->capture_default_str();
   c->add_flag("--dds", s->dds, "Run each cell over DDS (armada run, lockstep), one after another");
+  c->add_option("--shard", s->shard,
+                "Run only shard I of N (0 <= I < N: the cells c with c mod N = I) and write sweep-shard-I-of-N.json for "
+                "'armada sweep merge' (docs/cluster.md)");
   add_set_option(c, s->sw.overrides);
   c->add_flag("--force", s->sw.force, force_help);
+  s->merge_cmd = c->add_subcommand("merge", "Merge the shard files of a sharded sweep into sweep.csv and sweep.html (docs/cluster.md)");
+  s->merge_cmd->add_option("out", s->merge.out_dir, "Output folder (sweep.csv, sweep.html)")->required();
+  s->merge_cmd->add_option("shards", s->merge.shards, "Shard files, or folders holding sweep-shard-*.json (every shard of one sweep)")
+      ->required();
+  s->merge_cmd->add_flag("--force", s->merge.force, force_help);
   return {c, [s] {
+            if (*s->merge_cmd) return sweep_merge_command(s->merge, std::cout);
+            for (const auto& [value, what] : {std::pair{&s->sw.scenario_path, "a scenario file"}, {&s->delays, "--delay"},
+                                              {&s->losses, "--loss"}, {&s->sw.out_dir, "--out"}})
+              if (value->empty()) throw input_error(std::string("sweep: ") + what + " is required (armada sweep --help)");
             sweep_options& sw = s->sw;
             if (s->dds)
               sw.dds_run = [&sw](const std::string& scenario_file, const std::string& out_dir) {
@@ -165,6 +194,7 @@ command add_sweep(CLI::App& app) {
             sw.links = parse_sweep_links(s->links, "--links");
             sw.delays = parse_list(s->delays, "--delay");
             sw.losses = parse_list(s->losses, "--loss");
+            if (!s->shard.empty()) sw.shard = parse_shard(s->shard);
             return sweep_command(sw, std::cout);
           }};
 }

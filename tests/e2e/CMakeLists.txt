@@ -122,3 +122,8 @@ add_test(NAME e2e.laws.compare_variants
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/compare_variants.py $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/compare_variants)
 set_tests_properties(e2e.laws.compare_variants PROPERTIES LABELS e2e TIMEOUT 600)
+# Sharded sweeps (--shard I/N) merge to the unsharded bytes; every bad merge is refused.
+add_test(NAME faults.sweep_shards
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_shards.py $<TARGET_FILE_DIR:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_shards)
+set_tests_properties(faults.sweep_shards PROPERTIES LABELS "e2e;faults" TIMEOUT 300)

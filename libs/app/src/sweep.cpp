@@ -14,6 +14,7 @@
 #include "armada/commands.hpp"
 
 #include "parallel.hpp"
+#include "sweep_table.hpp"
 #include "armada/error.hpp"
 #include "armada/exit_status.hpp"
 #include "armada/out_dir.hpp"
@@ -29,13 +30,7 @@ namespace armada {
 
 namespace {
 
-struct cell_result {
-  double delay = 0, loss = 0;
-  std::vector<std::optional<double>> rms;  // per follower; null if diverged
-  std::vector<bool> diverged;
-  std::uint64_t dropped = 0, sent = 0;              // on the neighbour links
-  std::uint64_t swept_dropped = 0, swept_sent = 0;  // on the swept links
-};
+using detail::cell_result;
 
 /// The scenario group of the swept links, and whether a link (by its name) is one of them.
 const char* group_of(sweep_links l) {
@@ -194,12 +189,19 @@ void run_in_process_cell(const scenario& base, const sweep_options& o, cell_resu
   for (const auto& [name, ls] : sim.link_statistics()) count_link(res, o.links, name, ls.sent, ls.dropped);
 }
 
-void write_sweep_csv(const std::filesystem::path& dir, const sweep_options& o, const std::vector<cell_result>& cells, std::size_t N) {
+}  // namespace
+
+namespace detail {
+
+namespace {
+
+void write_sweep_csv(const std::filesystem::path& dir, const detail::sweep_table& t) {
+  const std::size_t N = t.followers;
   std::ofstream csv(dir / "sweep.csv");
   if (!csv) throw std::runtime_error((dir / "sweep.csv").string() + ": cannot open for writing");
   csv << "delay_s,loss,follower,rms_e_last10,diverged,neighbour_samples_sent,neighbour_samples_dropped,links,samples_sent,"
          "samples_dropped\n";
-  for (const cell_result& c : cells)
+  for (const cell_result& c : t.cells)
     for (std::size_t i = 0; i < N; ++i) {
       csv << num(c.delay) << "," << num(c.loss) << "," << i + 1 << ",";
       if (c.rms[i]) {
@@ -207,37 +209,38 @@ void write_sweep_csv(const std::filesystem::path& dir, const sweep_options& o, c
         append_number(v, *c.rms[i]);
         csv << v;
       }
-      csv << "," << (c.diverged[i] ? 1 : 0) << "," << c.sent << "," << c.dropped << "," << to_string(o.links) << "," << c.swept_sent
+      csv << "," << (c.diverged[i] ? 1 : 0) << "," << c.sent << "," << c.dropped << "," << to_string(t.links) << "," << c.swept_sent
           << "," << c.swept_dropped << "\n";
     }
 }
 
-void write_sweep_html(const std::filesystem::path& dir, const sweep_options& o, const scenario& base,
-                      const std::vector<cell_result>& cells, std::size_t N) {
+void write_sweep_html(const std::filesystem::path& dir, const detail::sweep_table& t) {
+  const std::size_t N = t.followers;
+  const std::vector<cell_result>& cells = t.cells;
   std::ofstream html(dir / "sweep.html");
   if (!html) throw std::runtime_error((dir / "sweep.html").string() + ": cannot open for writing");
   html << "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>sweep: "
-       << report::html_escape(base.name) << "</title><style>"
+       << report::html_escape(t.scenario_name) << "</title><style>"
        << "body{font-family:sans-serif;margin:2em;color:#222}table{border-collapse:collapse;margin:0 2em 2em 0;display:inline-table}"
        << "td,th{border:1px solid #fff;padding:.4em .6em;text-align:center;font-size:.9em}td{color:#fff;min-width:4.5em}"
        << "caption{font-weight:bold;margin-bottom:.4em}</style></head><body>";
-  html << "<h1>Delay × loss sweep: " << report::html_escape(base.name) << "</h1><p>"
-       << report::html_escape(o.scenario_path) << "; " << (o.links == sweep_links::neighbour ? "every neighbour link"
-                                                            : o.links == sweep_links::plant  ? "every joint-state and torque link"
-                                                            : o.links == sweep_links::observer ? "every leader-estimate link"
+  html << "<h1>Delay × loss sweep: " << report::html_escape(t.scenario_name) << "</h1><p>"
+       << report::html_escape(t.scenario_path) << "; " << (t.links == sweep_links::neighbour ? "every neighbour link"
+                                                            : t.links == sweep_links::plant  ? "every joint-state and torque link"
+                                                            : t.links == sweep_links::observer ? "every leader-estimate link"
                                                                                                 : "every link")
-       << " delayed and lossy (Bernoulli), " << (o.dds_run ? "over DDS (lockstep)" : "in-process") << ", "
+       << " delayed and lossy (Bernoulli), " << (t.dds ? "over DDS (lockstep)" : "in-process") << ", "
        << cells.size() << " runs. Cell: RMS |e| over the last 10 s [m] (green 1 mm … red 10 m); grey ✕: diverged.</p>";
   // One table per follower, then one of the diverged followers: a row per delay, a column per
   // loss, `cell(c)` writes the cell of cells[c].
   auto grid = [&](const std::string& caption, const std::function<void(const cell_result&)>& cell) {
     html << "<table><caption>" << caption << "</caption><tr><th>delay [s] \\ loss</th>";
-    for (double l : o.losses) html << "<th>" << num(l) << "</th>";
+    for (double l : t.losses) html << "<th>" << num(l) << "</th>";
     html << "</tr>";
     std::size_t c = 0;
-    for (double d : o.delays) {
+    for (double d : t.delays) {
       html << "<tr><th>" << num(d) << "</th>";
-      for (std::size_t li = 0; li < o.losses.size(); ++li, ++c) cell(cells[c]);
+      for (std::size_t li = 0; li < t.losses.size(); ++li, ++c) cell(cells[c]);
       html << "</tr>";
     }
   };
@@ -255,6 +258,53 @@ void write_sweep_html(const std::filesystem::path& dir, const sweep_options& o, 
 }
 
 }  // namespace
+
+void write_sweep_outputs(const std::filesystem::path& dir, const sweep_table& t) {
+  write_sweep_csv(dir, t);
+  write_sweep_html(dir, t);
+}
+
+std::string text_hash(const std::string& text) {
+  std::uint64_t h = 14695981039346656037ull;  // FNV-1a, 64 bit
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  std::ostringstream o;
+  o << std::hex << std::setw(16) << std::setfill('0') << h;
+  return o.str();
+}
+
+const char* armada_version() { return ARMADA_VERSION; }
+
+nlohmann::json shard_json(const sweep_table& t, const std::string& scenario_hash, double duration,
+                          const std::vector<std::string>& overrides, const sweep_shard& shard, const std::vector<std::size_t>& mine) {
+  nlohmann::json j;
+  j["armada_sweep_shard"] = 1;  // the format
+  j["armada_version"] = armada_version();
+  j["scenario"] = {{"path", t.scenario_path}, {"name", t.scenario_name}, {"hash", scenario_hash}};
+  j["grid"] = {{"delays", t.delays},     {"losses", t.losses},       {"links", to_string(t.links)}, {"duration", duration},
+               {"overrides", overrides}, {"dds", t.dds},             {"followers", t.followers}};
+  j["shard"] = {{"index", shard.index}, {"count", shard.count}};
+  j["cells"] = nlohmann::json::array();
+  for (std::size_t c : mine) {
+    const cell_result& r = t.cells[c];
+    nlohmann::json rms = nlohmann::json::array();
+    for (const auto& v : r.rms) rms.push_back(v ? nlohmann::json(*v) : nlohmann::json(nullptr));
+    j["cells"].push_back({{"cell", c},
+                          {"delay", r.delay},
+                          {"loss", r.loss},
+                          {"rms_e_last10", rms},
+                          {"diverged", r.diverged},
+                          {"neighbour_samples_sent", r.sent},
+                          {"neighbour_samples_dropped", r.dropped},
+                          {"samples_sent", r.swept_sent},
+                          {"samples_dropped", r.swept_dropped}});
+  }
+  return j;
+}
+
+}  // namespace detail
 
 sweep_links parse_sweep_links(const std::string& text, const std::string& what) {
   if (text == "neighbour") return sweep_links::neighbour;
@@ -274,30 +324,61 @@ const char* to_string(sweep_links l) {
   return "?";
 }
 
+std::vector<std::size_t> shard_cells(std::size_t cells, const sweep_shard& shard) {
+  if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count)
+    throw input_error("--shard " + std::to_string(shard.index) + "/" + std::to_string(shard.count) + ": I/N needs 0 <= I < N");
+  std::vector<std::size_t> mine;
+  for (std::size_t c = static_cast<std::size_t>(shard.index); c < cells; c += static_cast<std::size_t>(shard.count)) mine.push_back(c);
+  return mine;
+}
+
+std::string shard_file_name(const sweep_shard& shard) {
+  return "sweep-shard-" + std::to_string(shard.index) + "-of-" + std::to_string(shard.count) + ".json";
+}
+
 int sweep_command(const sweep_options& o, std::ostream& out) {
   const scenario base = sweep_base(o);
-  prepare_out_dir(o.out_dir, o.force, [](const std::string& name) { return name == "sweep.csv" || name == "sweep.html" || name == "cells"; });
-  std::vector<cell_result> cells;
+  detail::sweep_table t{o.scenario_path, base.name, o.delays, o.losses, o.links, static_cast<bool>(o.dds_run), base.sim.followers.size(), {}};
   for (double d : o.delays)
-    for (double l : o.losses) cells.push_back({d, l, {}, {}, 0, 0});
+    for (double l : o.losses) t.cells.push_back({d, l, {}, {}, 0, 0});
+  std::vector<cell_result>& cells = t.cells;
+  // A shard runs its share of the cells (shard_cells) and writes them to its shard file, so
+  // that shards of one grid may share one folder; `armada sweep merge` writes the table.
+  std::vector<std::size_t> mine;
+  if (o.shard) {
+    mine = shard_cells(cells.size(), *o.shard);
+    const std::string file = shard_file_name(*o.shard);
+    prepare_out_dir(o.out_dir, o.force, [&file](const std::string& name) { return name == file; });
+  } else {
+    for (std::size_t c = 0; c < cells.size(); ++c) mine.push_back(c);
+    prepare_out_dir(o.out_dir, o.force, [](const std::string& name) { return name == "sweep.csv" || name == "sweep.html" || name == "cells"; });
+  }
 
   // Each cell is one run of the scenario with `delay` and `loss` on the swept links. Cells
   // run on `jobs` threads (over DDS one after another: a DDS run is a dozen processes
   // already); each run is deterministic, so the table does not depend on jobs.
   for_each_run(
-      cells.size(), o.dds_run ? 1 : o.jobs,
-      [&](std::size_t c) {
-        if (o.dds_run) run_dds_cell(base, o, cells[c]);
-        else run_in_process_cell(base, o, cells[c]);
+      mine.size(), o.dds_run ? 1 : o.jobs,
+      [&](std::size_t k) {
+        if (o.dds_run) run_dds_cell(base, o, cells[mine[k]]);
+        else run_in_process_cell(base, o, cells[mine[k]]);
       },
-      [&](std::size_t c, std::size_t done) {
-        out << "cell " << done << "/" << cells.size() << (o.dds_run ? " (over DDS)" : "") << ": delay " << num(cells[c].delay)
-            << " s, loss " << num(cells[c].loss) << "\n" << std::flush;
+      [&](std::size_t k, std::size_t done) {
+        out << "cell " << done << "/" << mine.size() << (o.dds_run ? " (over DDS)" : "") << ": delay " << num(cells[mine[k]].delay)
+            << " s, loss " << num(cells[mine[k]].loss) << "\n" << std::flush;
       });
 
   const std::filesystem::path dir(o.out_dir);
-  write_sweep_csv(dir, o, cells, base.sim.followers.size());
-  write_sweep_html(dir, o, base, cells, base.sim.followers.size());
+  if (o.shard) {
+    const auto file = dir / shard_file_name(*o.shard);
+    std::ofstream f(file);
+    f << detail::shard_json(t, detail::text_hash(base.text), o.duration, o.overrides, *o.shard, mine).dump(1) << "\n";
+    if (!f) throw std::runtime_error(file.string() + ": cannot write");
+    out << "wrote " << file.string() << " (shard " << o.shard->index << "/" << o.shard->count << ": " << mine.size() << " of "
+        << cells.size() << " cells)\n";
+    return 0;
+  }
+  detail::write_sweep_outputs(dir, t);
   out << "wrote " << (dir / "sweep.csv").string() << " and " << (dir / "sweep.html").string() << "\n";
   return 0;
 }

@@ -1,5 +1,6 @@
 #pragma once
 /// The `armada` command-line tool's commands, as plain functions (main only parses).
+#include <cstddef>
 #include <cstdint>
 #include <iosfwd>
 #include <optional>
@@ -58,6 +59,18 @@ enum class sweep_links {
 sweep_links parse_sweep_links(const std::string& text, const std::string& what);
 const char* to_string(sweep_links l);
 
+/// One share of a study's cells (`--shard I/N`, 0 <= I < N).
+struct sweep_shard {
+  int index = 0;
+  int count = 1;
+};
+
+/// The cells (indices into the grid, delay-major) that shard I of N runs: every c with
+/// c mod N = I, so shards differ by at most one cell. Throws input_error unless 0 <= I < N.
+std::vector<std::size_t> shard_cells(std::size_t cells, const sweep_shard& shard);
+/// The shard file a sharded sweep writes into its folder: sweep-shard-I-of-N.json.
+std::string shard_file_name(const sweep_shard& shard);
+
 struct sweep_options {
   std::string scenario_path;
   std::vector<double> delays;  ///< [s], on every link of `links`
@@ -72,6 +85,9 @@ struct sweep_options {
   /// writing summary.json into the given folder; returns the exit code. Cells
   /// then run one after another, each in DIR/cells/<cell>/.
   std::function<int(const std::string& scenario_file, const std::string& out_dir)> dds_run;
+  /// --shard I/N: run only shard_cells(I/N) and write DIR/shard_file_name (the grid, the
+  /// scenario's hash, the version and those cells' results) instead of sweep.csv and sweep.html.
+  std::optional<sweep_shard> shard;
 };
 
 /// `armada sweep SCENARIO --delay LIST --loss LIST --out DIR [--jobs N] [--links L]`: one
@@ -81,6 +97,18 @@ struct sweep_options {
 /// swept links) and DIR/sweep.html (heatmaps of each follower's tracking RMS and of
 /// divergence). Returns the exit code.
 int sweep_command(const sweep_options& o, std::ostream& out);
+
+struct sweep_merge_options {
+  std::string out_dir;
+  std::vector<std::string> shards;  ///< shard files, or folders whose sweep-shard-*.json are read
+  bool force = false;               ///< replace sweep.csv and sweep.html of an earlier sweep in out_dir
+};
+
+/// `armada sweep merge OUT SHARD_DIR...`: checks that the shards are every shard (0..N-1,
+/// each once) of one sweep (the same version, scenario hash and path, grid) holding exactly
+/// their cells, then writes OUT/sweep.csv and OUT/sweep.html, the bytes the unsharded sweep
+/// writes. Throws input_error naming the files and the field otherwise.
+int sweep_merge_command(const sweep_merge_options& o, std::ostream& out);
 
 struct mjcf_command_options {
   std::string scenario_path;
