@@ -13,6 +13,8 @@
 #                     always: Fast DDS 2.9 programs against armada's services with
 #                     dds.representation: xcdr1 (ctest label external, tests/external/fastdds;
 #                     without them those tests skip, or fail under ARMADA_TESTS_MUST_RUN=1)
+#   slurm-wlm, munge  always: the cluster tests (ctest label cluster) start munged, slurmctld and
+#                     slurmd on this machine (tests/support/slurm_cluster.py; docs/cluster.md)
 #   nodejs, npm       only when the `node` / `npm` commands are missing, so that a node
 #                     installed otherwise (e.g. nodesource) is left alone
 #
@@ -21,7 +23,7 @@
 # after an update, only when something is missing.
 set -euo pipefail
 
-pkgs=(chromium iproute2 nftables openssl clang-14 libfuzzer-14-dev libclang-rt-14-dev libfastrtps-dev fastddsgen)
+pkgs=(chromium iproute2 nftables openssl clang-14 libfuzzer-14-dev libclang-rt-14-dev libfastrtps-dev fastddsgen slurm-wlm munge)
 command -v node >/dev/null 2>&1 || pkgs+=(nodejs)
 command -v npm >/dev/null 2>&1 || pkgs+=(npm)
 
