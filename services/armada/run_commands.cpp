@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "armada/commands.hpp"
+#include "armada/error.hpp"
 #include "armada/replay.hpp"
 #include "armada/out_dir.hpp"
 #include "armada/services/orchestrator.hpp"
@@ -98,14 +99,21 @@ command add_launch(CLI::App& app) {
   auto s = std::make_shared<svc::launch_command_options>();
   auto* c = app.add_subcommand("launch", "Start the services of one host of the scenario's hosts section (a run across machines)");
   c->add_option("scenario", s->run.scenario_path, "Scenario file (YAML) with a hosts section")->required();
-  c->add_option("--host", s->host, "This machine's name in hosts")->required();
+  auto* host = c->add_option("--host", s->host, "This machine's name in hosts (or --host-from-env)");
+  c->add_flag("--host-from-env", s->host_from_env,
+              "Under srun: Slurm task SLURM_PROCID of SLURM_NTASKS runs the SLURM_PROCID-th host armada starts, in the hosts "
+              "section's order (docs/cluster.md); a host without the logger writes into OUT/hosts/NAME")
+      ->excludes(host);
   c->add_option("--out", s->run.out_dir, "Output folder (logs/, cyclonedds.xml; the logger's host: summary.json, trajectory.csv, run.mcap)")
       ->required();
   c->add_option("--run-id", s->run_id, "Run id, the same on every host (default: derived from the scenario text and the overrides)")
       ->check(svc::uint64_digits() & CLI::PositiveNumber);
   c->add_option("--domain", s->domain, "DDS domain id (default: dds.domain, else 1 + run id % 99)")->check(CLI::Range(0, 232));
   add_run_options(*c, s->run, true);
-  return {c, [s] { return svc::launch_command(*s, std::cout); }};
+  return {c, [s] {
+            if (s->host.empty() && !s->host_from_env) throw input_error("launch: give --host NAME or --host-from-env");
+            return svc::launch_command(*s, std::cout);
+          }};
 }
 
 }  // namespace armada::cli

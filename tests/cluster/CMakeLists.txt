@@ -8,3 +8,6 @@ add_test(NAME cluster.slurm_sweep
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/slurm_sweep)
 set_tests_properties(cluster.slurm_sweep PROPERTIES LABELS "cluster;e2e" TIMEOUT 600 SKIP_RETURN_CODE 77)
 add_test(NAME cluster.slurm_launch
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/slurm_launch.py $<TARGET_FILE_DIR:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/slurm_launch --duration 2)
+set_tests_properties(cluster.slurm_launch PROPERTIES LABELS "cluster;multihost;e2e" TIMEOUT 600 SKIP_RETURN_CODE 77)

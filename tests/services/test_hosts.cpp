@@ -7,6 +7,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <optional>
 #include <sstream>
 
 #include "armada/scenario.hpp"
@@ -105,6 +107,48 @@ TEST(Hosts, ExternalServicesAreServicesOfTheRunEachOnce) {
   EXPECT_THROW(svc::checked_external({"plant-3"}, all), input_error);
   EXPECT_THROW(svc::checked_external({"plant-2", "plant-2"}, all), input_error);
   EXPECT_THROW(svc::checked_external(all, all), input_error);
+}
+
+TEST(Hosts, ASlurmTaskRunsTheHostOfItsRankAmongTheStartedOnes) {
+  const scenario sc = parse_scenario(minimal_with(R"(
+hosts:
+  - {name: a, address: 127.0.0.1, services: [leader, topology, logger, plant-1]}
+  - {name: mine, address: 127.0.0.1, services: [follower-1], external: true}
+  - {name: b, address: 127.0.0.1, services: [plant-2, follower-2]}
+)"),
+                                     "min.yaml");
+  std::map<std::string, std::string> vars;
+  auto env = [&vars](const char* v) -> std::optional<std::string> {
+    const auto it = vars.find(v);
+    return it == vars.end() ? std::nullopt : std::optional<std::string>(it->second);
+  };
+  auto refused = [&](const std::string& part) {
+    try {
+      svc::host_from_env(sc.deploy, "min.yaml", env);
+      ADD_FAILURE() << "not refused; expected: " << part;
+    } catch (const input_error& e) {
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    }
+  };
+  refused("SLURM_NTASKS is not set: run it as a Slurm task (srun --ntasks=2");
+  vars["SLURM_NTASKS"] = "2";
+  refused("SLURM_PROCID is not set");
+  vars["SLURM_PROCID"] = "0";
+  EXPECT_EQ(svc::host_from_env(sc.deploy, "min.yaml", env).name, "a");
+  vars["SLURM_PROCID"] = "1";
+  EXPECT_EQ(svc::host_from_env(sc.deploy, "min.yaml", env).name, "b") << "the external host is nobody's task";
+  vars["SLURM_PROCID"] = "2";
+  refused("SLURM_PROCID=2 is not below the 2 host(s) of min.yaml (a, b)");
+  vars["SLURM_PROCID"] = "x1";
+  refused("SLURM_PROCID='x1' is not a number");
+  vars["SLURM_PROCID"] = "0";
+  vars["SLURM_NTASKS"] = "3";
+  refused("SLURM_NTASKS=3, but min.yaml has 2 host(s) armada starts (a, b): run srun --ntasks=2");
+  vars["SLURM_NTASKS"] = "2";
+  vars["SLURMD_NODENAME"] = "b";
+  EXPECT_EQ(svc::host_from_env(sc.deploy, "min.yaml", env).name, "b") << "the host named after the node, whatever the rank";
+  vars["SLURMD_NODENAME"] = "mine";
+  EXPECT_EQ(svc::host_from_env(sc.deploy, "min.yaml", env).name, "a") << "an external host is nobody's node: the rank";
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 /// (a component host) or each in a process of its own, and watch the run to its end.
 #include <cstdint>
 #include <iosfwd>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -125,6 +126,9 @@ namespace armada::svc {
 struct launch_command_options {
   run_command_options run;              ///< scenario, out dir, overrides, lease, dds_config, secure_dir
   std::string host;                     ///< a name in hosts
+  /// --host-from-env: the host is the Slurm task's (host_from_env); a host without the
+  /// logger then writes into out_dir/hosts/<name>, so that tasks may share one folder.
+  bool host_from_env = false;
   std::optional<std::uint64_t> run_id;  ///< unset: derived from the scenario text and the overrides
   std::optional<int> domain;            ///< unset: dds.domain, else 1 + run_id % 99
 };
@@ -133,6 +137,14 @@ struct launch_command_options {
 /// scenario's text and of the overrides that change the run (mode, rtf, duration, seed),
 /// in 1..2^62. Equal files and flags on every host give the same id.
 std::uint64_t derived_run_id(const std::string& scenario_text, const run_command_options& o);
+
+/// The manifest host of this Slurm task (`srun --ntasks=K armada launch --host-from-env`):
+/// the host named SLURMD_NODENAME (hosts named after their nodes, one task per node), else
+/// the SLURM_PROCID-th host armada starts (the hosts section's order, external hosts left
+/// out); K (SLURM_NTASKS) must be their count. `env` reads a variable (nullopt: unset).
+/// Throws input_error naming the variable otherwise.
+const host_spec& host_from_env(const deployment& d, const std::string& scenario_path,
+                               const std::function<std::optional<std::string>(const char*)>& env);
 
 /// Starts the services of `o.host` (see service_plan) and returns when the run ends:
 /// 0 if every one of them succeeded. The logger's host writes summary.json,
