@@ -120,11 +120,14 @@ command add_simulate(CLI::App& app) {
 command add_compare(CLI::App& app) {
   struct state {
     compare_options cmp;
-    std::string seeds = "1-20";
+    std::string seeds = "1-20", shard;
+    std::vector<std::string> merge_shards;
+    CLI::App* merge = nullptr;
   };
   auto s = std::make_shared<state>();
   auto* c = app.add_subcommand("compare", "Run scenarios over many seeds and print a Markdown table");
-  c->add_option("scenarios", s->cmp.scenario_paths, "Scenario files (YAML)")->required();
+  // Required unless `compare merge` is given (checked below: CLI11 would require them of merge too).
+  c->add_option("scenarios", s->cmp.scenario_paths, "Scenario files (YAML; required)");
   c->add_option("--seeds", s->seeds, "Seed range A-B")->capture_default_str();
   add_set_option(c, s->cmp.overrides);
   s->cmp.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -134,7 +137,19 @@ command add_compare(CLI::App& app) {
   c->add_option("--variant", s->cmp.variants,
                 "A column of the table: the scenarios with PATH=VALUE[;PATH=VALUE...] too, headed LABEL if it starts 'LABEL: ', "
                 "e.g. 'composite: follower_defaults.controller.law=composite' (repeatable)");
+  c->add_option("--shard", s->shard,
+                "Run only shard I of N (0 <= I < N: the runs r with r mod N = I) and write --out DIR/compare-shard-I-of-N.json for "
+                "'armada compare merge' instead of the table (docs/cluster.md)");
+  c->add_option("--out", s->cmp.out_dir, "With --shard: the folder of the shard file");
+  c->add_flag("--force", s->cmp.force, force_help);
+  s->merge = c->add_subcommand("merge", "Print the table of a sharded compare from its shard files (docs/cluster.md)");
+  s->merge->add_option("shards", s->merge_shards, "Shard files, or folders holding compare-shard-*.json (every shard of one compare)")
+      ->required();
   return {c, [s] {
+            if (*s->merge) return compare_merge_command(s->merge_shards, std::cout);
+            if (s->cmp.scenario_paths.empty()) throw input_error("compare: a scenario file is required (armada compare --help)");
+            if (!s->shard.empty()) s->cmp.shard = parse_shard(s->shard);
+            if (!s->cmp.out_dir.empty() && !s->cmp.shard) throw input_error("compare: --out is the folder of a shard file: give --shard I/N too");
             std::tie(s->cmp.first_seed, s->cmp.last_seed) = parse_seed_range(s->seeds);
             return compare_command(s->cmp, std::cout);
           }};

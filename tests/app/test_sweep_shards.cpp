@@ -153,14 +153,14 @@ TEST_F(SweepMerge, RefusesDifferentSweeps) {
   };
   for (std::size_t k = 0; k < cases.size(); ++k) {
     const auto files = shards_with("different-" + std::to_string(k), 2, std::get<0>(cases[k]));
-    expect_refused(files, {"shards of different sweeps", std::get<1>(cases[k]), files[0], files[2]});
+    expect_refused(files, {"shards of different studies", std::get<1>(cases[k]), files[0], files[2]});
   }
 }
 
 TEST_F(SweepMerge, RefusesCellsOfAnotherShard) {
   const auto other = nlohmann::json::parse(read(root / "shards" / armada::shard_file_name({0, 3})))["cells"][0];
   auto files = shards_with("overlap", 1, [&](nlohmann::json& j) { j["cells"].push_back(other); });
-  expect_refused(files, {"overlapping shards", files[1], "cell 0, a cell of shard 0/3"});
+  expect_refused(files, {"overlapping shards", files[1], "cell 0, one of shard 0/3"});
   files = shards_with("dup", 1, [&](nlohmann::json& j) { j["cells"].push_back(j["cells"][0]); });
   expect_refused(files, {"overlapping cells", files[1], "cell 1 twice"});
 }

@@ -127,3 +127,7 @@ add_test(NAME faults.sweep_shards
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_shards.py $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_shards)
 set_tests_properties(faults.sweep_shards PROPERTIES LABELS "e2e;faults" TIMEOUT 300)
+add_test(NAME e2e.compare_shards
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/compare_shards.py $<TARGET_FILE_DIR:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/compare_shards)
+set_tests_properties(e2e.compare_shards PROPERTIES LABELS e2e TIMEOUT 300)

@@ -277,33 +277,6 @@ std::string text_hash(const std::string& text) {
 
 const char* armada_version() { return ARMADA_VERSION; }
 
-nlohmann::json shard_json(const sweep_table& t, const std::string& scenario_hash, double duration,
-                          const std::vector<std::string>& overrides, const sweep_shard& shard, const std::vector<std::size_t>& mine) {
-  nlohmann::json j;
-  j["armada_sweep_shard"] = 1;  // the format
-  j["armada_version"] = armada_version();
-  j["scenario"] = {{"path", t.scenario_path}, {"name", t.scenario_name}, {"hash", scenario_hash}};
-  j["grid"] = {{"delays", t.delays},     {"losses", t.losses},       {"links", to_string(t.links)}, {"duration", duration},
-               {"overrides", overrides}, {"dds", t.dds},             {"followers", t.followers}};
-  j["shard"] = {{"index", shard.index}, {"count", shard.count}};
-  j["cells"] = nlohmann::json::array();
-  for (std::size_t c : mine) {
-    const cell_result& r = t.cells[c];
-    nlohmann::json rms = nlohmann::json::array();
-    for (const auto& v : r.rms) rms.push_back(v ? nlohmann::json(*v) : nlohmann::json(nullptr));
-    j["cells"].push_back({{"cell", c},
-                          {"delay", r.delay},
-                          {"loss", r.loss},
-                          {"rms_e_last10", rms},
-                          {"diverged", r.diverged},
-                          {"neighbour_samples_sent", r.sent},
-                          {"neighbour_samples_dropped", r.dropped},
-                          {"samples_sent", r.swept_sent},
-                          {"samples_dropped", r.swept_dropped}});
-  }
-  return j;
-}
-
 }  // namespace detail
 
 sweep_links parse_sweep_links(const std::string& text, const std::string& what) {

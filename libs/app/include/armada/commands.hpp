@@ -31,6 +31,12 @@ struct simulate_options {
 /// DIR/trajectory.csv. Returns the process exit code.
 int simulate_command(const simulate_options& o, std::ostream& out);
 
+/// One share of a study's cells or runs (`--shard I/N`, 0 <= I < N).
+struct sweep_shard {
+  int index = 0;
+  int count = 1;
+};
+
 struct compare_options {
   std::vector<std::string> scenario_paths;
   std::uint64_t first_seed = 1;
@@ -40,6 +46,11 @@ struct compare_options {
   /// the text), the scenario with those overrides too (none given: the table as before).
   std::vector<std::string> variants;
   int jobs = 1;  ///< runs in parallel (the table does not depend on it)
+  /// --shard I/N: run only the runs r (scenario-major, then variant, then seed) with
+  /// r mod N = I and write out_dir/compare-shard-I-of-N.json instead of the table.
+  std::optional<sweep_shard> shard;
+  std::string out_dir;  ///< with shard: where the shard file goes
+  bool force = false;   ///< with shard: replace this shard's file of an earlier run
 };
 
 /// `armada compare SCENARIO... --seeds A-B`: runs every scenario in-process once per seed
@@ -47,6 +58,12 @@ struct compare_options {
 /// last 10 s among runs that did not diverge, and how many runs diverged. With variants:
 /// one row per scenario and follower, one column per variant ("median / worst, d/N diverged").
 int compare_command(const compare_options& o, std::ostream& out);
+
+/// `armada compare merge SHARD...`: checks that the shard files (or folders holding
+/// compare-shard-*.json) are every shard of one compare (the same version, scenarios and
+/// their hashes, seeds, --set, variants) with exactly their runs, and prints the table the
+/// unsharded compare prints. Throws input_error naming the files and the field otherwise.
+int compare_merge_command(const std::vector<std::string>& shards, std::ostream& out);
 
 /// Which links a sweep's delay x loss grid applies to (`armada sweep --links`).
 enum class sweep_links {
@@ -58,12 +75,6 @@ enum class sweep_links {
 /// "neighbour" | "plant" | "observer" | "all"; throws input_error naming `what` otherwise.
 sweep_links parse_sweep_links(const std::string& text, const std::string& what);
 const char* to_string(sweep_links l);
-
-/// One share of a study's cells (`--shard I/N`, 0 <= I < N).
-struct sweep_shard {
-  int index = 0;
-  int count = 1;
-};
 
 /// The cells (indices into the grid, delay-major) that shard I of N runs: every c with
 /// c mod N = I, so shards differ by at most one cell. Throws input_error unless 0 <= I < N.
