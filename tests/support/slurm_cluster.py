@@ -27,6 +27,13 @@ TOOLS = ["munged", "mungekey", "slurmctld", "slurmd", "sbatch", "srun", "scontro
 ENDED = {"COMPLETED", "FAILED", "CANCELLED", "TIMEOUT", "NODE_FAIL", "OUT_OF_MEMORY", "BOOT_FAIL", "DEADLINE", "PREEMPTED"}
 
 
+def die_with_parent():
+    """In a daemon before exec: SIGTERM when this test's process ends, even by SIGKILL (ctest's
+    timeout), so that no daemon outlives the test (Linux prctl PR_SET_PDEATHSIG)."""
+    import ctypes
+    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM, 0, 0, 0)
+
+
 def free_ports(n):
     """n TCP ports that nothing listens on now (bound and released)."""
     socks = []
@@ -70,7 +77,8 @@ class slurm:
 
     def _spawn(self, name, *argv):
         log = open(os.path.join(self.dir, name + ".out"), "w")
-        self.procs.append((name, subprocess.Popen(list(argv), stdout=log, stderr=subprocess.STDOUT, env=self.env())))
+        self.procs.append((name, subprocess.Popen(list(argv), stdout=log, stderr=subprocess.STDOUT, env=self.env(),
+                                                  preexec_fn=die_with_parent)))
 
     def _start(self):
         self.dir = tempfile.mkdtemp(prefix="armada-slurm-")
