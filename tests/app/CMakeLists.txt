@@ -1,4 +1,4 @@
-# armada_app_tests: the study commands of libs/app: sweep shards (their cells, the merge that
+# armada_app_tests: the study commands of libs/app: sweep and compare shards (their cells, the merge that
 # gives the unsharded bytes, every refused merge).
 add_executable(armada_app_tests test_sweep_shards.cpp)
 target_link_libraries(armada_app_tests PRIVATE armada_app nlohmann_json::nlohmann_json GTest::gtest_main armada_warnings)

@@ -1,5 +1,5 @@
-// Sharded sweeps: which cells a shard runs, that merged shards are the unsharded sweep's
-// bytes, and that every merge of shards that are not exactly one sweep's is refused by name.
+// Sharded sweeps and compares: which cells a shard runs, that merged shards are the unsharded
+// bytes, and that every merge of shards that are not exactly one study's is refused by name.
 #include "armada/commands.hpp"
 #include "armada/error.hpp"
 
@@ -189,6 +189,77 @@ TEST_F(SweepMerge, RefusesMalformedShardFiles) {
   std::ofstream(junk) << "{ not json";
   expect_refused({junk.string()}, {junk.string(), "not JSON"});
   expect_refused({(root / "unsharded").string()}, {"holds no shard file"});
+}
+
+}  // namespace
+
+namespace {
+
+/// A compare of the minimal scenario over seeds 1-5 (0.2 s runs): the table unsharded, and
+/// `armada compare merge` of its 3 shards, some edited.
+class CompareMerge : public ::testing::Test {
+ protected:
+  fs::path dir;
+  armada::compare_options study;
+  void SetUp() override {
+    dir = fs::temp_directory_path() / ("armada_app_tests_compare_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    study.scenario_paths = {std::string(ARMADA_SOURCE_DIR) + "/tests/scenarios/good-minimal.yaml"};
+    study.first_seed = 1;
+    study.last_seed = 5;
+    study.overrides = {"time.duration=0.2"};
+    study.variants = {"g10: follower_defaults.controller.gamma=10", "g3: follower_defaults.controller.gamma=3"};
+    for (int i = 0; i < 3; ++i) {
+      auto o = study;
+      o.shard = sweep_shard{i, 3};
+      o.out_dir = (dir / ("shard-" + std::to_string(i))).string();
+      std::ostringstream log;
+      ASSERT_EQ(armada::compare_command(o, log), 0);
+    }
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  std::string shard(int i) const { return (dir / ("shard-" + std::to_string(i)) / ("compare-shard-" + std::to_string(i) + "-of-3.json")).string(); }
+  void edit(int i, const std::function<void(nlohmann::json&)>& f) const {
+    auto doc = nlohmann::json::parse(read(shard(i)));
+    f(doc);
+    std::ofstream(shard(i)) << doc.dump(1);
+  }
+  std::string refusal() const {
+    std::ostringstream table;
+    try {
+      armada::compare_merge_command({shard(0), shard(1), shard(2)}, table);
+    } catch (const armada::input_error& e) {
+      EXPECT_EQ(table.str(), "") << "a refused merge prints no table";
+      return e.what();
+    }
+    ADD_FAILURE() << "the merge was not refused";
+    return "";
+  }
+};
+
+TEST_F(CompareMerge, ShardsPrintTheUnshardedTable) {
+  std::ostringstream unsharded, merged;
+  ASSERT_EQ(armada::compare_command(study, unsharded), 0);
+  ASSERT_EQ(armada::compare_merge_command({shard(2), shard(0), shard(1)}, merged), 0);
+  EXPECT_EQ(merged.str(), unsharded.str());
+  EXPECT_NE(merged.str().find("| g10 | g3 |"), std::string::npos) << merged.str();
+}
+
+TEST_F(CompareMerge, RefusesWhatIsNotOneCompare) {
+  edit(1, [](nlohmann::json& j) { j["study"]["variants"][1] = "g4: follower_defaults.controller.gamma=4"; });
+  EXPECT_NE(refusal().find("variants (--variant) differs"), std::string::npos);
+  SetUp();
+  edit(2, [](nlohmann::json& j) { j["runs"].erase(0); });
+  EXPECT_NE(refusal().find("missing runs: " + shard(2) + " (shard 2/3) lacks run(s) 2"), std::string::npos);
+  SetUp();
+  edit(0, [](nlohmann::json& j) { j["runs"][1]["seed"] = 9; });
+  EXPECT_NE(refusal().find(shard(0) + ": run 3 is not the run of seed 4"), std::string::npos);
+  SetUp();
+  edit(0, [](nlohmann::json& j) { j["runs"][0]["rms_e_last10"][0] = "x"; });
+  EXPECT_NE(refusal().find("run 0: field 'rms_e_last10' holds \"x\""), std::string::npos);
+  SetUp();
+  edit(1, [](nlohmann::json& j) { j["study"]["seeds"] = {5, 1}; });
+  EXPECT_NE(refusal().find(shard(1) + ": field 'study.seeds' is [5,1]"), std::string::npos);
 }
 
 }  // namespace
