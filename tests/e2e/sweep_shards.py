@@ -3,7 +3,7 @@
 shard file; `armada sweep merge` gives the unsharded sweep.csv and sweep.html byte for byte,
 whatever the order or folders the shards come in, and refuses (exit 2, naming the files and
 the field) shards of another grid or scenario, a missing shard, a shard given twice and a
-malformed shard file.
+malformed shard file. Shards over DDS (--dds) merge to the in-process table.
 
 usage: sweep_shards.py BIN_DIR SOURCE_DIR WORK_DIR
 """
@@ -55,6 +55,17 @@ for i in range(2):
 r = merge(os.path.join(work, "merged-shared"), shared)
 check(r.returncode == 0 and read(os.path.join(work, "merged-shared", "sweep.csv")) == ref["sweep.csv"],
       f"two shards in one folder merge to the unsharded sweep.csv: {tail(r.stderr)}")
+
+# Over DDS (--dds, each cell an armada run in lockstep): two shards in one folder, each cell's
+# run folder under cells/; the merged table equals the in-process one (sweep.html says how it ran).
+dds = os.path.join(work, "dds")
+for i in range(2):
+    sweep(dds, "--dds", "--shard", f"{i}/2")
+r = merge(os.path.join(work, "merged-dds"), dds)
+check(r.returncode == 0 and read(os.path.join(work, "merged-dds", "sweep.csv")) == ref["sweep.csv"],
+      f"two shards over DDS merge to the in-process sweep.csv byte for byte: {tail(r.stderr)}")
+check("over DDS (lockstep)" in read(os.path.join(work, "merged-dds", "sweep.html")) and len(os.listdir(os.path.join(dds, "cells"))) == 4,
+      "the merged sweep.html says the cells ran over DDS; each cell kept its run folder")
 
 
 def refused(what, args, *parts):
