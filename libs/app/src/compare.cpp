@@ -247,9 +247,7 @@ int compare_command(const compare_options& o, std::ostream& out) {
     j["runs"].push_back({{"run", k}, {"seed", runs[k].seed}, {"name", runs[k].name}, {"rms_e_last10", rms}});
   }
   const auto file = std::filesystem::path(o.out_dir) / name;
-  std::ofstream f(file);
-  f << j.dump(1) << "\n";
-  if (!f) throw std::runtime_error(file.string() + ": cannot write");
+  detail::write_shard_file(file.string(), j);
   out << "wrote " << file.string() << " (shard " << detail::shard_name(*o.shard) << ": " << mine.size() << " of " << runs.size() << " runs)\n";
   return 0;
 }

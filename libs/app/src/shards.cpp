@@ -94,6 +94,19 @@ const json& field(const shard_doc& s, const std::string& path, bool (json::*is)(
 
 std::string shard_name(const sweep_shard& s) { return std::to_string(s.index) + "/" + std::to_string(s.count); }
 
+void write_shard_file(const std::string& file, const json& doc) {
+  const std::string part = file + ".part";
+  {
+    std::ofstream f(part);
+    f << doc.dump(1) << "\n";
+    f.close();
+    if (!f) throw std::runtime_error(part + ": cannot write");
+  }
+  std::error_code ec;
+  fs::rename(part, file, ec);
+  if (ec) throw std::runtime_error(file + ": cannot write: " + ec.message());
+}
+
 json shard_header(const shard_kind& kind, const sweep_shard& shard) {
   json j;
   j[kind.format_key] = 1;

@@ -49,6 +49,10 @@ merged_shards merge_shards(const shard_kind& kind, const std::vector<std::string
 /// "I/N".
 std::string shard_name(const sweep_shard& s);
 
+/// Writes `doc` to `file` whole or not at all (a temporary file renamed): a task killed
+/// while writing leaves no shard file, so that the merge says the shard is missing.
+void write_shard_file(const std::string& file, const nlohmann::json& doc);
+
 /// The shard file's common part: format, version, shard; the caller adds the rest.
 nlohmann::json shard_header(const shard_kind& kind, const sweep_shard& shard);
 

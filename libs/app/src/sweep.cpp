@@ -14,6 +14,7 @@
 #include "armada/commands.hpp"
 
 #include "parallel.hpp"
+#include "shards.hpp"
 #include "sweep_table.hpp"
 #include "armada/error.hpp"
 #include "armada/exit_status.hpp"
@@ -344,9 +345,7 @@ int sweep_command(const sweep_options& o, std::ostream& out) {
   const std::filesystem::path dir(o.out_dir);
   if (o.shard) {
     const auto file = dir / shard_file_name(*o.shard);
-    std::ofstream f(file);
-    f << detail::shard_json(t, detail::text_hash(base.text), o.duration, o.overrides, *o.shard, mine).dump(1) << "\n";
-    if (!f) throw std::runtime_error(file.string() + ": cannot write");
+    detail::write_shard_file(file.string(), detail::shard_json(t, detail::text_hash(base.text), o.duration, o.overrides, *o.shard, mine));
     out << "wrote " << file.string() << " (shard " << o.shard->index << "/" << o.shard->count << ": " << mine.size() << " of "
         << cells.size() << " cells)\n";
     return 0;
