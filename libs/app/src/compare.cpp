@@ -220,18 +220,16 @@ int compare_command(const compare_options& o, std::ostream& out) {
   if (o.first_seed > o.last_seed) throw input_error("--seeds: the first seed must not exceed the last");
   const compare_plan p = plan_of(o, true);
   std::vector<seed_run> runs = runs_of(p, o);
-  std::vector<std::size_t> mine;
-  if (o.shard) {
-    mine = shard_cells(runs.size(), *o.shard);
-    if (o.out_dir.empty()) throw input_error("compare --shard: give --out DIR for the shard file");
-  } else {
-    for (std::size_t k = 0; k < runs.size(); ++k) mine.push_back(k);
-  }
   if (!o.shard) {
-    execute(runs, mine, o.jobs);
+    std::vector<std::size_t> all(runs.size());
+    for (std::size_t k = 0; k < runs.size(); ++k) all[k] = k;
+    execute(runs, all, o.jobs);
     print_table(out, o, p, studies_of(runs, p.studies.size(), o.last_seed - o.first_seed + 1));
     return 0;
   }
+  // A shard: its runs (shard_cells) into its file, the study's identity first.
+  if (o.out_dir.empty()) throw input_error("compare --shard: give --out DIR for the shard file");
+  const std::vector<std::size_t> mine = shard_cells(runs.size(), *o.shard);
   const std::string name = "compare-shard-" + std::to_string(o.shard->index) + "-of-" + std::to_string(o.shard->count) + ".json";
   prepare_out_dir(o.out_dir, o.force, [&name](const std::string& n) { return n == name; });
   json j = detail::shard_header(compare_kind(), *o.shard);
