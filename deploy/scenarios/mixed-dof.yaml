@@ -10,7 +10,7 @@ description: 3-link and 2-link arms with different parameters in one network, gr
 seed: 3
 time:
   step: 0.001       # exchange period [s]
-  substep: 0.0005   # RK4 sub-step [s]
+  substep: 0.001    # RK4 sub-step [s]
   duration: 60
   mode: lockstep
   deadline_periods: 25

@@ -11,7 +11,7 @@ description: Recommended Example 4.1 preset on MuJoCo plants; follower 1 carries
 seed: 3
 time:
   step: 0.001       # exchange period [s]
-  substep: 0.0005   # RK4 sub-step [s]
+  substep: 0.001    # RK4 sub-step [s]
   duration: 60
   mode: lockstep
   deadline_periods: 25

@@ -13,7 +13,7 @@ description: Four nonidentical 2-link arms (n = m = 2, eqs. 16-17), graph of Fig
 seed: 3
 time:
   step: 0.001       # exchange period [s]
-  substep: 0.0005   # RK4 sub-step [s]
+  substep: 0.001    # RK4 sub-step [s]
   duration: 60
   mode: lockstep
   deadline_periods: 25

@@ -13,7 +13,7 @@ description: Example 4.1 with MuJoCo plants, Theta_hat(0) = true Theta and adapt
 seed: 3
 time:
   step: 0.001       # exchange period [s]
-  substep: 0.0001   # RK4 sub-step [s]
+  substep: 0.0005   # RK4 sub-step [s]
   duration: 60
   mode: lockstep
   # Realtime only: deadline QoS of the state topics, in exchange periods. On the 2-core

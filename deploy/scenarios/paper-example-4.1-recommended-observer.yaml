@@ -8,7 +8,7 @@ description: The recommended preset with the distributed leader observer; leader
 seed: 3
 time:
   step: 0.001       # exchange period [s]
-  substep: 0.0005   # RK4 sub-step [s]
+  substep: 0.001    # RK4 sub-step [s]
   duration: 60
   mode: lockstep
   deadline_periods: 25

@@ -23,7 +23,7 @@ description: Example 4.1 robots, graph and leader; uninformed Theta_hat(0) = 0, 
 seed: 3
 time:
   step: 0.001       # exchange period [s]
-  substep: 0.0005   # RK4 sub-step [s]
+  substep: 0.001    # RK4 sub-step [s]
   duration: 60
   mode: lockstep
   deadline_periods: 25

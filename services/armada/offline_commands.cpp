@@ -112,8 +112,8 @@ command add_simulate(CLI::App& app) {
               "Also run at a quarter of the sub-step: per follower the largest end-effector and joint deviation (the "
               "integration error accepted; summary.json substep_check)");
   c->add_option("--threads", s->sim.threads,
-                "Threads that step the followers (default: 1 below 16 followers, else the cores; the outputs are the same "
-                "for any count)")
+                "Threads that step the followers (default: 1 for a small network, below 80 followers x sub-steps per step, "
+                "else the cores; the outputs are the same for any count)")
       ->check(CLI::PositiveNumber);
   return {c, [s] {
             if (*s->seed_opt) s->sim.seed = s->seed;

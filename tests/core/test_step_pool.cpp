@@ -61,10 +61,14 @@ TEST(StepPool, RethrowsTheSmallestIndexThatThrewWhateverTheThreadCount) {
 }
 
 TEST(StepPool, DefaultThreadsStayOneBelowTheBreakEvenAndOnOneCore) {
-  EXPECT_EQ(default_step_threads(4, 2), 1);
-  EXPECT_EQ(default_step_threads(64, 1), 1);
-  EXPECT_EQ(default_step_threads(64, 2), 2);
-  EXPECT_EQ(default_step_threads(256, 8), 8);
+  EXPECT_EQ(default_step_threads(4, 1, 2), 1);   // Example 4.1 at the presets' 1 ms
+  EXPECT_EQ(default_step_threads(4, 10, 2), 1);  // ... and at 0.1 ms
+  EXPECT_EQ(default_step_threads(8, 10, 2), 2);
+  EXPECT_EQ(default_step_threads(64, 1, 2), 1);
+  EXPECT_EQ(default_step_threads(128, 1, 2), 2);
+  EXPECT_EQ(default_step_threads(256, 1, 1), 1);
+  EXPECT_EQ(default_step_threads(256, 1, 8), 8);
+  EXPECT_EQ(default_step_threads(2, 100, 8), 2);  // never more threads than followers
 }
 
 /// Every step of every follower, everything a recorder sees.

@@ -69,8 +69,9 @@ check([float(j.get("damping")) for j in joints] == [5.85, 5.852, 5.856], "mjcf: 
 bodies = root.findall("./worldbody//body")
 check([float(b.get("pos").split()[1]) for b in bodies[1:]] == [3.36, 2.38], "mjcf: bodies at the link lengths along +y")
 check(root.find(".//site[@name='end_effector']").get("pos") == "0 3.5 0", "mjcf: end_effector site at the tip")
-check(root.find("option").get("timestep") == "0.0001" and root.find("option").get("gravity") == "0 9.8 0",
-      "mjcf: timestep = time.substep, gravity (g1, g2, 0)")
+substep = re.search(r"^  substep: ([0-9.]+)", open(mujoco).read(), re.M).group(1)
+check(root.find("option").get("timestep") == substep and root.find("option").get("gravity") == "0 9.8 0",
+      f"mjcf: timestep = time.substep ({substep}), gravity (g1, g2, 0): {root.find('option').attrib}")
 r = run("mjcf", mujoco, "--follower", "5", "--out", os.path.join(work, "x.xml"))
 check(r.returncode == 2 and "--follower" in r.stderr, "mjcf refuses a follower that does not exist")
 

@@ -16,7 +16,7 @@ from harness import check, finish  # noqa: E402
 
 armada, src, work = sys.argv[1:4]
 os.makedirs(work, exist_ok=True)
-net = random_network.write(src, 20, seed=20, duration=2.0, path=os.path.join(work, "net-20.yaml"))
+net = random_network.write(src, 20, seed=20, duration=2.0, path=os.path.join(work, "net-20.yaml"), substep="0.0001")
 
 
 def outputs(out):
@@ -43,7 +43,7 @@ for n in ("1", "2", "3"):
 cores = os.cpu_count() or 1
 harness.simulate(armada, net, os.path.join(work, "default"))
 csv, summary, threads = outputs(os.path.join(work, "default"))
-check(threads == (min(cores, 20) if cores > 1 else 1), f"20 followers on {cores} cores: default threads {threads}")
+check(threads == (min(cores, 20) if cores > 1 else 1), f"20 followers at 10 sub-steps per step on {cores} cores: default threads {threads}")
 check(csv == ref[0], "the default thread count writes the same bytes")
 harness.simulate(armada, os.path.join(src, "deploy/scenarios/paper-example-4.1.yaml"), os.path.join(work, "ex41"), duration="1")
 check(harness.load_json(os.path.join(work, "ex41", "summary.json"))["run"]["threads"] == 1,

@@ -304,7 +304,7 @@ TEST(MuJoCo, KnownParametersScenarioTracksWithin15Seconds) {
     ASSERT_EQ(f.plant.integrator, plant_integrator::rk4);
     ASSERT_FALSE(f.controller.adapt);
   }
-  ASSERT_EQ(sc.sim.substep, kSub);
+  ASSERT_EQ(sc.sim.substep, sim_duration::from_ns(500'000));  // the preset's (docs/performance.md: 7e-8 m from 0.1 ms)
   override_duration(sc, 20.0);  // 5 s past the bound: the error must stay below
   sc.sim.make_plant = make_plant;
   simulator sim(sc.sim);

@@ -29,7 +29,7 @@ TEST(Scenario, PaperExampleHasThePrintedValues) {
   const scenario sc = load_scenario((kSource / "deploy/scenarios/paper-example-4.1.yaml").string());
   EXPECT_EQ(sc.name, "paper-example-4.1");
   EXPECT_EQ(sc.sim.step.ns(), 1'000'000);
-  EXPECT_EQ(sc.sim.substep.ns(), 100'000);
+  EXPECT_EQ(sc.sim.substep.ns(), 1'000'000);  // 1 ms: measured against 0.1 ms in docs/performance.md (issue #28)
   EXPECT_EQ(sc.sim.duration.seconds(), 60.0);
   EXPECT_EQ(sc.sim.gravity, Eigen::Vector2d(0, 9.8));
   EXPECT_EQ(sc.sim.leader.type, leader_config::kind::paper_eq21);

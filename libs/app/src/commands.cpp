@@ -197,7 +197,7 @@ int validate_command(const std::string& path, std::ostream& out, const std::vect
 int simulate_command(const simulate_options& o, std::ostream& out) {
   scenario sc = load_scenario(o.scenario_path, o.seed, plant_engines(), o.overrides);
   if (o.duration != 0.0) override_duration(sc, o.duration);  // 0: not given (the CLI refuses nan and <= 0)
-  const int threads = o.threads > 0 ? o.threads : default_step_threads(sc.sim.followers.size(), std::thread::hardware_concurrency());
+  const int threads = o.threads > 0 ? o.threads : default_step_threads(sc.sim.followers.size(), sc.sim.step / sc.sim.substep, std::thread::hardware_concurrency());
   simulator sim(sc.sim, threads);  // refuses what validate refuses, before any output exists
   prepare_out_dir(o.out_dir, o.force, [](const std::string& name) { return name == "summary.json" || name == "trajectory.csv"; });
   const auto dir = std::filesystem::path(o.out_dir);

@@ -118,9 +118,11 @@ void step_pool::run(std::size_t n, body b, void* ctx) {
   }
 }
 
-int default_step_threads(std::size_t followers, unsigned cores) {
-  constexpr std::size_t break_even = 16;  // measured: docs/performance.md, "Parallel stepping"
-  if (cores <= 1 || followers < break_even) return 1;
+int default_step_threads(std::size_t followers, std::int64_t substeps, unsigned cores) {
+  // Measured (docs/performance.md, "Parallel stepping"): 2 threads gain from 8 followers at
+  // 10 sub-steps and from 128 at 1; below, the phases are too short for their hand-over.
+  constexpr std::int64_t break_even = 80;
+  if (cores <= 1 || static_cast<std::int64_t>(followers) * std::max<std::int64_t>(substeps, 1) < break_even) return 1;
   return static_cast<int>(std::min<std::size_t>(cores, followers));
 }
 

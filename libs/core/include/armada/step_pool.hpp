@@ -70,8 +70,10 @@ private:
   std::size_t failure_index_ = 0;
 };
 
-/// The thread count `armada simulate` uses by default for `followers` robots on `cores`
-/// cores: 1 below the measured break-even (docs/performance.md), else the cores.
-int default_step_threads(std::size_t followers, unsigned cores);
+/// The thread count `armada simulate` uses by default for `followers` robots integrated
+/// with `substeps` sub-steps per exchange step, on `cores` cores: 1 below the measured
+/// break-even of followers x substeps (docs/performance.md, "Parallel stepping"), else the
+/// cores (at most one per follower).
+int default_step_threads(std::size_t followers, std::int64_t substeps, unsigned cores);
 
 }  // namespace armada
