@@ -101,7 +101,7 @@ void print_summary(const std::string& load_before) {
     const auto t0 = std::chrono::steady_clock::now();
     const substep_check dev = compare_substeps(sc.sim, kOld);  // the whole 60 s, every step
     const double dev_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("  Example 4.1 %-7s sub-step %.3g ms: %7.1fx real time, %5.2fx the 0.1 ms run (%.1fx real time)", e.c_str(),
+    std::printf("  Example 4.1 %-7s sub-step %.3g ms: %7.1fx real time (stepping; building the plants excluded), %5.2fx the 0.1 ms run (%.1fx real time)", e.c_str(),
                 sc.sim.substep.seconds() * 1e3, 1.0 / new_w, old_w / new_w, 1.0 / old_w);
     if (engine == plant_engine_kind::builtin) std::printf(" [target >= 4x: %s]\n", verdict(old_w / new_w >= 4.0));
     else std::printf(" [target >= 10x real time: %s]\n", verdict(1.0 / new_w >= 10.0));

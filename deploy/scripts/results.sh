@@ -59,7 +59,7 @@ trap 'rm -f "$tmp"' EXIT
   echo "| seeds | $seeds |"
   [ -n "$note" ] && echo "| note | $note |"
   echo
-  echo "Every row: \`armada compare\` (in-process, \`libs/app/src/commands.cpp\`), one run per seed of"
+  echo "Every row: \`armada compare\` (in-process, \`libs/app/src/compare.cpp\`), one run per seed of"
   echo "the scenario's random draws; per follower the median and the worst RMS of ‖x_i − x_d‖ over"
   echo "the last 10 s among the runs that did not diverge, and how many runs diverged. What the"
   echo "scenarios are: [the README](../README.md#the-papers-result), [observer.md](observer.md)."
