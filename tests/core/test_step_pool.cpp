@@ -2,6 +2,7 @@
 // simulator gives the same bits for any thread count (issue #28).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <stdexcept>
@@ -27,6 +28,10 @@ TEST(StepPool, CallsEveryIndexExactlyOncePerPhase) {
       for (int phase = 0; phase < 50; ++phase) pool.for_each(n, [&](std::size_t i) { calls[i].fetch_add(1); });
       for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(calls[i].load(), 50) << threads << " threads, n " << n << ", i " << i;
     }
+    // More indices than a phase word holds (65535) run on the caller alone, each once.
+    std::vector<int> big(70000, 0);
+    pool.for_each(big.size(), [&](std::size_t i) { ++big[i]; });
+    EXPECT_EQ(std::count(big.begin(), big.end(), 1), 70000);
   }
 }
 

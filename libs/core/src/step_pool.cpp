@@ -3,15 +3,14 @@
 #include <algorithm>
 #include <chrono>
 
-#include "armada/error.hpp"
-
 namespace armada {
 
 namespace {
 
-// state_: phase (24 bits) | front (20 bits) | back (20 bits). The indices [front, back) are
-// not claimed yet; the caller claims from the front, the workers from the back.
-constexpr int kIndexBits = 20;
+// state_: phase (32 bits) | front (16 bits) | back (16 bits). The indices [front, back) are
+// not claimed yet; the caller claims from the front, the workers from the back. A stale
+// claim could succeed only after 2^32 phases (hours) with the same range left.
+constexpr int kIndexBits = 16;
 constexpr std::uint64_t kIndexMask = (std::uint64_t{1} << kIndexBits) - 1;
 std::uint64_t phase_of(std::uint64_t s) { return s >> (2 * kIndexBits); }
 std::size_t front_of(std::uint64_t s) { return static_cast<std::size_t>((s >> kIndexBits) & kIndexMask); }
@@ -21,6 +20,8 @@ std::uint64_t pack(std::uint64_t phase, std::size_t front, std::size_t back) {
 }
 
 }  // namespace
+
+std::size_t step_pool::max_parallel() { return kIndexMask; }
 
 step_pool::step_pool(int threads) {
   const int extra = std::max(threads, 1) - 1;
@@ -99,8 +100,7 @@ void step_pool::worker_loop() {
 }
 
 void step_pool::run(std::size_t n, body b, void* ctx) {
-  if (n > kIndexMask) throw input_error("step_pool: at most " + std::to_string(kIndexMask) + " indices per phase");
-  const std::uint64_t next = (phase_of(state_.load(std::memory_order_relaxed)) + 1) & ((std::uint64_t{1} << 24) - 1);
+  const std::uint64_t next = (phase_of(state_.load(std::memory_order_relaxed)) + 1) & 0xffffffffu;
   phase& p = phases_[next & 1];
   p.fn.store(b, std::memory_order_relaxed);
   p.ctx.store(ctx, std::memory_order_relaxed);

@@ -35,7 +35,7 @@ public:
   /// the thread count; the other calls still ran; nothing throws out of a worker thread).
   template <class F>
   void for_each(std::size_t n, F&& fn) {
-    if (workers_.empty() || n <= 1) {
+    if (workers_.empty() || n <= 1 || n > max_parallel()) {  // (more than 65535: one thread)
       for (std::size_t i = 0; i < n; ++i) fn(i);
       return;
     }
@@ -44,6 +44,7 @@ public:
   }
 
 private:
+  static std::size_t max_parallel();
   using body = void (*)(void*, std::size_t);
   /// One phase's work. Blocks of indices are claimed by compare-and-swap on state_ (the
   /// phase number and the range not yet claimed, in one word), so a worker that wakes late
