@@ -2,6 +2,7 @@
 find_package(benchmark REQUIRED)
 add_executable(armada_bench bench_core.cpp)
 target_link_libraries(armada_bench PRIVATE armada_scenario benchmark::benchmark armada_warnings)
+target_include_directories(armada_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(armada_bench PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The host's pacing floor for bench/dds_realtime.py.
@@ -23,4 +24,5 @@ target_link_libraries(armada_live_bench PRIVATE armada_live armada_asio CLI11::C
 # Issue #28's sub-step and thread figures against baselines of the same run: build/bin/armada_bench_speed
 add_executable(armada_bench_speed bench_speed.cpp)
 target_link_libraries(armada_bench_speed PRIVATE armada_scenario armada_plants benchmark::benchmark armada_warnings)
+target_include_directories(armada_bench_speed PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(armada_bench_speed PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -12,7 +12,7 @@
 #include "armada/scenario.hpp"
 #include "armada/simulator.hpp"
 #include "armada/step_pool.hpp"
-#include "test_support.hpp"
+#include "random_network.hpp"
 
 namespace armada {
 namespace {
@@ -145,24 +145,8 @@ TEST(ParallelStepping, CrashesAndTopologyChangesGiveTheSameBitsForAnyThreadCount
 }
 
 TEST(ParallelStepping, ARandomNetworkGivesTheSameBitsForAnyThreadCount) {
-  rng r(28);
-  const int n = 24;
-  const network_graph g = random_spanning_graph(r, n, 2.0 / n);
-  simulation_config cfg;
+  simulation_config cfg = test::random_network(24, 28);
   cfg.duration = sim_duration::from_seconds(0.2);
-  cfg.adjacency = g.adjacency();
-  cfg.leader_weights = g.leader_weights();
-  for (int i = 0; i < n; ++i) {
-    follower_setup f;
-    f.id = i + 1;
-    f.arm = test::paper_arm(1 + i % 4);
-    const planar_arm m(link_lengths(f.arm), cfg.gravity);
-    f.controller.subtask.type = subtask_config::kind::paper_eq22;
-    f.q0 = Eigen::Vector3d(0.4 + 0.01 * r.uniform(-1, 1), -0.6, 0.5);
-    f.qd0 = Eigen::Vector3d::Zero();
-    f.theta_hat0 = m.theta(f.arm);
-    cfg.followers.push_back(f);
-  }
   expect_same_bits(cfg, "24 random followers");
 }
 

@@ -173,7 +173,7 @@ void simulator::apply_graph(std::size_t version) {
 
 void simulator::restart_controller(std::size_t i) {
   follower& f = *f_[i];
-  f.ctrl = std::make_unique<follower_node>(*f.setup, cfg_.gravity, cfg_.faults, cfg_.step, true, exo_);
+  f.ctrl = std::make_unique<follower_node>(*f.setup, cfg_.gravity, cfg_.faults, cfg_.step, true, exo_, cfg_.make_law);
   const network_graph& g = graphs_[graph_version_];
   f.ctrl->set_graph(g.neighbours(static_cast<int>(i)), g.leader_weights()[static_cast<Eigen::Index>(i)]);
 }
