@@ -136,3 +136,8 @@ add_test(NAME e2e.compare_shards
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/compare_shards.py $<TARGET_FILE_DIR:armada>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/compare_shards)
 set_tests_properties(e2e.compare_shards PROPERTIES LABELS e2e TIMEOUT 300)
+# time.substep: auto recorded and reproducible, over DDS too; impossible tolerances refused (issue #28).
+add_test(NAME e2e.substep_auto
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/substep_auto.py $<TARGET_FILE_DIR:armada>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/substep_auto)
+set_tests_properties(e2e.substep_auto PROPERTIES LABELS e2e TIMEOUT 300)
