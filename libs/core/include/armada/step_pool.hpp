@@ -31,8 +31,9 @@ public:
 
   [[nodiscard]] int threads() const { return static_cast<int>(workers_.size()) + 1; }
 
-  /// fn(i) for i in [0, n); rethrows the exception of the smallest i that threw (whatever
-  /// the thread count; the other calls still ran; nothing throws out of a worker thread).
+  /// fn(i) for i in [0, n); rethrows the exception of the smallest i that threw, whatever
+  /// the thread count (on one thread the calls after it do not run, on several the others
+  /// may have; nothing throws out of a worker thread).
   template <class F>
   void for_each(std::size_t n, F&& fn) {
     if (workers_.empty() || n <= 1 || n > max_parallel()) {  // (more than 65535: one thread)
