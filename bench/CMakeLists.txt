@@ -16,6 +16,7 @@ target_link_libraries(armada_logger_blast PRIVATE armada_services CLI11::CLI11 a
 # MuJoCo plants vs the builtin plant, measured in the same run: build/bin/armada_bench_mujoco
 add_executable(armada_bench_mujoco bench_mujoco.cpp)
 target_link_libraries(armada_bench_mujoco PRIVATE armada_scenario armada_plants benchmark::benchmark armada_warnings)
+target_include_directories(armada_bench_mujoco PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(armada_bench_mujoco PRIVATE ARMADA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # publish() cost of the live server (libs/live): no client / a reading one / a stuck one.
 add_executable(armada_live_bench live_publish.cpp)

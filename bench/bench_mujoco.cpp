@@ -13,6 +13,7 @@
 #include "armada/plants.hpp"
 #include "armada/scenario.hpp"
 #include "armada/simulator.hpp"
+#include "bench_support.hpp"
 
 namespace armada {
 namespace {
@@ -54,35 +55,14 @@ void BM_PlantStep(benchmark::State& st, plant_engine_kind engine) {
 BENCHMARK_CAPTURE(BM_PlantStep, builtin, plant_engine_kind::builtin)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_PlantStep, mujoco, plant_engine_kind::mujoco)->Unit(benchmark::kMicrosecond);
 
-struct divergence_check final : step_observer {
-  int diverged = 0;
-  void on_step(std::int64_t, sim_time, const leader_sample&, std::span<const follower_view> f) override {
-    diverged = 0;
-    for (const auto& v : f) diverged += v.diverged ? 1 : 0;
-  }
-};
-
 /// Example 4.1 as shipped (seed 3), the first 5 s per run, with the plants of `engine`.
 void BM_Example41(benchmark::State& st, plant_engine_kind engine) {
   scenario sc = example41(engine);
   sc.sim.duration = sim_duration::from_seconds(5.0);
-  std::int64_t sim_ns = 0;
-  double wall = 0;
-  for (auto _ : st) {
-    simulator sim(sc.sim);
-    divergence_check check;
-    const auto t0 = std::chrono::steady_clock::now();
-    sim.run(&check);
-    wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (check.diverged > 0) {
-      st.SkipWithError("a follower diverged: the figure would not be comparable");
-      return;
-    }
-    sim_ns += sc.sim.duration.ns();
-  }
-  const double sim_s = static_cast<double>(sim_ns) / 1e9;
-  results()[std::string("Example 4.1 ") + to_string(engine)] = wall / sim_s;  // wall s per simulated s
-  st.counters["rtf"] = benchmark::Counter(sim_s, benchmark::Counter::kIsRate);
+  const double w = bench::timed_runs(st, sc.sim);  // wall s per simulated s
+  if (w <= 0) return;
+  const double sim_s = static_cast<double>(st.iterations()) * sc.sim.duration.seconds();
+  results()[std::string("Example 4.1 ") + to_string(engine)] = w;
   st.counters["us_per_sim_ms"] = benchmark::Counter(1e-3 * sim_s, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK_CAPTURE(BM_Example41, builtin, plant_engine_kind::builtin)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -98,7 +78,7 @@ void print_summary() {
     std::printf("  plant step (1 ms = 10 x RK4 0.1 ms):  builtin %8.2f us   mujoco %8.2f us   mujoco / builtin %6.1fx\n", pb * 1e6,
                 pm * 1e6, pm / pb);
   if (eb > 0 && em > 0)
-    std::printf("  Example 4.1 in-process (RK4 0.1 ms):  builtin %6.1fx real time   mujoco %6.2fx real time   (target >= 10x: %s)\n",
+    std::printf("  Example 4.1 in-process (RK4, the preset's sub-step):  builtin %6.1fx real time   mujoco %6.2fx real time   (target >= 10x: %s)\n",
                 1.0 / eb, 1.0 / em, 1.0 / em >= 10.0 ? "met" : "NOT met");
 }
 

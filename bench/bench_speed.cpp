@@ -47,25 +47,9 @@ scenario example41(plant_engine_kind engine) {
   return sc;
 }
 
-/// Simulated seconds of `cfg` per run; records wall/simulated under `key`.
+/// bench::timed_runs, its figure recorded under `key` (for the summary; none if it diverged).
 void timed_runs(benchmark::State& st, const simulation_config& cfg, int threads, const std::string& key) {
-  std::int64_t sim_ns = 0;
-  double wall = 0;
-  for (auto _ : st) {
-    simulator sim(cfg, threads);
-    bench::divergence_check check;
-    const auto t0 = std::chrono::steady_clock::now();
-    sim.run(&check);
-    wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (check.diverged > 0) {
-      st.SkipWithError("a follower diverged: the figure would not be comparable");
-      return;
-    }
-    sim_ns += cfg.duration.ns();
-  }
-  const double sim_s = static_cast<double>(sim_ns) / 1e9;
-  results()[key] = wall / sim_s;
-  st.counters["rtf"] = benchmark::Counter(sim_s, benchmark::Counter::kIsRate);
+  if (const double w = bench::timed_runs(st, cfg, threads); w > 0) results()[key] = w;
 }
 
 /// Example 4.1, the first 5 s, at the preset's sub-step (`preset`) or at 0.1 ms.
