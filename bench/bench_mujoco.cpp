@@ -1,6 +1,6 @@
 // MuJoCo plants against the builtin plant, in the same run: one exchange step of a plant
 // (1 ms, ten RK4 sub-steps of 0.1 ms) and Example 4.1 in-process (4 arms, 1 ms exchange,
-// 0.1 ms RK4, the adaptive law) with either engine. Counters: `rtf` = simulated seconds
+// RK4 at the preset's sub-step, the adaptive law) with either engine. Counters: `rtf` = simulated seconds
 // per wall second; after the benchmarks a summary prints each MuJoCo figure with the
 // builtin one measured in this run and their ratio.
 #include <benchmark/benchmark.h>
